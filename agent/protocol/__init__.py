@@ -1,0 +1,79 @@
+"""The rcssserver3d wire layer shared by the agent, the stub server and the trainer.
+
+Re-exports the public names of :mod:`errors`, :mod:`framing`, :mod:`sexp`,
+:mod:`perceptors` and :mod:`effectors`.
+"""
+
+from __future__ import annotations
+
+from agent.protocol.effectors import (
+    SYN,
+    beam_command,
+    hinge_commands,
+    init_command,
+    say_command,
+    scene_command,
+)
+from agent.protocol.errors import EffectorError, FrameError, ParseError, PerceptorError, ProtocolError
+from agent.protocol.framing import (
+    DEFAULT_MAX_FRAME_BYTES,
+    ConnectionClosed,
+    FramedConnection,
+    FrameDecoder,
+    encode_frame,
+)
+from agent.protocol.perceptors import (
+    PLAY_MODES,
+    Acceleration,
+    ForceResistance,
+    GameState,
+    GyroRate,
+    Heard,
+    Perception,
+    Polar,
+    SeenLine,
+    SeenObject,
+    SeenPlayer,
+    Vision,
+    parse_perception,
+)
+from agent.protocol.sexp import SExpr, dumps, dumps_all, format_fixed, format_g, format_number, parse
+
+__all__ = [
+    "PLAY_MODES",
+    "SYN",
+    "Acceleration",
+    "ForceResistance",
+    "GameState",
+    "GyroRate",
+    "Heard",
+    "Perception",
+    "Polar",
+    "SeenLine",
+    "SeenObject",
+    "SeenPlayer",
+    "Vision",
+    "beam_command",
+    "hinge_commands",
+    "init_command",
+    "parse_perception",
+    "say_command",
+    "scene_command",
+    "DEFAULT_MAX_FRAME_BYTES",
+    "ConnectionClosed",
+    "EffectorError",
+    "FrameDecoder",
+    "FrameError",
+    "FramedConnection",
+    "ParseError",
+    "PerceptorError",
+    "ProtocolError",
+    "SExpr",
+    "dumps",
+    "dumps_all",
+    "encode_frame",
+    "format_fixed",
+    "format_g",
+    "format_number",
+    "parse",
+]

@@ -1,0 +1,192 @@
+"""TFS walk behaviour: stand before PlayOn, ramp in, walk the gait, stand again, freeze on a fall.
+
+State machine (one transition check per ``act``)::
+
+    STAND   play mode != PlayOn: PD-hold the stand pose (posture joints + sagittal crouch)
+      | PlayOn begins: phase := 0, gait := the one given by set_gait, fall detector reset,
+      v                world.reset_history() once
+    WALK    ramp amplitudes and offsets from the stand pose in over ramp_s (smoothstep), then the gait
+      | fall detected (agent.fall_detection)          | play mode leaves PlayOn
+      v                                               v
+    FALLEN  freeze: every joint commanded to 0 rad/s  STAND
+      | play mode leaves PlayOn -> STAND (``fallen`` stays True until the next PlayOn)
+
+Freezing rather than standing after a fall: a fallen NAO cannot stand up with a PD pose, and
+driving the legs on the ground only throws it around (moving the trainer's measured position);
+zero speeds keep the body still and deterministic until the trainer resets the trial.
+
+Timing: the perception stamped ``T`` is answered by a command that acts over ``[T + dt, T + 2dt]``
+(rcssserver3d-protocol.md §7.2), so targets are evaluated at ``T + lead_cycles * dt`` (default 2)
+and the PD predicts the angle one cycle ahead from the command in flight (agent/control/pd.py).
+The gait time is sim time since the first PlayOn perception, so a missed perception does not
+shift the phase. The same sequence of world states gives the same actions (no randomness).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from agent.behaviours.base import Action
+from agent.control.pd import PdController
+from agent.fall_detection import FallDetector
+from agent.gait.gait_file import GaitFile
+from agent.gait.tfs import gait_targets_and_rates_deg, wrap_phase
+from agent.robot_types import joints_for_type
+
+PLAY_ON = "PlayOn"
+_SAGITTAL = ("llj3", "llj4", "llj5", "rlj3", "rlj4", "rlj5")
+
+
+def smoothstep(u: float) -> tuple[float, float]:
+    """(s, ds/du) of the cubic smoothstep on [0, 1] (0 below, 1 above)."""
+    if u <= 0.0:
+        return 0.0, 0.0
+    if u >= 1.0:
+        return 1.0, 0.0
+    return u * u * (3.0 - 2.0 * u), 6.0 * u * (1.0 - u)
+
+
+def _pd_for(gait: GaitFile, robot_type: int) -> PdController:
+    return PdController(
+        robot_type=robot_type,
+        default_gains=(gait.pd.default.kp_per_s, gait.pd.default.kd),
+        gains={g: (v.kp_per_s, v.kd) for g, v in gait.pd.groups.items()},
+        margin_deg=gait.pd.target_margin_deg,
+        cycle_s=gait.cycle_s,
+        delay_s=gait.cycle_s,
+    )
+
+
+class WalkBehaviour:
+    """TFS walk as an agent behaviour (``act(world) -> Action``). See the module docstring."""
+
+    def __init__(self, gait: GaitFile, robot_type: int = 0) -> None:
+        self.robot_type = robot_type
+        self._joint_names = tuple(j.perceptor for j in joints_for_type(robot_type))
+        self._gait = gait
+        self._pending = gait
+        self._pd = _pd_for(gait, robot_type)
+        self._fall = FallDetector()
+        self._in_play = False
+        self._t0_s = 0.0
+        self._in_flight: dict[str, float] = {}
+        self.walking = False
+        self.fallen = False
+        self.phase_rad = 0.0
+        self.ramp = 0.0
+        self.last_targets_deg: dict[str, float] = {}
+        self.last_target_rates_deg_s: dict[str, float] = {}
+        self._posture_cache: tuple[GaitFile, dict[str, float]] | None = None
+
+    # ------------------------------------------------------------------ public API
+
+    @property
+    def gait(self) -> GaitFile:
+        """The gait of the current (or last) walk."""
+        return self._gait
+
+    def set_gait(self, gait: GaitFile) -> None:
+        """Use ``gait`` from the next PlayOn on (the stand pose follows it at once when not walking)."""
+        self._pending = gait
+        if not self._in_play:
+            self._pd = _pd_for(gait, self.robot_type)
+
+    def act(self, world: Any) -> Action:
+        play_on = world.play_mode == PLAY_ON
+        if play_on and not self._in_play:
+            self._start(world)
+        elif not play_on and self._in_play:
+            self._in_play = False
+            self.walking = False
+            self._pd = _pd_for(self._pending, self.robot_type)
+
+        angles = world.joint_angles_deg
+        rates = world.joint_rates_deg_s
+        if self._in_play and not self.fallen:
+            if self._fall.update(world.accel_m_s2, world.gyro_deg_s):
+                self.fallen = True
+                self.walking = False
+        if self._in_play and self.fallen:
+            self.last_targets_deg = {n: float(a) for n, a in angles.items()}
+            self.last_target_rates_deg_s = {n: 0.0 for n in angles}
+            speeds = {n: 0.0 for n in self._joint_names if n in angles}
+            self._in_flight = dict(speeds)
+            return Action(joint_speeds_rad_s=speeds)
+
+        if self._in_play:
+            targets, trates = self._walk_targets(world.sim_time_s)
+        else:
+            targets, trates = self._stand_targets(self._pending)
+        speeds = self._pd.speeds(targets, trates, angles, rates, self._in_flight)
+        clamp = self._pd.clamp_target
+        self.last_targets_deg = {n: clamp(n, t) for n, t in targets.items()}
+        self.last_target_rates_deg_s = trates
+        self._in_flight = dict(speeds)
+        return Action(joint_speeds_rad_s=speeds)
+
+    # ------------------------------------------------------------------ internals
+
+    def _start(self, world: Any) -> None:
+        self._in_play = True
+        self._gait = self._pending
+        self._pd = _pd_for(self._gait, self.robot_type)
+        self._t0_s = float(world.sim_time_s)
+        self._fall.reset()
+        self.fallen = False
+        self.walking = True
+        self.phase_rad = 0.0
+        self.ramp = 0.0
+        world.reset_history()
+
+    def _posture(self, gait: GaitFile) -> dict[str, float]:
+        """Targets of the joints the gait does not drive (a fresh dict)."""
+        if self._posture_cache is None or self._posture_cache[0] is not gait:
+            posture = gait.posture_deg
+            self._posture_cache = (
+                gait, {n: float(posture.get(n, 0.0)) for n in self._joint_names if n not in _SAGITTAL}
+            )
+        return dict(self._posture_cache[1])
+
+    def _stand_targets(self, gait: GaitFile) -> tuple[dict[str, float], dict[str, float]]:
+        targets = self._posture(gait)
+        h, k = gait.stand_hip_knee_deg
+        a = -(h + k)
+        targets.update({"llj3": h, "llj4": k, "llj5": a, "rlj3": h, "rlj4": k, "rlj5": a})
+        return targets, dict.fromkeys(targets, 0.0)
+
+    def _walk_targets(self, sim_time_s: float) -> tuple[dict[str, float], dict[str, float]]:
+        gait = self._gait
+        t = sim_time_s - self._t0_s + gait.pd.lead_cycles * gait.cycle_s
+        w = gait.omega_rad_s
+        phase = w * t
+        self.phase_rad = wrap_phase(phase)
+        if gait.ramp_s > 0.0:
+            r, dr_du = smoothstep(t / gait.ramp_s)
+            dr = dr_du / gait.ramp_s
+        else:
+            r, dr = 1.0, 0.0
+        self.ramp = r
+        g_t, g_r = gait_targets_and_rates_deg(gait.params, phase, w)
+        s_t, _ = self._stand_targets(gait)
+        targets = self._posture(gait)
+        rates = dict.fromkeys(targets, 0.0)
+        for n in _SAGITTAL:
+            s = s_t[n]
+            targets[n] = s + r * (g_t[n] - s)
+            rates[n] = r * g_r[n] + dr * (g_t[n] - s)
+        ex = gait.extras
+        if ex.torso_lean_deg != 0.0:
+            for n in ("llj3", "rlj3"):
+                targets[n] += r * ex.torso_lean_deg
+                rates[n] += dr * ex.torso_lean_deg
+        if ex.arm_swing_gain != 0.0:
+            sh = s_t["llj3"]
+            off = sh + r * (gait.params.ch_deg - sh)
+            doff = dr * (gait.params.ch_deg - sh)
+            lean = r * ex.torso_lean_deg
+            dlean = dr * ex.torso_lean_deg
+            for arm, leg in (("laj1", "llj3"), ("raj1", "rlj3")):
+                if arm in targets:
+                    targets[arm] -= ex.arm_swing_gain * (targets[leg] - lean - off)
+                    rates[arm] -= ex.arm_swing_gain * (rates[leg] - dlean - doff)
+        return targets, rates

@@ -1,0 +1,226 @@
+"""``tfswalk`` command line: the agent, plus lazily loaded commands of the other packages.
+
+``stub`` lives in ``server_stub.cli``, ``train``/``evaluate``/``render`` in ``trainer.cli``;
+they are imported only when invoked (``agent`` has no import-time dependency on them).
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+import signal
+import sys
+import threading
+from types import FrameType
+from typing import Any
+
+import click
+
+__all__ = ["LazyGroup", "main"]
+
+_log = logging.getLogger(__name__)
+
+#: command name -> "module:attribute" of a click command.
+LAZY_COMMANDS: dict[str, str] = {
+    "stub": "server_stub.cli:stub",
+    "train": "trainer.cli:train",
+    "evaluate": "trainer.cli:evaluate",
+    "render": "trainer.cli:render",
+}
+
+
+class LazyGroup(click.Group):
+    """A click group whose extra commands are imported by name only when used."""
+
+    def __init__(self, *args: Any, lazy_commands: dict[str, str] | None = None, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.lazy_commands = dict(lazy_commands or {})
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted(set(super().list_commands(ctx)) | set(self.lazy_commands))
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name in self.lazy_commands:
+            return self._load(cmd_name)
+        return super().get_command(ctx, cmd_name)
+
+    def _load(self, cmd_name: str) -> click.Command:
+        target = self.lazy_commands[cmd_name]
+        module_name, _, attr = target.partition(":")
+        try:
+            module = importlib.import_module(module_name)
+            command = getattr(module, attr)
+        except (ImportError, AttributeError) as exc:
+            return _unavailable(cmd_name, target, exc)
+        if not isinstance(command, click.Command):
+            return _unavailable(cmd_name, target, TypeError(f"{target} is not a click command"))
+        return command
+
+
+def _unavailable(cmd_name: str, target: str, exc: BaseException) -> click.Command:
+    """A stand-in command that explains why ``cmd_name`` cannot run (shown in --help too)."""
+    message = f"'{cmd_name}' is not available: cannot load {target} ({type(exc).__name__}: {exc})"
+
+    @click.command(cmd_name, help=f"(unavailable) {message}",
+                   context_settings={"ignore_unknown_options": True, "allow_extra_args": True})
+    def _cmd() -> None:
+        raise click.ClickException(message)
+
+    return _cmd
+
+
+_LOG_LEVELS = click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False)
+
+
+@click.group(cls=LazyGroup, lazy_commands=LAZY_COMMANDS, context_settings={"help_option_names": ["-h", "--help"]})
+def main() -> None:
+    """tfswalk: TFS walking for the rcssserver3d NAO (agent, MuJoCo stand-in server, GA trainer)."""
+
+
+def _setup_logging(level: str) -> None:
+    logging.basicConfig(level=getattr(logging, level.upper()), stream=sys.stderr,
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+
+
+def _build_behaviour(
+    behaviour: str, robot_type: int, gait: str | None, sweep_joint: str | None, sweep_amplitude: float,
+    sweep_period: float,
+) -> Any:
+    if behaviour == "stand":
+        from agent.behaviours.stand import StandBehaviour
+
+        return StandBehaviour(robot_type)
+    if behaviour == "sweep":
+        from agent.behaviours.sweep import SweepBehaviour
+
+        if not sweep_joint:
+            raise click.UsageError("--behaviour sweep needs --sweep-joint NAME (e.g. hj1, rlj3)")
+        try:
+            return SweepBehaviour(sweep_joint, sweep_amplitude, sweep_period, robot_type)
+        except ValueError as exc:
+            raise click.UsageError(str(exc)) from None
+    # walk
+    if not gait:
+        raise click.UsageError("--behaviour walk needs --gait FILE.yaml")
+    try:
+        from agent.behaviours.walk import WalkBehaviour
+        from agent.gait.gait_file import load_gait
+    except ImportError as exc:
+        raise click.ClickException(f"the walk behaviour is not available: {exc}") from None
+    try:
+        gait_file = load_gait(gait)
+    except (OSError, ValueError) as exc:
+        raise click.ClickException(f"cannot load gait {gait}: {exc}") from None
+    return WalkBehaviour(gait_file, robot_type=robot_type)
+
+
+@main.command("agent")
+@click.option("--host", default="127.0.0.1", show_default=True, help="Server address (agent port).")
+@click.option("--port", type=click.IntRange(1, 65535), default=3100, show_default=True, help="Agent port.")
+@click.option("--team", default="tfswalk", show_default=True,
+              help="Team name (one token: no spaces or parentheses). First team to join plays left.")
+@click.option("--unum", type=click.IntRange(0, 11), default=0, show_default=True,
+              help="Uniform number 1-11; 0 lets the server assign one.")
+@click.option("--type", "robot_type", type=click.IntRange(0, 4), default=0, show_default=True,
+              help="Hetero robot type 0-4 (rsg/agent/nao/nao_hetero.rsg T).")
+@click.option("--sync/--no-sync", default=True, show_default=True,
+              help="Sync mode: end every frame with (syn) (the server waits for it each cycle).")
+@click.option("--beam", nargs=3, type=float, default=None, metavar="X Y ROT",
+              help="Beam to (X m, Y m) facing ROT deg in the team frame after init (BeforeKickOff only).")
+@click.option("--behaviour", type=click.Choice(["stand", "sweep", "walk"]), default="stand", show_default=True,
+              help="What to do: hold a standing pose, sweep one joint, or walk with --gait.")
+@click.option("--gait", type=click.Path(dir_okay=False), default=None, help="Gait YAML for --behaviour walk.")
+@click.option("--sweep-joint", default=None, help="Joint (perceptor name, e.g. hj1, rlj3) for --behaviour sweep.")
+@click.option("--sweep-amplitude", type=float, default=30.0, show_default=True, help="Sweep amplitude, deg.")
+@click.option("--sweep-period", type=click.FloatRange(min=0.0, min_open=True), default=4.0, show_default=True,
+              help="Sweep period, s of sim time.")
+@click.option("--record", type=click.Path(dir_okay=False, writable=True), default=None,
+              help="Record the walk's target and measured joint angles to FILE (walk behaviour only).")
+@click.option("--max-cycles", type=click.IntRange(min=1), default=None, help="Stop after N perceptions.")
+@click.option("--connect-timeout", type=click.FloatRange(min=0.0), default=10.0, show_default=True,
+              help="Seconds to keep retrying the connection.")
+@click.option("--log-every", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Log a status line every N cycles (0 = never).")
+@click.option("--log-level", type=_LOG_LEVELS, default="INFO", show_default=True, help="Logging level (stderr).")
+def agent_command(
+    host: str, port: int, team: str, unum: int, robot_type: int, sync: bool, beam: tuple[float, ...] | None,
+    behaviour: str, gait: str | None, sweep_joint: str | None, sweep_amplitude: float, sweep_period: float,
+    record: str | None, max_cycles: int | None, connect_timeout: float, log_every: int, log_level: str,
+) -> None:
+    """Run one NAO agent against an rcssserver3d (or the stub) until the server closes or Ctrl-C."""
+    from agent.loop import AgentConfig, run_agent
+    from agent.protocol.effectors import init_command
+    from agent.protocol.errors import EffectorError
+
+    _setup_logging(log_level)
+    try:
+        init_command(unum, team)
+    except EffectorError as exc:
+        raise click.BadParameter(str(exc), param_hint="--team") from None
+    if record and behaviour != "walk":
+        raise click.UsageError("--record needs --behaviour walk")
+    chosen = _build_behaviour(behaviour, robot_type, gait, sweep_joint, sweep_amplitude, sweep_period)
+    config = AgentConfig(host=host, port=port, team=team, unum=unum, robot_type=robot_type, sync=sync,
+                         beam=tuple(beam) if beam else None,  # type: ignore[arg-type]
+                         connect_timeout_s=connect_timeout, log_every_cycles=log_every)
+
+    recorder: Any = None
+    on_cycle = None
+    if record:
+        try:
+            from agent.recording import TrajectoryRecorder
+        except ImportError as exc:
+            raise click.ClickException(f"recording is not available: {exc}") from None
+        try:
+            recorder = TrajectoryRecorder(record)
+        except OSError as exc:
+            raise click.ClickException(f"cannot open {record}: {exc}") from None
+
+        def on_cycle(world: Any) -> None:
+            if getattr(chosen, "last_targets_deg", None) is not None:
+                recorder.record(world, chosen)
+
+    stop = threading.Event()
+
+    def _on_signal(signum: int, frame: FrameType | None) -> None:
+        stop.set()
+
+    previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        result = run_agent(config, chosen, stop_event=stop, max_cycles=max_cycles, on_cycle=on_cycle)
+    except (ConnectionError, TimeoutError) as exc:
+        raise click.ClickException(str(exc)) from None
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        if recorder is not None:
+            recorder.close()
+    t = result.think
+    click.echo(
+        f"{result.exit_reason}: {result.cycles} cycles, parse errors {result.parse_errors}, "
+        f"stale dropped {result.stale_dropped}, think median {t.median_us:.0f} us p99 {t.p99_us:.0f} us "
+        f"max {t.max_us:.0f} us",
+        err=True,
+    )
+    if not result.clean:
+        raise click.ClickException(f"{result.exit_reason} {result.detail}".strip())
+
+
+@main.command("plot-trajectory")
+@click.argument("file", type=click.Path(exists=True, dir_okay=False))
+@click.option("--out", type=click.Path(dir_okay=False, writable=True), required=True, help="PNG to write.")
+def plot_trajectory_command(file: str, out: str) -> None:
+    """Plot a trajectory recorded with `tfswalk agent --record FILE` (targets vs measured angles)."""
+    try:
+        from agent.plotting import plot_trajectory
+    except ImportError as exc:
+        raise click.ClickException(f"plotting is not available: {exc}") from None
+    try:
+        plot_trajectory(file, out)
+    except (OSError, ValueError, RuntimeError) as exc:
+        raise click.ClickException(f"cannot plot {file}: {exc}") from None
+    click.echo(f"wrote {out}", err=True)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,1 @@
+"""Joint control (PD on the server's velocity motors)."""

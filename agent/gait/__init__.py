@@ -1,0 +1,1 @@
+"""TFS gait generation and gait files."""

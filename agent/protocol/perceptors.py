@@ -1,0 +1,547 @@
+"""Typed perception messages of rcssserver3d 0.7.3 (reference §3).
+
+``parse_perception(frame)`` turns one agent-port frame into a :class:`Perception`.
+
+Frames and units: gyro rates in deg/s and accelerations in m/s^2 in the **torso frame**
+(x = robot's right, y = forward, z = up); joint angles in degrees; foot-force centres in m
+and forces in N in the **foot frame**; vision in the **head frame** as polar coordinates
+(``distance_m``; ``horizontal_deg``: 0 straight ahead, positive to the left;
+``vertical_deg``: positive up). ``sim_time_s`` is the simulation time (``time now``),
+``game_time_s`` the game clock of ``GS`` (frozen in BeforeKickOff).
+
+Two paths give identical results:
+
+* a fast path: when the whole frame consists of the common perceptors in the server's
+  canonical spelling (``time``, ``GS``, ``GYR``, ``ACC``, ``HJ``, ``FRP``, plus ``See`` and
+  ``hear``), a handful of compiled regexes extract the values directly; only the ``See``
+  block goes through the S-expression parser;
+* the generic path: :func:`agent.protocol.sexp.parse` and a builder per perceptor, used for
+  anything else (other spacing, unknown perceptors, malformed frames).
+
+Unknown perceptors are kept raw in ``Perception.unknown`` (logged once per name); a known
+perceptor with a wrong shape raises :class:`PerceptorError`.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+from agent.protocol.errors import ParseError, PerceptorError
+from agent.protocol.sexp import SExpr, parse
+
+__all__ = [
+    "FLAG_NAMES",
+    "GOAL_POST_NAMES",
+    "PLAY_MODES",
+    "Acceleration",
+    "ForceResistance",
+    "GameState",
+    "GyroRate",
+    "Heard",
+    "Perception",
+    "Polar",
+    "SeenLine",
+    "SeenObject",
+    "SeenPlayer",
+    "Vision",
+    "parse_perception",
+    "parse_perception_fast",
+    "parse_perception_generic",
+    "play_mode_index",
+]
+
+_log = logging.getLogger(__name__)
+
+#: Play modes of 0.7.3; the index is the monitor's ``play_mode`` number (reference §3.3).
+PLAY_MODES: tuple[str, ...] = (
+    "BeforeKickOff", "KickOff_Left", "KickOff_Right", "PlayOn", "KickIn_Left", "KickIn_Right",
+    "corner_kick_left", "corner_kick_right", "goal_kick_left", "goal_kick_right", "offside_left",
+    "offside_right", "GameOver", "Goal_Left", "Goal_Right", "free_kick_left", "free_kick_right",
+    "direct_free_kick_left", "direct_free_kick_right", "pass_left", "pass_right",
+)
+_PLAY_MODE_INDEX = {name: i for i, name in enumerate(PLAY_MODES)}
+
+#: Corner flags and goal posts the NAO's vision reports (absolute names, reference §3.4).
+FLAG_NAMES = frozenset({"F1L", "F2L", "F1R", "F2R"})
+GOAL_POST_NAMES = frozenset({"G1L", "G2L", "G1R", "G2R"})
+
+
+def play_mode_index(play_mode: str) -> int | None:
+    """Monitor index of a play-mode string, None if unknown."""
+    return _PLAY_MODE_INDEX.get(play_mode)
+
+
+class Polar(NamedTuple):
+    """A seen point in the head frame: distance (m), horizontal angle (deg, + left), vertical (deg, + up)."""
+
+    distance_m: float
+    horizontal_deg: float
+    vertical_deg: float
+
+
+@dataclass(slots=True)
+class GameState:
+    """``GS``: ``unum``/``team`` only in the one GS after init; ``team`` is 'left', 'right' or None.
+
+    ``play_mode`` is the server's string (unknown modes kept verbatim, see ``play_mode_index``).
+    ``extra`` holds items this parser does not know, as text.
+    """
+
+    unum: int | None = None
+    team: str | None = None
+    score_left: int | None = None
+    score_right: int | None = None
+    game_time_s: float | None = None
+    play_mode: str | None = None
+    extra: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def play_mode_index(self) -> int | None:
+        return None if self.play_mode is None else _PLAY_MODE_INDEX.get(self.play_mode)
+
+
+@dataclass(slots=True)
+class GyroRate:
+    """``GYR``: angular velocity of body ``name`` in its own frame (x right, y forward, z up), deg/s."""
+
+    name: str
+    rate_deg_s: tuple[float, float, float]
+
+
+@dataclass(slots=True)
+class Acceleration:
+    """``ACC``: proper acceleration of ``name`` in its frame, m/s^2 (about (0, 0, 9.81) at rest)."""
+
+    name: str
+    accel_m_s2: tuple[float, float, float]
+
+
+@dataclass(slots=True)
+class ForceResistance:
+    """``FRP`` of foot ``lf``/``rf`` (toes ``lf1``/``rf1``): centre of pressure (m) and force (N), foot frame.
+
+    Absent from the perception when the foot has no contact.
+    """
+
+    name: str
+    centre_m: tuple[float, float, float]
+    force_n: tuple[float, float, float]
+
+
+@dataclass(slots=True)
+class SeenObject:
+    """A named landmark or the ball, seen at a polar position in the head frame."""
+
+    name: str
+    distance_m: float
+    horizontal_deg: float
+    vertical_deg: float
+
+    @property
+    def pol(self) -> Polar:
+        return Polar(self.distance_m, self.horizontal_deg, self.vertical_deg)
+
+
+@dataclass(slots=True)
+class SeenPlayer:
+    """A seen robot: its team *name*, its uniform number, and the visible body parts.
+
+    ``parts`` keys: ``head``, ``rlowerarm``, ``llowerarm``, ``rfoot``, ``lfoot`` (each only if in view).
+    """
+
+    team: str | None
+    unum: int | None
+    parts: dict[str, Polar]
+
+
+@dataclass(slots=True)
+class SeenLine:
+    """A field line segment clipped to the view, as two polar endpoints (head frame)."""
+
+    start: Polar
+    end: Polar
+
+
+@dataclass(slots=True)
+class Vision:
+    """``See`` (every 3rd cycle). ``my_pos_m``/``my_orien_deg``/``ball_pos_m`` only if the server enables them."""
+
+    flags: dict[str, SeenObject] = field(default_factory=dict)
+    goal_posts: dict[str, SeenObject] = field(default_factory=dict)
+    ball: SeenObject | None = None
+    players: list[SeenPlayer] = field(default_factory=list)
+    lines: list[SeenLine] = field(default_factory=list)
+    others: dict[str, SeenObject] = field(default_factory=dict)
+    my_pos_m: tuple[float, float, float] | None = None
+    my_orien_deg: float | None = None
+    ball_pos_m: tuple[float, float, float] | None = None
+    unknown: dict[str, list[SExpr]] = field(default_factory=dict)
+
+
+@dataclass(slots=True)
+class Heard:
+    """``hear``: speaker's team label (None in the unlabelled form), game time, direction, message.
+
+    ``direction_deg`` is None when ``is_self`` (the agent's own message); otherwise the direction
+    to the speaker in the listener's team field frame, degrees.
+    """
+
+    team: str | None
+    game_time_s: float
+    is_self: bool
+    direction_deg: float | None
+    message: str
+
+
+@dataclass(slots=True)
+class Perception:
+    """Everything in one agent-port frame. Missing perceptors are None / empty.
+
+    ``joint_angles_deg`` is keyed by perceptor name (``hj1``, ``rlj3``, ``llj7``, ...);
+    ``foot_forces`` by ``lf``/``rf``/``lf1``/``rf1``; ``unknown`` maps a perceptor name to the
+    raw expressions (each the whole expression, name first) of that name.
+    """
+
+    sim_time_s: float | None = None
+    game_state: GameState | None = None
+    gyro: GyroRate | None = None
+    accel: Acceleration | None = None
+    joint_angles_deg: dict[str, float] = field(default_factory=dict)
+    foot_forces: dict[str, ForceResistance] = field(default_factory=dict)
+    vision: Vision | None = None
+    heard: list[Heard] = field(default_factory=list)
+    unknown: dict[str, list[SExpr]] = field(default_factory=dict)
+
+
+# --------------------------------------------------------------------------------------------
+# Builders shared by both paths (they take atoms / S-expressions, never raw text).
+
+def _num(s: object, what: str) -> float:
+    if type(s) is not str:
+        raise PerceptorError(f"{what}: expected a number, got a list")
+    try:
+        return float(s)
+    except ValueError:
+        raise PerceptorError(f"{what}: not a number: {s[:20]!r}") from None
+
+
+def _int(s: object, what: str) -> int:
+    if type(s) is not str:
+        raise PerceptorError(f"{what}: expected an integer, got a list")
+    try:
+        return int(s)
+    except ValueError:
+        pass
+    try:
+        f = float(s)
+    except ValueError:
+        raise PerceptorError(f"{what}: not an integer: {s[:20]!r}") from None
+    if not math.isfinite(f) or f != int(f):
+        raise PerceptorError(f"{what}: not an integer: {s[:20]!r}")
+    return int(f)
+
+
+def _vec3(a: object, b: object, c: object, what: str) -> tuple[float, float, float]:
+    return (_num(a, what), _num(b, what), _num(c, what))
+
+
+def _build_game_state(pairs: Sequence[tuple[object, object]]) -> GameState:
+    gs = GameState()
+    for key, value in pairs:
+        if type(value) is not str:
+            raise PerceptorError(f"GS item {key!r}: value must be an atom")
+        if key == "unum":
+            gs.unum = _int(value, "GS unum")
+        elif key == "team":
+            gs.team = value if value in ("left", "right") else None
+        elif key == "sl":
+            gs.score_left = _int(value, "GS sl")
+        elif key == "sr":
+            gs.score_right = _int(value, "GS sr")
+        elif key == "t":
+            gs.game_time_s = _num(value, "GS t")
+        elif key == "pm":
+            gs.play_mode = value
+        else:
+            gs.extra[str(key)] = value
+    return gs
+
+
+def _build_heard(atoms: Sequence[object]) -> Heard:
+    """``atoms`` = the expression without its name: [TEAM] TIME (self|DIR) MESSAGE."""
+    if any(type(a) is not str for a in atoms):
+        raise PerceptorError("hear: items must be atoms")
+    if len(atoms) == 4:
+        team: str | None = str(atoms[0])
+        t, d, msg = atoms[1], atoms[2], atoms[3]
+    elif len(atoms) == 3:
+        team = None
+        t, d, msg = atoms
+    else:
+        raise PerceptorError(f"hear: expected 3 or 4 items, got {len(atoms)}")
+    game_time_s = _num(t, "hear time")
+    if d == "self":
+        return Heard(team, game_time_s, True, None, str(msg))
+    return Heard(team, game_time_s, False, _num(d, "hear direction"), str(msg))
+
+
+def _pol(expr: object, what: str) -> Polar:
+    if type(expr) is not list or len(expr) != 4 or expr[0] != "pol":
+        raise PerceptorError(f"{what}: expected (pol d h v)")
+    return Polar(_num(expr[1], what), _num(expr[2], what), _num(expr[3], what))
+
+
+def _build_vision(items: Sequence[SExpr]) -> Vision:
+    """``items`` = the See expression without its name."""
+    vision = Vision()
+    for item in items:
+        if type(item) is not list or not item or type(item[0]) is not str:
+            raise PerceptorError("See: every item must be a named list")
+        name = item[0]
+        if name == "L":
+            if len(item) != 3:
+                raise PerceptorError("See L: expected two (pol ...) endpoints")
+            vision.lines.append(SeenLine(_pol(item[1], "See L"), _pol(item[2], "See L")))
+        elif name == "P":
+            team: str | None = None
+            unum: int | None = None
+            parts: dict[str, Polar] = {}
+            for sub in item[1:]:
+                if type(sub) is not list or len(sub) != 2 or type(sub[0]) is not str:
+                    raise PerceptorError("See P: items must be (name value)")
+                key, val = sub
+                if key == "team":
+                    if type(val) is not str:
+                        raise PerceptorError("See P team: expected a name")
+                    team = val
+                elif key == "id":
+                    unum = _int(val, "See P id")
+                else:
+                    parts[key] = _pol(val, f"See P {key}")
+            vision.players.append(SeenPlayer(team, unum, parts))
+        elif name in ("mypos", "ballpos"):
+            if len(item) != 4:
+                raise PerceptorError(f"See {name}: expected 3 numbers")
+            vec = _vec3(item[1], item[2], item[3], f"See {name}")
+            if name == "mypos":
+                vision.my_pos_m = vec
+            else:
+                vision.ball_pos_m = vec
+        elif name == "myorien":
+            if len(item) != 2:
+                raise PerceptorError("See myorien: expected 1 number")
+            vision.my_orien_deg = _num(item[1], "See myorien")
+        elif len(item) == 2 and type(item[1]) is list and item[1] and item[1][0] == "pol":
+            p = _pol(item[1], f"See {name}")
+            obj = SeenObject(name, p[0], p[1], p[2])
+            if name == "B":
+                vision.ball = obj
+            elif name in FLAG_NAMES:
+                vision.flags[name] = obj
+            elif name in GOAL_POST_NAMES:
+                vision.goal_posts[name] = obj
+            else:
+                vision.others[name] = obj
+        else:
+            vision.unknown.setdefault(name, []).append(item)
+    return vision
+
+
+_logged_unknown: set[str] = set()
+
+
+def _note_unknown(perception: Perception, name: str, expr: list[SExpr]) -> None:
+    perception.unknown.setdefault(name, []).append(expr)
+    if name not in _logged_unknown:
+        _logged_unknown.add(name)
+        _log.info("unknown perceptor %r kept raw (logged once)", name)
+
+
+def _named(expr: list[SExpr], key: str, what: str) -> list[SExpr]:
+    """The sub-list ``(key ...)`` of ``expr`` (PerceptorError if absent)."""
+    for sub in expr[1:]:
+        if type(sub) is list and sub and sub[0] == key:
+            return sub
+    raise PerceptorError(f"{what}: missing ({key} ...)")
+
+
+def _name_of(expr: list[SExpr], what: str) -> str:
+    sub = _named(expr, "n", what)
+    if len(sub) != 2 or type(sub[1]) is not str:
+        raise PerceptorError(f"{what}: (n NAME) expected")
+    return sub[1]
+
+
+def _triple(expr: list[SExpr], key: str, what: str) -> tuple[float, float, float]:
+    sub = _named(expr, key, what)
+    if len(sub) != 4:
+        raise PerceptorError(f"{what}: ({key} x y z) expected")
+    return _vec3(sub[1], sub[2], sub[3], what)
+
+
+def _perception_from_exprs(exprs: list[SExpr]) -> Perception:
+    p = Perception()
+    for expr in exprs:
+        if type(expr) is not list or not expr or type(expr[0]) is not str:
+            raise PerceptorError("perceptor expressions must start with a name")
+        name = expr[0]
+        if name == "HJ":
+            sub = _named(expr, "ax", "HJ")
+            if len(sub) != 2:
+                raise PerceptorError("HJ: (ax ANGLE) expected")
+            p.joint_angles_deg[_name_of(expr, "HJ")] = _num(sub[1], "HJ ax")
+        elif name == "time":
+            sub = _named(expr, "now", "time")
+            if len(sub) != 2:
+                raise PerceptorError("time: (now T) expected")
+            p.sim_time_s = _num(sub[1], "time now")
+        elif name == "GS":
+            pairs = []
+            for sub in expr[1:]:
+                if type(sub) is not list or len(sub) != 2 or type(sub[0]) is not str:
+                    raise PerceptorError("GS: items must be (name value)")
+                pairs.append((sub[0], sub[1]))
+            p.game_state = _build_game_state(pairs)
+        elif name == "GYR":
+            p.gyro = GyroRate(_name_of(expr, "GYR"), _triple(expr, "rt", "GYR"))
+        elif name == "ACC":
+            p.accel = Acceleration(_name_of(expr, "ACC"), _triple(expr, "a", "ACC"))
+        elif name == "FRP":
+            frp_name = _name_of(expr, "FRP")
+            p.foot_forces[frp_name] = ForceResistance(frp_name, _triple(expr, "c", "FRP"), _triple(expr, "f", "FRP"))
+        elif name == "See":
+            p.vision = _build_vision(expr[1:])
+        elif name == "hear":
+            p.heard.append(_build_heard(expr[1:]))
+        else:
+            _note_unknown(p, name, expr)
+    return p
+
+
+# --------------------------------------------------------------------------------------------
+# Fast path: canonical server spelling only (single spaces, no separators between perceptors).
+
+_A = r"[^\s()]+"
+
+
+def _fast_patterns(capture: bool) -> dict[str, str]:
+    """The canonical spellings; with ``capture`` False every group is non-capturing."""
+    v = f"({_A})" if capture else _A
+    gs_items = rf"((?: \({_A} {_A}\))*)" if capture else rf"(?: \({_A} {_A}\))*"
+    hear_items = rf"((?: {_A})+)" if capture else rf"(?: {_A})+"
+    d1 = r"\([^()]*+\)"
+    d2 = rf"\((?:[^()]++|{d1})*+\)"
+    d3 = rf"\((?:[^()]++|{d2})*+\)"
+    return {
+        "HJ": rf"\(HJ \(n {v}\) \(ax {v}\)\)",
+        "time": rf"\(time \(now {v}\)\)",
+        "GS": rf"\(GS{gs_items}\)",
+        "GYR": rf"\(GYR \(n {v}\) \(rt {v} {v} {v}\)\)",
+        "ACC": rf"\(ACC \(n {v}\) \(a {v} {v} {v}\)\)",
+        "FRP": rf"\(FRP \(n {v}\) \(c {v} {v} {v}\) \(f {v} {v} {v}\)\)",
+        # See nests 4 levels deep ((See (P (head (pol ...))))): a balanced block up to that depth.
+        "See": rf"\(See(?:[^()]++|{d3})*+\)",
+        "hear": rf"\(hear{hear_items}\)",
+    }
+
+
+_CAP = _fast_patterns(True)
+# Everything but See: the See block is located first and the text around it checked.
+_FULL_RE = re.compile("(?:" + "|".join(v for k, v in _fast_patterns(False).items() if k != "See") + ")*+")
+_TIME = _CAP["time"]
+_GS = _CAP["GS"]
+_GYR = _CAP["GYR"]
+_ACC = _CAP["ACC"]
+_HJ = _CAP["HJ"]
+_FRP = _CAP["FRP"]
+_HEAR = _CAP["hear"]
+_SEE = _CAP["See"]
+_TIME_RE = re.compile(_TIME)
+_GS_RE = re.compile(_GS)
+_GS_ITEM_RE = re.compile(rf"\(({_A}) ({_A})\)")
+_GYR_RE = re.compile(_GYR)
+_ACC_RE = re.compile(_ACC)
+_HJ_RE = re.compile(_HJ)
+_FRP_RE = re.compile(_FRP)
+_HEAR_RE = re.compile(_HEAR)
+_SEE_RE = re.compile(_SEE)
+
+
+def _text_of(frame: bytes | bytearray | memoryview | str) -> str:
+    if isinstance(frame, str):
+        return frame
+    raw = bytes(frame)
+    try:
+        return raw.decode("ascii")
+    except UnicodeDecodeError as exc:
+        raise ParseError(f"non-ASCII byte 0x{raw[exc.start]:02x}", exc.start) from None
+
+
+def parse_perception_fast(frame: bytes | bytearray | memoryview | str) -> Perception | None:
+    """The fast path alone: a Perception, or None when the frame is not in canonical form."""
+    text = _text_of(frame)
+    if not text or not text.isprintable():
+        return None
+    see_at = text.find("(See")
+    if see_at < 0:
+        if _FULL_RE.fullmatch(text) is None:
+            return None
+        see_text = None
+    else:
+        m = _SEE_RE.match(text, see_at)
+        if m is None:
+            return None
+        see_end = m.end()
+        if _FULL_RE.fullmatch(text, 0, see_at) is None or _FULL_RE.fullmatch(text, see_end) is None:
+            return None
+        see_text = m.group()
+    p = Perception()
+    num = _num
+    try:
+        p.joint_angles_deg = {n: float(v) for n, v in _HJ_RE.findall(text)}
+    except ValueError:
+        for n, v in _HJ_RE.findall(text):
+            p.joint_angles_deg[n] = num(v, "HJ ax")
+    times = _TIME_RE.findall(text)
+    if times:
+        p.sim_time_s = num(times[-1], "time now")
+    gs = _GS_RE.findall(text)
+    if gs:
+        p.game_state = _build_game_state(_GS_ITEM_RE.findall(gs[-1]))
+    gyr = _GYR_RE.findall(text)
+    if gyr:
+        n, x, y, z = gyr[-1]
+        p.gyro = GyroRate(n, (num(x, "GYR"), num(y, "GYR"), num(z, "GYR")))
+    acc = _ACC_RE.findall(text)
+    if acc:
+        n, x, y, z = acc[-1]
+        p.accel = Acceleration(n, (num(x, "ACC"), num(y, "ACC"), num(z, "ACC")))
+    if "(FRP" in text:
+        for n, cx, cy, cz, fx, fy, fz in _FRP_RE.findall(text):
+            p.foot_forces[n] = ForceResistance(n, _vec3(cx, cy, cz, "FRP"), _vec3(fx, fy, fz, "FRP"))
+    if "(hear" in text:
+        p.heard = [_build_heard(atoms.split()) for atoms in _HEAR_RE.findall(text)]
+    if see_text is not None:
+        see = parse(see_text)[0]
+        if type(see) is not list:  # cannot happen: the regex matched a list
+            raise PerceptorError("See: not a list")
+        p.vision = _build_vision(see[1:])
+    return p
+
+
+def parse_perception_generic(frame: bytes | bytearray | memoryview | str) -> Perception:
+    """The generic path alone (S-expression parse, then a builder per perceptor)."""
+    return _perception_from_exprs(parse(frame))
+
+
+def parse_perception(frame: bytes | bytearray | memoryview | str) -> Perception:
+    """Parse one agent-port frame. Raises :class:`ParseError` / :class:`PerceptorError` on bad input."""
+    p = parse_perception_fast(frame)
+    if p is not None:
+        return p
+    return parse_perception_generic(frame)

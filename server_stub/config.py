@@ -1,0 +1,78 @@
+"""Settings of the stub server (``StubConfig``), shared by the CLI, the launcher and the tests.
+
+Defaults are the *training* settings: sync mode on, real time off, beam noise off, any field
+position allowed for beams, automatic referee off. They differ from a stock rcssserver3d
+0.7.3 in the ways listed in the field comments (reference §7.3, §10.3, §15 "trial-mode
+settings").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from agent.protocol.framing import DEFAULT_MAX_FRAME_BYTES
+
+__all__ = ["CYCLE_S", "MONITOR_EVERY_CYCLES", "VISION_EVERY_PERCEPTIONS", "StubConfig"]
+
+#: One server cycle = one physics step of simulated time, s (reference §7.1).
+CYCLE_S = 0.02
+#: Monitor I/O (trainer commands in, scene updates out) runs every 2nd cycle (``$monitorStep`` 0.04).
+MONITOR_EVERY_CYCLES = 2
+#: ``See`` is reported every 3rd perception, starting with the first (``setInterval 3``).
+VISION_EVERY_PERCEPTIONS = 3
+
+
+@dataclass(frozen=True, slots=True)
+class StubConfig:
+    """Everything a :class:`server_stub.server.StubServer` needs to know before it starts.
+
+    ``agent_port``/``monitor_port`` 0 means "any free port" (the bound port is then read from
+    the server). ``substep_s`` is the MuJoCo step inside one 0.02 s cycle. ``seed`` seeds vision
+    and beam noise (None = from the OS). ``free_run``: in sync mode, step even while no agent
+    has a robot (the real server does; the stub waits by default so that ``now`` starts near 0
+    and no core burns idle). ``start_any_field_position``: beams may go anywhere (stock 0.7.3:
+    False, x clamped to the own half). ``beam_noise_xy_m``/``beam_noise_deg`` are used only when
+    ``beam_noise`` is True (upstream values 0.05 m / 10 deg, uniform). ``sync`` and ``realtime``
+    may both be on (as in the real server: wait for every agent *and* for the wall clock).
+    """
+
+    host: str = "127.0.0.1"
+    agent_port: int = 3100
+    monitor_port: int = 3200
+    sync: bool = True
+    realtime: bool = False
+    substep_s: float = 0.005
+    seed: int | None = None
+    vision_noise: bool = True
+    beam_noise: bool = False
+    beam_noise_xy_m: float = 0.05
+    beam_noise_deg: float = 10.0
+    start_any_field_position: bool = True
+    referee: bool = False
+    free_run: bool = False
+    render_dir: str | None = None
+    max_frame_bytes: int = DEFAULT_MAX_FRAME_BYTES
+    log_level: str = "INFO"
+    #: Bytes of unsent perceptions kept per agent before new frames for it are dropped.
+    max_send_backlog_bytes: int = 8 * 1024 * 1024
+    #: Extra soccer parameters (half time etc.) for the optional referee.
+    half_time_s: float = 300.0
+
+    def __post_init__(self) -> None:
+        for name in ("agent_port", "monitor_port"):
+            port = getattr(self, name)
+            if not isinstance(port, int) or not 0 <= port <= 65535:
+                raise ValueError(f"{name} must be an integer in 0..65535, got {port!r}")
+        if not (math.isfinite(self.substep_s) and 0.0 < self.substep_s <= CYCLE_S):
+            raise ValueError(f"substep_s must be in (0, {CYCLE_S}], got {self.substep_s!r}")
+        if abs(CYCLE_S / self.substep_s - round(CYCLE_S / self.substep_s)) > 1e-6:
+            raise ValueError(f"substep_s must divide the {CYCLE_S} s cycle, got {self.substep_s!r}")
+        if self.max_frame_bytes <= 0:
+            raise ValueError(f"max_frame_bytes must be > 0, got {self.max_frame_bytes}")
+        if not (self.half_time_s > 0):
+            raise ValueError(f"half_time_s must be > 0, got {self.half_time_s}")
+
+    def with_changes(self, **changes: object) -> StubConfig:
+        """A copy with some fields replaced (validated again)."""
+        return replace(self, **changes)  # type: ignore[arg-type]

@@ -1,0 +1,127 @@
+# ruff: noqa: UP031  (printf-style formatting on purpose: it is the C %.2f of the real server, and fast)
+"""Builds the agent's perception frame exactly as rcssserver3d 0.7.3 writes it (reference §3.1-§3.2).
+
+Order: ``time, GS, [hear...], GYR, ACC, HJ hj1, HJ hj2, [See], HJ raj1..laj4, HJ rlj1..rlj5,
+[FRP rf], HJ rlj6, ([FRP rf1], HJ rlj7), HJ llj1..llj5, [FRP lf], HJ llj6, ([FRP lf1], HJ llj7)``.
+Top-level predicates are concatenated without separators; inside a predicate sub-lists are
+separated by one space; every float has exactly 2 decimals (C ``%.2f``: ``-0.00`` for small
+negatives, Python's ``%`` formatting rounds identically). Per robot type the constant text is
+pre-computed into a few ``%``-format segments, so one frame is a handful of format operations.
+
+Units: ``now``/``t`` s, GYR deg/s (torso frame), ACC m/s^2 (torso frame), HJ deg, FRP centre m
+and force N in the foot frame.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from functools import cache
+
+from agent.robot_types import joints_for_type
+
+__all__ = ["PerceptionTemplate", "format_gs", "format_hear", "format_time", "template_for_type"]
+
+_FRP = "(FRP (n %s) (c %%.2f %%.2f %%.2f) (f %%.2f %%.2f %%.2f))"
+
+
+def format_time(now_s: float) -> str:
+    """``(time (now T))`` with T the sim time after the step, 2 decimals."""
+    return "(time (now %.2f))" % now_s
+
+
+def format_gs(score_left: int, score_right: int, game_time_s: float, play_mode: str,
+              unum: int | None = None, team_side: str | None = None) -> str:
+    """``(GS [(unum N) (team left)] (sl L) (sr R) (t T) (pm MODE))``.
+
+    Pass ``unum``/``team_side`` only for the one GS after a successful init that reports them.
+    """
+    if unum is not None:
+        return "(GS (unum %d) (team %s) (sl %d) (sr %d) (t %.2f) (pm %s))" % (
+            unum, team_side or "none", score_left, score_right, game_time_s, play_mode)
+    return "(GS (sl %d) (sr %d) (t %.2f) (pm %s))" % (score_left, score_right, game_time_s, play_mode)
+
+
+def format_hear(team_name: str, game_time_s: float, direction_deg: float | None, message: str) -> str:
+    """``(hear TEAM T self MSG)`` (direction None = own message) or ``(hear TEAM T DIR MSG)``."""
+    if direction_deg is None:
+        return "(hear %s %.2f self %s)" % (team_name, game_time_s, message)
+    return "(hear %s %.2f %.2f %s)" % (team_name, game_time_s, direction_deg, message)
+
+
+class PerceptionTemplate:
+    """Pre-computed text of one robot type's perception; :meth:`body` fills in the numbers.
+
+    ``joint_names``: HJ names in server order. The HJ block is split into segments at the places
+    where optional perceptors go: See after hj2, the foot FRPs after lj5 (and the toe FRPs after
+    lj6 for type 4).
+    """
+
+    __slots__ = ("robot_type", "joint_names", "_segments", "_inserts")
+
+    def __init__(self, robot_type: int) -> None:
+        joints = joints_for_type(robot_type)
+        self.robot_type = robot_type
+        self.joint_names: tuple[str, ...] = tuple(j.perceptor for j in joints)
+        # insertion key after each joint name
+        after = {"hj2": "see", "rlj5": "rf", "llj5": "lf"}
+        if robot_type == 4:
+            after.update({"rlj6": "rf1", "llj6": "lf1"})
+        segments: list[tuple[str, int, int]] = []  # (format, start index, end index)
+        inserts: list[str] = []
+        start = 0
+        fmt = ""
+        for i, name in enumerate(self.joint_names):
+            fmt += "(HJ (n %s) (ax %%.2f))" % name
+            key = after.get(name)
+            if key is not None:
+                segments.append((fmt, start, i + 1))
+                inserts.append(key)
+                fmt = ""
+                start = i + 1
+        segments.append((fmt, start, len(self.joint_names)))
+        self._segments = tuple(segments)
+        self._inserts = tuple(inserts)
+
+    def body(self, gyro_deg_s: Sequence[float], accel_m_s2: Sequence[float], angles_deg: Sequence[float],
+             see: str, foot_forces: Mapping[str, tuple[Sequence[float], Sequence[float]]]) -> str:
+        """GYR, ACC, the HJs with See and FRP in place. ``angles_deg`` in :attr:`joint_names` order.
+
+        ``foot_forces`` maps 'lf'/'rf'('lf1'/'rf1') to (centre_m, force_n); a missing key = no contact.
+        """
+        g = gyro_deg_s
+        a = accel_m_s2
+        parts = ["(GYR (n torso) (rt %.2f %.2f %.2f))(ACC (n torso) (a %.2f %.2f %.2f))" % (
+            g[0], g[1], g[2], a[0], a[1], a[2])]
+        angles = tuple(angles_deg)
+        inserts = self._inserts
+        for k, (fmt, lo, hi) in enumerate(self._segments):
+            parts.append(fmt % angles[lo:hi])
+            if k < len(inserts):
+                key = inserts[k]
+                if key == "see":
+                    if see:
+                        parts.append(see)
+                else:
+                    ff = foot_forces.get(key)
+                    if ff is not None:
+                        c, f = ff
+                        parts.append(_frp_format(key) % (c[0], c[1], c[2], f[0], f[1], f[2]))
+        return "".join(parts)
+
+    def frame(self, now_s: float, gs: str, hears: Sequence[str], gyro_deg_s: Sequence[float],
+              accel_m_s2: Sequence[float], angles_deg: Sequence[float], see: str,
+              foot_forces: Mapping[str, tuple[Sequence[float], Sequence[float]]]) -> str:
+        """The whole perception string (time, GS, hear..., body)."""
+        return "".join((format_time(now_s), gs, *hears,
+                        self.body(gyro_deg_s, accel_m_s2, angles_deg, see, foot_forces)))
+
+
+@cache
+def _frp_format(name: str) -> str:
+    return _FRP % name
+
+
+@cache
+def template_for_type(robot_type: int) -> PerceptionTemplate:
+    """The (shared, immutable) template of ``robot_type``."""
+    return PerceptionTemplate(robot_type)

@@ -1,0 +1,546 @@
+"""``NaoWorld``: the MuJoCo world of the stub (field, ball, 0..n NAOs) with SimSpark-like motors and sensors.
+
+Frames: world x towards the right goal, y to the top touch line, z up (m). NAO body (torso)
+frame x = robot's right, y = forward, z = up. Joint angles are reported in degrees, motor
+commands are rad/s, gyro deg/s, accelerometer m/s^2.
+
+One call of ``step_cycle`` is one 0.02 s server cycle: the pending motor commands are
+resolved (clamp, 0.7.3 stop rule), the accelerometer is sampled (pre-physics, as SimSpark
+does, so it lags one cycle), then ``cycle_s / substep_s`` MuJoCo steps run in one C call.
+"""
+
+from __future__ import annotations
+
+import io
+import logging
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from agent.robot_types import TYPE_GEOMETRY, joints_for_type
+from server_stub.physics.model import (
+    BALL_RADIUS_M,
+    CLOCK_NAME,
+    MAX_ROBOT_SLOTS,
+    RobotPlacement,
+    build_scene,
+    robot_parts,
+)
+from server_stub.physics.motor import resolve_commands
+
+log = logging.getLogger(__name__)
+
+GRAVITY_M_S2 = np.array([0.0, 0.0, -9.81])
+_STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+_FRICTION_TENDON = int(mujoco.mjtConstraint.mjCNSTR_FRICTION_TENDON)
+
+
+def yaw_quat_wxyz(yaw_deg: float) -> np.ndarray:
+    """Quaternion (w, x, y, z) of the pure yaw rotation Rz(yaw_deg)."""
+    h = math.radians(yaw_deg) * 0.5
+    return np.array([math.cos(h), 0.0, 0.0, math.sin(h)])
+
+
+@dataclass
+class _Robot:
+    """Book-keeping of one robot; index arrays are refreshed at every model compile."""
+
+    rid: int
+    robot_type: int
+    slot: int
+    prefix: str
+    names: tuple[str, ...]
+    part_names: tuple[str, ...]
+    init_pos_m: tuple[float, float, float]
+    init_quat: tuple[float, float, float, float]
+    sl: slice = field(default_factory=lambda: slice(0, 0))
+    qadr: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    root_qadr: int = 0
+    root_dadr: int = 0
+    dof_adrs: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    body_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    torso_body: int = 0
+    foot_geoms: dict[int, tuple[str, int]] = field(default_factory=dict)
+    tendon_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    v_prev: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    acc: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+class NaoWorld:
+    """MuJoCo world with the rcssserver3d field, the ball and any number of NAOs (types 0-4).
+
+    ``substep_s``: MuJoCo time step; ``cycle_s`` must be a whole multiple of it.
+    """
+
+    def __init__(self, substep_s: float = 0.005, cycle_s: float = 0.02) -> None:
+        n = cycle_s / substep_s
+        if substep_s <= 0 or abs(n - round(n)) > 1e-9 or round(n) < 1:
+            raise ValueError(f"cycle_s ({cycle_s}) must be a positive whole multiple of substep_s ({substep_s})")
+        self.substep_s = float(substep_s)
+        self.cycle_s = float(cycle_s)
+        self._nsub = int(round(n))
+        self._robots: dict[int, _Robot] = {}
+        self._next_rid = 0
+        self._cycle = 0
+        self._cmd = np.zeros(0)
+        self._pending = np.zeros(0)
+        self._any_pending = False
+        self._kin_dirty = True
+        self._quat_buf = np.zeros(9)
+        self.model: mujoco.MjModel
+        self.data: mujoco.MjData
+        self._compile(None)
+
+    # ------------------------------------------------------------------ model (re)building
+    def _placements(self) -> list[RobotPlacement]:
+        # Canonical compile pose: the model (qpos0, invweight0) does not depend on where robots stand.
+        out = []
+        for r in self._robots.values():
+            height = TYPE_GEOMETRY[r.robot_type].standing_torso_height_m
+            out.append(RobotPlacement(r.robot_type, r.prefix, r.slot, (0.0, 0.0, height)))
+        return out
+
+    def _compile(self, old: tuple[mujoco.MjModel, mujoco.MjData] | None) -> None:
+        xml = build_scene(self._placements(), self.substep_s)
+        m = mujoco.MjModel.from_xml_string(xml)
+        m.opt.timestep = self.substep_s
+        _fix_mean_inertia(m)
+        d = mujoco.MjData(m)
+        old_cmd = {}
+        if old is not None:
+            om, od = old
+            for r in self._robots.values():
+                if r.sl.stop > r.sl.start:
+                    old_cmd[r.rid] = (self._cmd[r.sl].copy(), self._pending[r.sl].copy())
+            d.time = od.time
+            for j in range(m.njnt):
+                name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
+                oj = mujoco.mj_name2id(om, mujoco.mjtObj.mjOBJ_JOINT, name)
+                if oj < 0:
+                    continue
+                nq, nd = _joint_sizes(int(m.jnt_type[j]))
+                qa, da = m.jnt_qposadr[j], m.jnt_dofadr[j]
+                oqa, oda = om.jnt_qposadr[oj], om.jnt_dofadr[oj]
+                d.qpos[qa : qa + nq] = od.qpos[oqa : oqa + nq]
+                d.qvel[da : da + nd] = od.qvel[oda : oda + nd]
+                d.qacc_warmstart[da : da + nd] = od.qacc_warmstart[oda : oda + nd]
+        self.model, self.data = m, d
+        self._clock_qadr = int(m.jnt_qposadr[_jid(m, CLOCK_NAME)])
+        self._clock_dadr = int(m.jnt_dofadr[_jid(m, CLOCK_NAME)])
+        ball_j = _jid(m, "ball")
+        self._ball_qadr = int(m.jnt_qposadr[ball_j])
+        self._ball_dadr = int(m.jnt_dofadr[ball_j])
+        qadr, wrap, lo, hi, vmax, cmd, pend = [], [], [], [], [], [], []
+        start = 0
+        for r in self._robots.values():
+            specs = joints_for_type(r.robot_type)
+            jids = [_jid(m, r.prefix + s.perceptor) for s in specs]
+            r.qadr = np.array([m.jnt_qposadr[j] for j in jids], dtype=np.intp)
+            root = _jid(m, r.prefix + "root")
+            r.root_qadr, r.root_dadr = int(m.jnt_qposadr[root]), int(m.jnt_dofadr[root])
+            r.dof_adrs = np.concatenate(
+                [np.arange(r.root_dadr, r.root_dadr + 6), np.array([m.jnt_dofadr[j] for j in jids])]
+            ).astype(np.intp)
+            r.body_ids = np.array(
+                [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, r.prefix + p) for p in r.part_names], dtype=np.intp
+            )
+            r.torso_body = int(r.body_ids[0])
+            r.foot_geoms = {}
+            for part, key in (("lfoot", "lf"), ("rfoot", "rf"), ("ltoe", "lf1"), ("rtoe", "rf1")):
+                g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, r.prefix + part)
+                if g >= 0:
+                    r.foot_geoms[g] = (key, int(m.geom_bodyid[g]))
+            tids = []
+            for s in specs:
+                tid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, f"{r.prefix}{s.perceptor}_motor")
+                adr, num = int(m.tendon_adr[tid]), int(m.tendon_num[tid])
+                w = [a for a in range(adr, adr + num) if m.wrap_objid[a] == _jid(m, CLOCK_NAME)]
+                wrap.append(w[0])
+                tids.append(tid)
+            r.tendon_ids = np.array(tids, dtype=np.intp)
+            qadr.append(r.qadr)
+            lo += [s.min_rad for s in specs]
+            hi += [s.max_rad for s in specs]
+            vmax += [s.max_speed_rad_s for s in specs]
+            n = len(specs)
+            r.sl = slice(start, start + n)
+            start += n
+            if r.rid in old_cmd:
+                cmd.append(old_cmd[r.rid][0])
+                pend.append(old_cmd[r.rid][1])
+            else:
+                cmd.append(np.zeros(n))
+                pend.append(np.full(n, np.nan))
+        self._hinge_qadr = np.concatenate(qadr) if qadr else np.zeros(0, dtype=np.intp)
+        self._wrap_idx = np.array(wrap, dtype=np.intp)
+        self._lo, self._hi, self._vmax = np.array(lo), np.array(hi), np.array(vmax)
+        self._cmd = np.concatenate(cmd) if cmd else np.zeros(0)
+        self._pending = np.concatenate(pend) if pend else np.zeros(0)
+        self._any_pending = bool(np.any(~np.isnan(self._pending)))
+        self.data.qvel[self._clock_dadr] = 1.0
+        self.model.wrap_prm[self._wrap_idx] = -self._cmd
+        mujoco.mj_forward(self.model, self.data)
+        self._kin_dirty = False
+
+    # ------------------------------------------------------------------ robots
+    def add_robot(self, robot_type: int, pos_m: Sequence[float] = (0.0, 0.0, 0.4), yaw_deg: float = 0.0) -> int:
+        """Add a NAO of ``robot_type`` with its torso centre at ``pos_m`` and rotation Rz(``yaw_deg``).
+
+        Yaw 0 faces world +y, -90 faces +x (trainer ``move`` convention). Returns the robot id.
+        The model is recompiled; the other robots, the ball and time keep their state.
+        """
+        if robot_type not in TYPE_GEOMETRY:
+            raise ValueError(f"robot type must be one of 0-4, got {robot_type!r}")
+        used = {r.slot for r in self._robots.values()}
+        free = [s for s in range(MAX_ROBOT_SLOTS) if s not in used]
+        if not free:
+            raise ValueError(f"at most {MAX_ROBOT_SLOTS} robots per world")
+        rid = self._next_rid
+        self._next_rid += 1
+        pos = tuple(float(x) for x in pos_m)
+        quat = tuple(float(x) for x in yaw_quat_wxyz(yaw_deg))
+        r = _Robot(
+            rid=rid,
+            robot_type=robot_type,
+            slot=free[0],
+            prefix=f"r{rid}_",
+            names=tuple(s.perceptor for s in joints_for_type(robot_type)),
+            part_names=tuple(p.name for p in robot_parts(robot_type)),
+            init_pos_m=pos,  # type: ignore[arg-type]
+            init_quat=quat,  # type: ignore[arg-type]
+        )
+        self._robots[rid] = r
+        self._compile((self.model, self.data))
+        d = self.data
+        d.qpos[r.root_qadr : r.root_qadr + 3] = pos
+        d.qpos[r.root_qadr + 3 : r.root_qadr + 7] = quat
+        mujoco.mj_forward(self.model, d)
+        return rid
+
+    def remove_robot(self, rid: int) -> None:
+        """Remove robot ``rid``; the others keep their state (model recompiled, state copied by name)."""
+        self._robot(rid)
+        old = (self.model, self.data)
+        # Keep the surviving robots' command arrays before the slices change.
+        saved = {r.rid: (self._cmd[r.sl].copy(), self._pending[r.sl].copy()) for r in self._robots.values()}
+        del self._robots[rid]
+        cmd = [saved[r.rid][0] for r in self._robots.values()]
+        pend = [saved[r.rid][1] for r in self._robots.values()]
+        start = 0
+        for r in self._robots.values():
+            n = len(r.names)
+            r.sl = slice(start, start + n)
+            start += n
+        self._cmd = np.concatenate(cmd) if cmd else np.zeros(0)
+        self._pending = np.concatenate(pend) if pend else np.zeros(0)
+        self._compile(old)
+
+    @property
+    def robot_ids(self) -> tuple[int, ...]:
+        """Ids of the robots in the world, in insertion order."""
+        return tuple(self._robots)
+
+    def joint_names(self, rid: int) -> tuple[str, ...]:
+        """Perceptor names of robot ``rid``'s hinges in the server's order (hj1, hj2, raj1, ...)."""
+        return self._robot(rid).names
+
+    def robot_type(self, rid: int) -> int:
+        """Hetero type (0-4) of robot ``rid``."""
+        return self._robot(rid).robot_type
+
+    def _robot(self, rid: int) -> _Robot:
+        try:
+            return self._robots[rid]
+        except KeyError:
+            raise KeyError(f"no robot with id {rid!r}") from None
+
+    # ------------------------------------------------------------------ motors
+    def set_joint_velocity(self, rid: int, perceptor_name: str, speed_rad_s: float) -> None:
+        """Command joint ``perceptor_name`` of robot ``rid`` to ``speed_rad_s`` (clamped to its max speed).
+
+        Applied at the next ``step_cycle`` if the joint is then strictly inside its limits
+        (rcssserver3d 0.7.3); otherwise ignored and the previous velocity stays. The last
+        command per joint and cycle wins. Raises ``KeyError`` for an unknown joint.
+        """
+        r = self._robot(rid)
+        try:
+            i = r.sl.start + r.names.index(perceptor_name)
+        except ValueError:
+            raise KeyError(f"robot {rid} (type {r.robot_type}) has no joint {perceptor_name!r}") from None
+        v = float(speed_rad_s)
+        if math.isnan(v):
+            return
+        vmax = self._vmax[i]
+        self._pending[i] = vmax if v > vmax else (-vmax if v < -vmax else v)
+        self._any_pending = True
+
+    def set_joint_velocities(self, rid: int, speeds_rad_s: Mapping[str, float]) -> None:
+        """``set_joint_velocity`` for every (perceptor name, speed) of ``speeds_rad_s``."""
+        for name, v in speeds_rad_s.items():
+            self.set_joint_velocity(rid, name, v)
+
+    def joint_velocity_commands(self, rid: int) -> dict[str, float]:
+        """The motor target velocities (rad/s) in force for robot ``rid``."""
+        r = self._robot(rid)
+        return dict(zip(r.names, self._cmd[r.sl].tolist(), strict=True))
+
+    def motor_torques_nm(self, rid: int) -> dict[str, float]:
+        """Torque (N*m) each motor applied to its joint in the last substep (|value| <= 10)."""
+        r = self._robot(rid)
+        d = self.data
+        out = dict.fromkeys(r.names, 0.0)
+        n = d.nefc
+        types = d.efc_type[:n]
+        ids = d.efc_id[:n]
+        rows = np.nonzero(types == _FRICTION_TENDON)[0]
+        pos = {int(t): k for k, t in enumerate(r.tendon_ids)}
+        for row in rows:
+            k = pos.get(int(ids[row]))
+            if k is not None:
+                out[r.names[k]] = float(d.efc_force[row])
+        return out
+
+    # ------------------------------------------------------------------ stepping
+    def step_cycle(self) -> None:
+        """Advance one cycle: resolve commands, sample the accelerometer, run the substeps."""
+        m, d = self.model, self.data
+        if self._any_pending:
+            self._cmd = resolve_commands(self._pending, self._cmd, d.qpos[self._hinge_qadr], self._lo, self._hi)
+            self._pending.fill(np.nan)
+            self._any_pending = False
+            m.wrap_prm[self._wrap_idx] = -self._cmd
+        d.qvel[self._clock_dadr] = 1.0
+        d.qpos[self._clock_qadr] = 0.0
+        inv_dt = 1.0 / self.cycle_s
+        buf = self._quat_buf
+        for r in self._robots.values():
+            v = d.qvel[r.root_dadr : r.root_dadr + 3].copy()
+            mujoco.mju_quat2Mat(buf, d.qpos[r.root_qadr + 3 : r.root_qadr + 7])
+            a_world = (v - r.v_prev) * inv_dt - GRAVITY_M_S2
+            r.acc = buf.reshape(3, 3).T @ a_world
+            r.v_prev = v
+        mujoco.mj_step(m, d, self._nsub)
+        self._cycle += 1
+        self._kin_dirty = True
+
+    @property
+    def sim_time_s(self) -> float:
+        """Simulated time, s (cycles stepped x cycle_s)."""
+        return round(self._cycle * self.cycle_s, 9)
+
+    @property
+    def cycle(self) -> int:
+        """Number of cycles stepped."""
+        return self._cycle
+
+    # ------------------------------------------------------------------ sensors
+    def joint_angles_deg(self, rid: int) -> dict[str, float]:
+        """Hinge angles (deg, 0 = build pose) keyed by perceptor name."""
+        r = self._robot(rid)
+        return dict(zip(r.names, np.degrees(self.data.qpos[r.qadr]).tolist(), strict=True))
+
+    def joint_angles_rad(self, rid: int) -> np.ndarray:
+        """Hinge angles (rad) in ``joint_names(rid)`` order."""
+        return self.data.qpos[self._robot(rid).qadr].copy()
+
+    def gyro_deg_s(self, rid: int) -> np.ndarray:
+        """Torso angular velocity in the torso frame (x right, y forward, z up), deg/s."""
+        r = self._robot(rid)
+        return np.degrees(self.data.qvel[r.root_dadr + 3 : r.root_dadr + 6])
+
+    def accel_m_s2(self, rid: int) -> np.ndarray:
+        """Proper acceleration of the torso in the torso frame, m/s^2 (≈ (0, 0, 9.81) at rest).
+
+        SimSpark's accelerometer: finite difference of the torso velocity over the previous
+        cycle minus gravity, sampled before the physics step, so it lags one cycle.
+        """
+        return self._robot(rid).acc.copy()
+
+    def _ensure_kinematics(self) -> None:
+        if self._kin_dirty:
+            mujoco.mj_kinematics(self.model, self.data)
+            self._kin_dirty = False
+
+    def foot_forces(self, rid: int) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Force-resistance per foot ('lf', 'rf'; type 4 toes 'lf1', 'rf1'): (centre_m, force_n).
+
+        Both in the foot's local frame: the centre of pressure (contact points weighted by force
+        magnitude, relative to the foot centre) and the summed contact force on the foot. A
+        foot without contact is absent.
+        """
+        r = self._robot(rid)
+        m, d = self.model, self.data
+        ncon = d.ncon
+        if ncon == 0:
+            return {}
+        con = d.contact
+        g1 = con.geom1[:ncon]
+        g2 = con.geom2[:ncon]
+        feet = np.fromiter(r.foot_geoms, dtype=np.intp)
+        hit = np.nonzero(np.isin(g1, feet) | np.isin(g2, feet))[0]
+        acc: dict[str, list] = {}
+        f6 = np.zeros(6)
+        for k in hit:
+            mujoco.mj_contactForce(m, d, int(k), f6)
+            frame = con.frame[k].reshape(3, 3)
+            fw = frame.T @ f6[:3]  # force on geom2, world frame
+            ga, gb = int(g1[k]), int(g2[k])
+            if gb in r.foot_geoms:
+                key, body = r.foot_geoms[gb]
+                f_on_foot = fw
+            else:
+                key, body = r.foot_geoms[ga]
+                f_on_foot = -fw
+            mag = float(np.linalg.norm(f_on_foot))
+            e = acc.setdefault(key, [np.zeros(3), np.zeros(3), 0.0, body])
+            e[0] += con.pos[k] * mag
+            e[1] += f_on_foot
+            e[2] += mag
+        out = {}
+        for key, (cw, fsum, mag, body) in acc.items():
+            if mag <= 0.0:
+                continue
+            rot = d.xmat[body].reshape(3, 3)
+            centre = rot.T @ (cw / mag - d.xpos[body])
+            out[key] = (centre, rot.T @ fsum)
+        return out
+
+    def body_poses(self, rid: int) -> dict[str, np.ndarray]:
+        """World 4x4 pose of every SimSpark body part (torso, neck, head, rshoulder, ...)."""
+        r = self._robot(rid)
+        self._ensure_kinematics()
+        d = self.data
+        n = len(r.body_ids)
+        t = np.zeros((n, 4, 4))
+        t[:, :3, :3] = d.xmat[r.body_ids].reshape(n, 3, 3)
+        t[:, :3, 3] = d.xpos[r.body_ids]
+        t[:, 3, 3] = 1.0
+        return dict(zip(r.part_names, t, strict=True))
+
+    def torso_pos_m(self, rid: int) -> np.ndarray:
+        """World position of the torso centre, m."""
+        r = self._robot(rid)
+        return self.data.qpos[r.root_qadr : r.root_qadr + 3].copy()
+
+    def torso_quat_wxyz(self, rid: int) -> np.ndarray:
+        """World orientation of the torso as a quaternion (w, x, y, z)."""
+        r = self._robot(rid)
+        return self.data.qpos[r.root_qadr + 3 : r.root_qadr + 7].copy()
+
+    # ------------------------------------------------------------------ moving things
+    def place_robot(self, rid: int, pos_m: Sequence[float], yaw_deg: float | None = None) -> None:
+        """Rigidly move robot ``rid`` so its torso centre is at ``pos_m``; zero its velocities.
+
+        ``yaw_deg`` None keeps the orientation (trainer ``agent pos``); otherwise the torso
+        rotation becomes Rz(yaw_deg) (``agent move``/beam). Joint angles are kept.
+        """
+        r = self._robot(rid)
+        d = self.data
+        d.qpos[r.root_qadr : r.root_qadr + 3] = [float(x) for x in pos_m]
+        if yaw_deg is not None:
+            d.qpos[r.root_qadr + 3 : r.root_qadr + 7] = yaw_quat_wxyz(float(yaw_deg))
+        d.qvel[r.dof_adrs] = 0.0
+        self._kin_dirty = True
+
+    @property
+    def ball_pos_m(self) -> np.ndarray:
+        """World position of the ball centre, m."""
+        return self.data.qpos[self._ball_qadr : self._ball_qadr + 3].copy()
+
+    @property
+    def ball_vel_m_s(self) -> np.ndarray:
+        """World linear velocity of the ball, m/s."""
+        return self.data.qvel[self._ball_dadr : self._ball_dadr + 3].copy()
+
+    def set_ball(self, pos_m: Sequence[float] | None = None, vel_m_s: Sequence[float] | None = None) -> None:
+        """Trainer ``ball``: ``pos_m`` moves the ball (velocity kept); ``vel_m_s`` sets its velocity, zeroing spin."""
+        d = self.data
+        if pos_m is not None:
+            d.qpos[self._ball_qadr : self._ball_qadr + 3] = [float(x) for x in pos_m]
+        if vel_m_s is not None:
+            d.qvel[self._ball_dadr : self._ball_dadr + 3] = [float(x) for x in vel_m_s]
+            d.qvel[self._ball_dadr + 3 : self._ball_dadr + 6] = 0.0
+        self._kin_dirty = True
+
+    # ------------------------------------------------------------------ state
+    def _layout(self) -> np.ndarray:
+        return np.array([(r.rid, r.robot_type, r.slot) for r in self._robots.values()], dtype=np.int64).reshape(-1, 3)
+
+    def save_state(self) -> bytes:
+        """Exact snapshot of the simulation (MuJoCo integration state + motor and sensor state)."""
+        m, d = self.model, self.data
+        mj = np.empty(mujoco.mj_stateSize(m, _STATE_SPEC))
+        mujoco.mj_getState(m, d, mj, _STATE_SPEC)
+        robots = list(self._robots.values())
+        buf = io.BytesIO()
+        np.savez(
+            buf,
+            mj=mj,
+            cmd=self._cmd,
+            pending=self._pending,
+            vprev=np.array([r.v_prev for r in robots]).reshape(-1, 3),
+            acc=np.array([r.acc for r in robots]).reshape(-1, 3),
+            cycle=np.array([self._cycle], dtype=np.int64),
+            layout=self._layout(),
+        )
+        return buf.getvalue()
+
+    def restore_state(self, state: bytes) -> None:
+        """Restore a ``save_state`` snapshot of this world (same robots). Raises ``ValueError`` otherwise."""
+        try:
+            with np.load(io.BytesIO(state), allow_pickle=False) as z:
+                arrays = {k: z[k] for k in ("mj", "cmd", "pending", "vprev", "acc", "cycle", "layout")}
+        except (OSError, ValueError, KeyError, EOFError) as exc:
+            raise ValueError(f"not a NaoWorld state: {exc}") from exc
+        if not np.array_equal(arrays["layout"], self._layout()):
+            raise ValueError("state belongs to a world with different robots")
+        m, d = self.model, self.data
+        if arrays["mj"].shape != (mujoco.mj_stateSize(m, _STATE_SPEC),) or arrays["cmd"].shape != self._cmd.shape:
+            raise ValueError("state does not match this world's model")
+        mujoco.mj_setState(m, d, arrays["mj"], _STATE_SPEC)
+        self._cmd = arrays["cmd"].copy()
+        self._pending = arrays["pending"].copy()
+        self._any_pending = bool(np.any(~np.isnan(self._pending)))
+        for k, r in enumerate(self._robots.values()):
+            r.v_prev = arrays["vprev"][k].copy()
+            r.acc = arrays["acc"][k].copy()
+        self._cycle = int(arrays["cycle"][0])
+        m.wrap_prm[self._wrap_idx] = -self._cmd
+        mujoco.mj_forward(m, d)
+        self._kin_dirty = False
+
+
+def _fix_mean_inertia(m: mujoco.MjModel) -> None:
+    """Set ``stat.meaninertia`` from the dofs other than the motor clock.
+
+    The solver scales its tolerance by the mean inertia; the clock's huge armature would make
+    it ~1e4 times too loose (Newton stopping after 0 iterations).
+    """
+    clock = m.jnt_dofadr[_jid(m, CLOCK_NAME)]
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    diag = np.delete(np.diag(full), clock)
+    m.stat.meaninertia = float(diag.mean()) if diag.size else 1.0
+
+
+def _jid(m: mujoco.MjModel, name: str) -> int:
+    j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+    if j < 0:
+        raise KeyError(f"joint {name!r} not in model")
+    return j
+
+
+def _joint_sizes(jtype: int) -> tuple[int, int]:
+    if jtype == mujoco.mjtJoint.mjJNT_FREE:
+        return 7, 6
+    if jtype == mujoco.mjtJoint.mjJNT_BALL:
+        return 4, 3
+    return 1, 1
+
+
+__all__ = ["NaoWorld", "yaw_quat_wxyz", "BALL_RADIUS_M"]

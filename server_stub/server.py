@@ -1,0 +1,637 @@
+"""The stub server: rcssserver3d 0.7.3's cycle loop around a MuJoCo :class:`NaoWorld`.
+
+One cycle (reference §7.2), 0.02 s of sim time:
+
+1. **StartCycle** - accept connections; read every pending agent frame; hinge velocities are
+   realised at once, scene/init/beam/say stored. In sync mode keep reading (``selectors``
+   with a timeout, no spinning) until every agent that has a robot and is past its first 4
+   perception cycles sent ``(syn)`` since its last perception. On monitor cycles (every 2nd)
+   the trainer commands are read here, after the agents, before physics.
+2. **SenseAgent** - send each agent the perception computed at the *end of the previous cycle*
+   (a killed agent gets its last frame again).
+3. **Step** - pre-physics pass (scene -> robot at the build position, init, beam, say),
+   ``world.step_cycle()``, ball pinned in BeforeKickOff, game time, optional referee.
+4. **EndCycle** - compute the perceptions of the new state (stamped with the new sim time),
+   clear the synced flags; on monitor cycles the monitor update is sent.
+
+So a reply to the perception stamped T first shows in the perception stamped T + 0.04, as on
+the real server. Differences from the real server, on purpose: in sync mode with no robot in
+the world the stub does not step (``free_run`` restores the real behaviour); an oversize
+length prefix disconnects that client (the real server stalls); team names are released when
+the last agent of a team left.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import selectors
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from agent.protocol.errors import FrameError
+from agent.protocol.framing import encode_frame
+from agent.robot_types import AGENT_RADIUS_M
+from server_stub.agent_port import AgentConnection, AgentListener, BeamRequest, InitRequest
+from server_stub.config import CYCLE_S, MONITOR_EVERY_CYCLES, VISION_EVERY_PERCEPTIONS, StubConfig
+from server_stub.game_state import BALL_RADIUS_M, FIELD_LENGTH_M, FIELD_WIDTH_M, GameState, Referee, RobotView
+from server_stub.perception import format_gs, format_hear, template_for_type
+
+if TYPE_CHECKING:
+    from server_stub.physics.world import NaoWorld
+
+__all__ = ["BUILD_POS_M", "AgentRecord", "StubServer", "init_position"]
+
+log = logging.getLogger(__name__)
+
+#: Torso position where a new robot is built (``nao_hetero.rsg``), m (reference §6.1).
+BUILD_POS_M = (0.0, -1.0, 1.5)
+#: Where a failed init puts the robot (``RequestInitPosition(TI_NONE)``).
+FAILED_INIT_POS_M = (0.0, 0.0, 10.0)
+#: Uniform numbers per team.
+MAX_UNUM = 11
+#: Distance within which a ``say`` is heard, m.
+HEAR_DISTANCE_M = 50.0
+#: Wait per ``select`` in the sync loop (only bounds how often the stop flag is looked at).
+_SYNC_POLL_S = 0.1
+#: Idle tick (sync mode, no robot, no free run): how often monitors are served while waiting, s.
+_IDLE_TICK_S = 0.04
+_DEFAULT: Any = object()
+
+
+@dataclass
+class AgentRecord:
+    """Public state of one agent-port client (connection order kept in :attr:`StubServer.agents`).
+
+    ``robot_id``: the NaoWorld robot, None before the scene command is realised and after a
+    kill. ``team_side``: 'left', 'right' or None (no init yet, or a failed init).
+    """
+
+    agent_id: int
+    robot_id: int | None
+    robot_type: int
+    unum: int | None
+    team_side: str | None
+    team_name: str | None
+    killed: bool
+    connected_order: int
+
+
+def init_position(side: str, slot: int) -> tuple[float, float, float]:
+    """Init position of the ``slot``-th robot (0-based) of ``side`` (reference §2.2), world frame, m.
+
+    Left team: (-14.2, 9.2, 0.4), each further robot 1.2 m lower in y; below y = -10 the next
+    column, 1.2 m further towards the centre. Right team: mirrored in x.
+    """
+    step = 3 * AGENT_RADIUS_M
+    x0 = -FIELD_LENGTH_M / 2 + 2 * AGENT_RADIUS_M
+    y0 = FIELD_WIDTH_M / 2 - 2 * AGENT_RADIUS_M
+    per_column = int((y0 + FIELD_WIDTH_M / 2) // step) + 1
+    col, row = divmod(slot, per_column)
+    x = x0 + col * step
+    y = y0 - row * step
+    return (x if side == "left" else -x, y, AGENT_RADIUS_M)
+
+
+def _optional_class(module: str, name: str) -> Any:
+    """``module.name`` if that module exists yet (other parts of the stub land separately), else None."""
+    import importlib
+
+    try:
+        mod = importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name != module:
+            raise
+        log.warning("%s not available: running without it", module)
+        return None
+    return getattr(mod, name)
+
+
+class _PlaceholderMonitor:
+    """Holds the monitor port open (accepting and closing) while ``server_stub.monitor_port`` is missing."""
+
+    def __init__(self, host: str, port: int) -> None:
+        self._listener = AgentListener(host, port)
+        self.port = self._listener.port
+
+    def poll_accept(self) -> None:
+        for sock, peer in self._listener.accept_all():
+            log.warning("monitor %s connected but the monitor port is not implemented: closed", peer)
+            sock.close()
+
+    def read_trainer_commands(self) -> None:
+        return None
+
+    def send_updates(self) -> None:
+        return None
+
+    def close(self) -> None:
+        self._listener.close()
+
+
+class StubServer:
+    """rcssserver3d 0.7.3 stand-in: agent port, monitor port, game state, the cycle loop.
+
+    ``world``: a :class:`NaoWorld` (built from the config when None; tests may pass a fake with
+    the same API). ``vision``: an object with ``see(server, rec) -> str`` (default: a
+    :class:`server_stub.vision.VisionSensor`; None = no ``See``). Sockets are bound by
+    :meth:`bind` (called by :meth:`run` if needed) and closed when :meth:`run` returns or by
+    :meth:`close`.
+    """
+
+    def __init__(self, config: StubConfig, world: NaoWorld | None = None, vision: Any = _DEFAULT) -> None:
+        self.config = config
+        if world is None:
+            from server_stub.physics.world import NaoWorld
+
+            world = NaoWorld(substep_s=config.substep_s, cycle_s=CYCLE_S)
+        self.world = world
+        self.game = GameState(referee_enabled=config.referee)
+        self.referee: Referee | None = Referee(half_time_s=config.half_time_s) if config.referee else None
+        self.rng = np.random.default_rng(config.seed)
+        self.agents: list[AgentRecord] = []
+        self.cycle = 0
+        self.sim_time_s = 0.0
+        self.structure_version = 0
+        self._conns: dict[int, AgentConnection] = {}
+        self._next_agent_id = 0
+        self._stop = threading.Event()
+        self._listener: AgentListener | None = None
+        self.monitor: Any = None
+        self._selector: selectors.BaseSelector | None = None
+        self._init_slots = {"left": 0, "right": 0}
+        self._bound = threading.Event()
+        if vision is _DEFAULT:
+            vision_cls = _optional_class("server_stub.vision", "VisionSensor")
+            vision = vision_cls(world, self.rng, noise=config.vision_noise) if vision_cls else None
+        #: object with ``see(server, rec) -> str`` (None: no See perceptor)
+        self.vision: Any = vision
+        #: wall-clock seconds spent in world.step_cycle (for the benchmark)
+        self.physics_wall_s = 0.0
+        self._soon: list[Callable[[], None]] = []
+        self._soon_lock = threading.Lock()
+
+    # --- sockets -----------------------------------------------------------------------------
+    @property
+    def agent_port(self) -> int:
+        """The bound agent port (after :meth:`bind`)."""
+        if self._listener is None:
+            raise RuntimeError("server not bound yet")
+        return self._listener.port
+
+    @property
+    def monitor_port(self) -> int:
+        """The bound monitor port (after :meth:`bind`)."""
+        port = getattr(self.monitor, "port", None)
+        return int(port) if port is not None else self.config.monitor_port
+
+    def bind(self) -> None:
+        """Bind both ports (``OSError`` with errno EADDRINUSE if one is taken; nothing stays bound then)."""
+        if self._listener is not None:
+            return
+        cfg = self.config
+        listener = AgentListener(cfg.host, cfg.agent_port)
+        try:
+            monitor_cls = _optional_class("server_stub.monitor_port", "MonitorPort")
+            if monitor_cls is not None:
+                self.monitor = monitor_cls(self, cfg.host, cfg.monitor_port, cfg.max_frame_bytes)
+            else:
+                self.monitor = _PlaceholderMonitor(cfg.host, cfg.monitor_port)
+        except BaseException:
+            listener.close()
+            raise
+        self._listener = listener
+        self._selector = selectors.DefaultSelector()
+        self._selector.register(listener.sock, selectors.EVENT_READ, None)
+        self._bound.set()
+        log.info("agent port %s:%d, monitor port %s:%d bound", cfg.host, self.agent_port, cfg.host,
+                 self.monitor_port)
+
+    def wait_bound(self, timeout_s: float | None = None) -> bool:
+        """Block until :meth:`bind` has run (for threads that start :meth:`run`)."""
+        return self._bound.wait(timeout_s)
+
+    def close(self) -> None:
+        """Close every connection and both listening sockets (idempotent)."""
+        for conn in list(self._conns.values()):
+            conn.close()
+        self._conns.clear()
+        if self._selector is not None:
+            self._selector.close()
+            self._selector = None
+        if self._listener is not None:
+            self._listener.close()
+        if self.monitor is not None:
+            self.monitor.close()
+            self.monitor = None
+
+    # --- public control ----------------------------------------------------------------------
+    def request_stop(self) -> None:
+        """Stop the loop at the next check (trainer ``killsim``, SIGTERM); connections get closed."""
+        self._stop.set()
+
+    def call_soon(self, fn: Callable[[], None]) -> None:
+        """Run ``fn()`` in the server's thread at the next cycle, where trainer commands run (thread-safe).
+
+        For in-process users (tests, benchmarks) that must change the game or the world between
+        cycles without racing the loop.
+        """
+        with self._soon_lock:
+            self._soon.append(fn)
+
+    def _run_soon(self) -> None:
+        if not self._soon:
+            return
+        with self._soon_lock:
+            todo, self._soon = self._soon, []
+        for fn in todo:
+            fn()
+
+    @property
+    def stopping(self) -> bool:
+        return self._stop.is_set()
+
+    def find_agent(self, unum: int, team: str) -> AgentRecord | None:
+        """The agent with ``unum`` on ``team`` ('Left'/'Right'/'None' as the trainer writes them)."""
+        side = {"left": "left", "right": "right", "none": None}.get(team.lower(), "?")
+        for rec in self.agents:
+            if rec.unum == unum and rec.team_side == side and not rec.killed:
+                return rec
+        return None
+
+    def kill_agent(self, rec: AgentRecord) -> None:
+        """Trainer ``kill``: remove the robot, keep the socket, keep re-sending the last frame."""
+        conn = self._conns.get(rec.agent_id)
+        if rec.robot_id is not None:
+            self.world.remove_robot(rec.robot_id)
+            self.structure_version += 1
+        rec.robot_id = None
+        rec.killed = True
+        self._release_team(rec)
+        if conn is not None:
+            if conn.next_frame is not None:
+                conn.last_frame = conn.next_frame  # the last perception computed becomes the stale frame
+            conn.next_frame = None
+            conn.pending_beam = conn.pending_init = conn.pending_say = None
+        log.info("agent %d (unum %s, %s) killed", rec.agent_id, rec.unum, rec.team_side)
+
+    def reposition_agent(self, rec: AgentRecord) -> None:
+        """Trainer ``repos``: x = -/+0.6*(7-unum), y = +/-10.5 on the side opposite the ball, z 1.0."""
+        if rec.robot_id is None:
+            return
+        unum = rec.unum or 0
+        x = -0.6 * (7 - unum) if rec.team_side != "right" else 0.6 * (7 - unum)
+        ball_y = float(self.world.ball_pos_m[1])
+        y = -10.5 if ball_y >= 0 else 10.5
+        self.world.place_robot(rec.robot_id, (x, y, 1.0), yaw_deg=None)
+
+    # --- the loop ----------------------------------------------------------------------------
+    def run(self) -> None:
+        """Run cycles until :meth:`request_stop`; then close everything."""
+        self.bind()
+        self._deadline = time.monotonic()
+        try:
+            while not self._stop.is_set():
+                if self._idle():
+                    self._idle_tick()
+                    continue
+                self.run_cycle()
+        finally:
+            self.close()
+            log.info("stub stopped after %d cycles (sim time %.2f s)", self.cycle, self.sim_time_s)
+
+    def _idle(self) -> bool:
+        """Sync mode without free run: nothing to simulate while no robot exists or is being built."""
+        if not self.config.sync or self.config.free_run:
+            return False
+        return not any(c.record.robot_id is not None or c.pending_scene is not None for c in self._conns.values())
+
+    def _idle_tick(self) -> None:
+        """Wait for traffic (no cycle runs); keep serving monitors at the monitor rate of wall time."""
+        end = time.monotonic() + _IDLE_TICK_S
+        while not self._stop.is_set():
+            left = end - time.monotonic()
+            if left <= 0:
+                break
+            self._wait_readable(left)
+            self._accept_and_read()
+            if not self._idle():
+                return
+        if self.monitor is not None:
+            self.monitor.poll_accept()
+            self.monitor.read_trainer_commands()
+            if not self._stop.is_set():
+                self.monitor.send_updates()
+        self._run_soon()
+
+    def run_cycle(self) -> None:
+        """One full cycle (StartCycle, SenseAgent, Step, EndCycle)."""
+        monitor_cycle = self.cycle % MONITOR_EVERY_CYCLES == 0
+        # StartCycle
+        if self.monitor is not None:
+            self.monitor.poll_accept()
+        self._accept_and_read()
+        if self.config.sync:
+            while not self._stop.is_set() and not self._all_synced():
+                self._wait_readable(_SYNC_POLL_S)
+                self._accept_and_read()
+                if self.monitor is not None:
+                    self.monitor.poll_accept()
+        if monitor_cycle and self.monitor is not None:
+            self.monitor.read_trainer_commands()
+        self._run_soon()
+        if self._stop.is_set():
+            return
+        # SenseAgent
+        for conn in list(self._conns.values()):
+            frame = conn.next_frame if conn.next_frame is not None else (
+                conn.last_frame if conn.record.killed else None)
+            if frame is not None:
+                conn.send_frame(frame)
+                conn.last_frame = frame
+                conn.next_frame = None
+        # Step
+        says = self._pre_physics()
+        t0 = time.perf_counter()
+        self.world.step_cycle()
+        self.physics_wall_s += time.perf_counter() - t0
+        self.cycle += 1
+        self.sim_time_s = self.cycle * CYCLE_S
+        self._game_update()
+        # EndCycle
+        self._compute_perceptions(says)
+        if monitor_cycle and self.monitor is not None and not self._stop.is_set():
+            self.monitor.send_updates()
+        for conn in list(self._conns.values()):
+            if conn.eof:
+                self._disconnect(conn)
+        if self.config.realtime:
+            self._wait_realtime()
+
+    # --- StartCycle helpers ------------------------------------------------------------------
+    def _wait_readable(self, timeout_s: float) -> None:
+        if self._selector is not None:
+            self._selector.select(max(0.0, timeout_s))
+
+    def _accept_and_read(self) -> None:
+        assert self._listener is not None and self._selector is not None
+        for sock, peer in self._listener.accept_all():
+            self._add_connection(sock, peer)
+        for conn in list(self._conns.values()):
+            if conn.closed or conn.eof:
+                continue
+            conn.flush()
+            try:
+                frames = conn.read_frames()
+            except FrameError as exc:
+                log.warning("agent %d (%s): %s: disconnecting it", conn.record.agent_id, conn.peer, exc)
+                self._disconnect(conn)
+                continue
+            if frames:
+                conn.handle_frames(frames, self._set_joint_velocity)
+            if conn.eof:
+                self._disconnect(conn)
+
+    def _set_joint_velocity(self, rid: int, perceptor: str, speed_rad_s: float) -> None:
+        self.world.set_joint_velocity(rid, perceptor, speed_rad_s)
+
+    def _add_connection(self, sock: Any, peer: str) -> None:
+        assert self._selector is not None
+        aid = self._next_agent_id
+        self._next_agent_id += 1
+        rec = AgentRecord(agent_id=aid, robot_id=None, robot_type=0, unum=None, team_side=None, team_name=None,
+                          killed=False, connected_order=aid)
+        conn = AgentConnection(sock=sock, peer=peer, record=rec, max_frame_bytes=self.config.max_frame_bytes,
+                               max_backlog_bytes=self.config.max_send_backlog_bytes)
+        self._conns[aid] = conn
+        self.agents.append(rec)
+        self._selector.register(sock, selectors.EVENT_READ, aid)
+        log.info("agent %d connected from %s", aid, peer)
+
+    def _disconnect(self, conn: AgentConnection) -> None:
+        rec = conn.record
+        if conn.closed and rec.agent_id not in self._conns:
+            return
+        how = "in the middle of a frame" if conn.mid_frame() else "cleanly"
+        if self._selector is not None:
+            try:
+                self._selector.unregister(conn.sock)
+            except (KeyError, ValueError):
+                pass
+        conn.close()
+        self._conns.pop(rec.agent_id, None)
+        if rec.robot_id is not None:
+            self.world.remove_robot(rec.robot_id)
+            rec.robot_id = None
+            self.structure_version += 1
+        self._release_team(rec)
+        try:
+            self.agents.remove(rec)
+        except ValueError:
+            pass
+        log.info("agent %d (%s) disconnected %s", rec.agent_id, conn.peer, how)
+
+    def _all_synced(self) -> bool:
+        for conn in self._conns.values():
+            if conn.record.robot_id is None:
+                continue  # no robot (yet, or killed): not waited for
+            if conn.perceptions < 5 or conn.synced:
+                continue  # first 4 perception cycles count as synced (AgentAspect::IsSynced)
+            return False
+        return True
+
+    # --- Step helpers ------------------------------------------------------------------------
+    def _pre_physics(self) -> list[tuple[AgentConnection, str]]:
+        """Realise scene, init and beam requests in connection order; collect says."""
+        says: list[tuple[AgentConnection, str]] = []
+        for conn in list(self._conns.values()):
+            rec = conn.record
+            if conn.pending_scene is not None:
+                rtype = conn.pending_scene
+                conn.pending_scene = None
+                rec.robot_id = self.world.add_robot(rtype, pos_m=BUILD_POS_M, yaw_deg=0.0)
+                rec.robot_type = rtype
+                conn.perceptions = 0
+                self.structure_version += 1
+                log.info("agent %d: robot type %d created (robot %d)", rec.agent_id, rtype, rec.robot_id)
+            if rec.robot_id is None:
+                continue
+            if conn.pending_init is not None:
+                self._realise_init(conn, conn.pending_init)
+                conn.pending_init = None
+            if conn.pending_beam is not None:
+                self._realise_beam(conn, conn.pending_beam)
+                conn.pending_beam = None
+            if conn.pending_say is not None:
+                if rec.team_name is not None:
+                    says.append((conn, conn.pending_say))
+                else:
+                    conn.warn_once("say-noteam", "say before a successful init is ignored")
+                conn.pending_say = None
+        return says
+
+    def _realise_init(self, conn: AgentConnection, req: InitRequest) -> None:
+        rec = conn.record
+        assert rec.robot_id is not None
+        conn.initialised = True
+        self.structure_version += 1  # init recolours the meshes: the monitor resends the full scene
+        side = self.game.team_side_for(req.team_name) if req.team_name else None
+        unum = self._claim_unum(side, req.unum) if side is not None else None
+        if side is None or unum is None:
+            if side is not None and not any(r.team_side == side for r in self.agents if r is not rec):
+                self.game.release_team(side)
+            log.warning("agent %d: init %s failed (team %r, unum %d): robot put at %s with team none",
+                        rec.agent_id, req, req.team_name, req.unum, FAILED_INIT_POS_M)
+            self.world.place_robot(rec.robot_id, FAILED_INIT_POS_M, yaw_deg=-90.0)
+            return
+        rec.unum = unum
+        rec.team_side = side
+        rec.team_name = req.team_name
+        conn.report_team = True
+        pos = init_position(side, self._init_slots[side])
+        self._init_slots[side] += 1
+        self.world.place_robot(rec.robot_id, pos, yaw_deg=-90.0 if side == "left" else 90.0)
+        log.info("agent %d: init unum %d team %s (%s) at (%.2f, %.2f, %.2f)", rec.agent_id, unum, req.team_name,
+                 side, *pos)
+
+    def _claim_unum(self, side: str, wanted: int) -> int | None:
+        taken = {r.unum for r in self.agents if r.team_side == side and r.unum is not None}
+        if wanted == 0:
+            free = [n for n in range(1, MAX_UNUM + 1) if n not in taken]
+            return free[0] if free else None
+        if 1 <= wanted <= MAX_UNUM and wanted not in taken:
+            return wanted
+        return None
+
+    def _release_team(self, rec: AgentRecord) -> None:
+        side = rec.team_side
+        rec.team_side = None
+        rec.unum = None
+        if side is not None and not any(r.team_side == side for r in self.agents if r is not rec):
+            self.game.release_team(side)
+
+    def _realise_beam(self, conn: AgentConnection, req: BeamRequest) -> None:
+        rec = conn.record
+        assert rec.robot_id is not None
+        if self.game.play_mode not in ("BeforeKickOff", "Goal_Left", "Goal_Right"):
+            return  # silently ignored in every other mode (reference §4.3)
+        x, y, rot = req.x_m, req.y_m, req.rot_deg
+        cfg = self.config
+        if cfg.beam_noise:
+            x += cfg.beam_noise_xy_m * self.rng.uniform(-1.0, 1.0)
+            y += cfg.beam_noise_xy_m * self.rng.uniform(-1.0, 1.0)
+            rot += cfg.beam_noise_deg * self.rng.uniform(-1.0, 1.0)
+        if not cfg.start_any_field_position:
+            x = min(max(x, -FIELD_LENGTH_M / 2), 0.0)
+            y = min(max(y, -FIELD_WIDTH_M / 2), FIELD_WIDTH_M / 2)
+        if rec.team_side == "right":
+            x, y, yaw = -x, -y, rot + 90.0
+        else:
+            yaw = rot - 90.0
+        self.world.place_robot(rec.robot_id, (x, y, AGENT_RADIUS_M), yaw_deg=yaw)
+
+    def _game_update(self) -> None:
+        game = self.game
+        game.advance(CYCLE_S)
+        if game.play_mode == "BeforeKickOff":
+            bp = self.world.ball_pos_m
+            if abs(bp[0]) > 1e-9 or abs(bp[1]) > 1e-9 or abs(bp[2] - BALL_RADIUS_M) > 1e-6:
+                self.world.set_ball(pos_m=(0.0, 0.0, BALL_RADIUS_M), vel_m_s=(0.0, 0.0, 0.0))
+        if self.referee is not None:
+            robots = [RobotView(r.team_side, self._torso_pos(r.robot_id)) for r in self.agents
+                      if r.robot_id is not None]
+            new_ball = self.referee.update(game, self.world.ball_pos_m, robots)
+            if new_ball is not None:
+                self.world.set_ball(pos_m=new_ball, vel_m_s=(0.0, 0.0, 0.0))
+
+    def _torso_pos(self, rid: int) -> tuple[float, float, float]:
+        p = self.world.torso_pos_m(rid)
+        return (float(p[0]), float(p[1]), float(p[2]))
+
+    def _wait_realtime(self) -> None:
+        self._deadline += CYCLE_S
+        now = time.monotonic()
+        if self._deadline < now - CYCLE_S:
+            self._deadline = now  # fell behind: drop the backlog, like SimSpark's adjust-speed
+            return
+        left = self._deadline - now
+        if left > 0:
+            self._stop.wait(left)
+
+    # --- EndCycle ----------------------------------------------------------------------------
+    def _hears_for(self, says: list[tuple[AgentConnection, str]]) -> dict[int, list[str]]:
+        """Hear predicates per listening agent id (reference §3.2: own message, one teammate, one opponent).
+
+        Capacity approximation: each listener has a credit per class ('team', 'opp') that gains 1
+        per cycle up to 2 and costs 2 per message heard, so at most one message of each class every
+        2 cycles; the first speaker in connection order wins. Direction: atan2 of (speaker -
+        listener) in the listener's team frame (right team: x and y negated), degrees.
+        """
+        out: dict[int, list[str]] = {}
+        listeners = [c for c in self._conns.values() if c.record.robot_id is not None]
+        for c in listeners:
+            for k in c.hear_credit:
+                c.hear_credit[k] = min(2, c.hear_credit[k] + 1)
+        if not says:
+            return out
+        game_t = self.game.game_time_s
+        pos = {c.record.agent_id: self._torso_pos(c.record.robot_id) for c in listeners}  # type: ignore[arg-type]
+        for lis in listeners:
+            lrec = lis.record
+            heard: list[str] = []
+            got = {"team": False, "opp": False}
+            for spk, msg in says:
+                srec = spk.record
+                if srec.robot_id is None or srec.team_name is None:
+                    continue
+                if spk is lis:
+                    heard.insert(0, format_hear(srec.team_name, game_t, None, msg))
+                    continue
+                cls = "team" if srec.team_side == lrec.team_side else "opp"
+                if got[cls] or lis.hear_credit[cls] < 2:
+                    continue
+                sp, lp = pos[srec.agent_id], pos[lrec.agent_id]
+                dx, dy = sp[0] - lp[0], sp[1] - lp[1]
+                if math.hypot(dx, dy, sp[2] - lp[2]) > HEAR_DISTANCE_M:
+                    continue
+                if lrec.team_side == "right":
+                    dx, dy = -dx, -dy
+                got[cls] = True
+                lis.hear_credit[cls] -= 2
+                heard.append(format_hear(srec.team_name, game_t, math.degrees(math.atan2(dy, dx)), msg))
+            if heard:
+                out[lrec.agent_id] = heard
+        return out
+
+    def _compute_perceptions(self, says: list[tuple[AgentConnection, str]]) -> None:
+        game = self.game
+        world = self.world
+        hears = self._hears_for(says)
+        gs_plain = format_gs(game.score_left, game.score_right, game.game_time_s, game.play_mode)
+        now_s = self.sim_time_s
+        for conn in self._conns.values():
+            rec = conn.record
+            rid = rec.robot_id
+            conn.synced = False
+            if rid is None:
+                continue
+            if conn.report_team:
+                gs = format_gs(game.score_left, game.score_right, game.game_time_s, game.play_mode,
+                               rec.unum, rec.team_side)
+                conn.report_team = False
+            else:
+                gs = gs_plain
+            tpl = template_for_type(rec.robot_type)
+            angles = world.joint_angles_deg(rid)
+            see = ""
+            if conn.perceptions % VISION_EVERY_PERCEPTIONS == 0 and self.vision is not None:
+                see = self.vision.see(self, rec)
+            text = tpl.frame(now_s, gs, hears.get(rec.agent_id, ()), world.gyro_deg_s(rid), world.accel_m_s2(rid),
+                             [angles[n] for n in tpl.joint_names], see, world.foot_forces(rid))
+            conn.perceptions += 1
+            conn.next_frame = encode_frame(text)

@@ -1,0 +1,236 @@
+"""The NAO's ``See`` perceptor: rcssserver3d 0.7.3 RestrictedVisionPerceptor as configured for the NAO.
+
+Reference §3.4. Everything is seen from the **head** body part (world pose from
+``NaoWorld.body_poses(rid)['head']``); head frame: x = right, y = forward, z = up.
+
+* ``pol d h v``: d = distance from the head centre (m); h = horizontal angle (deg) in the head's
+  x-y plane, 0 = straight ahead (+y), positive = to the left; v = angle above the head's x-y
+  plane (deg). Reported only if |h| <= 60, |v| <= 60 and d > 0.1 (120 deg x 120 deg view cones).
+* Objects: flags F1L/F2L/F1R/F2R, goal-post tops G1L/G2L/G1R/G2R, ball B, players P (team name,
+  unum, body parts head/rlowerarm/llowerarm/rfoot/lfoot, each only if in view; the agent's own
+  parts included: the self-exclusion is disabled upstream), and the 21 field lines L clipped to
+  the view frustum (the four planes of the view cones), each endpoint as ``pol``.
+* Noise (switchable): d += N(0, 0.0965) * d / 100, h += N(0, 0.1480), v += N(0, 0.1225) per
+  value, plus a calibration error uniform in +-0.005 m per axis drawn once per perceptor (here:
+  once per agent) and added to head-frame positions before they become polar (U0.7.3).
+* Text: ``(See (F1L (pol 14.73 -9.04 3.00)) ... (B (pol ...)) (P (team T) (id 1) (head (pol ...)))
+  (L (pol ...) (pol ...)))``, floats with 2 decimals, one space between sub-lists.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "BALL_NAME",
+    "CALIBRATION_ERROR_M",
+    "FIELD_LINES_M",
+    "LANDMARKS_M",
+    "MIN_DISTANCE_M",
+    "NOISE_SIGMA",
+    "PLAYER_PARTS",
+    "VIEW_HALF_ANGLE_DEG",
+    "VisionSensor",
+    "clip_segments",
+    "polar_deg",
+    "see_text",
+]
+
+#: Half of the 120 deg horizontal and vertical view cones.
+VIEW_HALF_ANGLE_DEG = 60.0
+#: Objects closer than this to the head are not reported.
+MIN_DISTANCE_M = 0.1
+#: Noise sigmas: distance (percent of the distance), horizontal and vertical angle (deg).
+NOISE_SIGMA = (0.0965, 0.1480, 0.1225)
+#: Half width of the uniform calibration error per axis, m.
+CALIBRATION_ERROR_M = 0.005
+BALL_NAME = "B"
+#: Body parts of another robot that can be seen, in the order they are reported.
+PLAYER_PARTS = ("head", "rlowerarm", "llowerarm", "rfoot", "lfoot")
+
+#: Flags and goal-post tops, world frame (m). Names are absolute (no team flip).
+LANDMARKS_M: dict[str, tuple[float, float, float]] = {
+    "F1L": (-15.0, 10.0, 0.0),
+    "F2L": (-15.0, -10.0, 0.0),
+    "F1R": (15.0, 10.0, 0.0),
+    "F2R": (15.0, -10.0, 0.0),
+    "G1L": (-15.0, 1.05, 0.8),
+    "G2L": (-15.0, -1.05, 0.8),
+    "G1R": (15.0, 1.05, 0.8),
+    "G2R": (15.0, -1.05, 0.8),
+}
+_LANDMARK_NAMES = tuple(LANDMARKS_M)
+_LANDMARK_POS = np.array(list(LANDMARKS_M.values()))
+
+
+def _field_lines() -> np.ndarray:
+    """The 21 line segments (world, z = 0): centre line, goal lines, touch lines, penalty areas, circle."""
+    hl, hw = 15.0, 10.0
+    pd, phw = 1.8, 3.0  # penalty area depth, half width (2.1 + 3.9 = 6.0 wide)
+    segs = [
+        ((0, -hw), (0, hw)),  # centre line
+        ((-hl, -hw), (-hl, hw)), ((hl, -hw), (hl, hw)),  # goal lines
+        ((-hl, hw), (hl, hw)), ((-hl, -hw), (hl, -hw)),  # touch lines
+        ((-hl, phw), (-hl + pd, phw)), ((-hl, -phw), (-hl + pd, -phw)), ((-hl + pd, -phw), (-hl + pd, phw)),
+        ((hl, phw), (hl - pd, phw)), ((hl, -phw), (hl - pd, -phw)), ((hl - pd, -phw), (hl - pd, phw)),
+    ]
+    radius, n = 2.0, 10
+    for k in range(n):
+        a0, a1 = 2 * math.pi * k / n, 2 * math.pi * (k + 1) / n
+        segs.append(((radius * math.cos(a0), radius * math.sin(a0)), (radius * math.cos(a1), radius * math.sin(a1))))
+    return np.array([[[x0, y0, 0.0], [x1, y1, 0.0]] for (x0, y0), (x1, y1) in segs], dtype=float)
+
+
+#: (21, 2, 3) world endpoints of the field lines.
+FIELD_LINES_M = _field_lines()
+_STATIC_POINTS = np.concatenate([_LANDMARK_POS, FIELD_LINES_M.reshape(-1, 3)])
+
+_C = math.cos(math.radians(VIEW_HALF_ANGLE_DEG))
+_S = math.sin(math.radians(VIEW_HALF_ANGLE_DEG))
+#: Inward normals of the four planes bounding the view frustum (head frame, through the origin).
+_FRUSTUM_NORMALS = np.array([[_C, _S, 0.0], [-_C, _S, 0.0], [0.0, _S, -_C], [0.0, _S, _C]])
+
+
+def polar_deg(local_m: np.ndarray) -> np.ndarray:
+    """(N, 3) head-frame positions -> (N, 3) (distance m, horizontal deg (left +), vertical deg (up +))."""
+    x, y, z = local_m[:, 0], local_m[:, 1], local_m[:, 2]
+    out = np.empty_like(local_m)
+    out[:, 0] = np.sqrt(x * x + y * y + z * z)
+    out[:, 1] = np.degrees(np.arctan2(-x, y))
+    out[:, 2] = np.degrees(np.arctan2(z, np.hypot(x, y)))
+    return out
+
+
+def clip_segments(seg_local_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Clip (N, 2, 3) head-frame segments to the view frustum.
+
+    Returns (mask of visible segments (N,), (M, 2, 3) clipped endpoints of the visible ones).
+    """
+    n = len(seg_local_m)
+    dist = (seg_local_m.reshape(-1, 3) @ _FRUSTUM_NORMALS.T).reshape(n, 2, 4)  # >= 0 inside
+    da, db = dist[:, 0, :], dist[:, 1, :]
+    a_out, b_out = da < 0, db < 0
+    visible = ~(a_out & b_out).any(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_cross = da / (da - db)  # only used where exactly one endpoint is outside (denominator != 0)
+    t0 = np.where(a_out & ~b_out, t_cross, 0.0).max(axis=1)
+    t1 = np.where(b_out & ~a_out, t_cross, 1.0).min(axis=1)
+    visible &= t0 <= t1
+    seg = seg_local_m[visible]
+    a, d = seg[:, 0, :], seg[:, 1, :] - seg[:, 0, :]
+    clipped = np.stack([a + t0[visible, None] * d, a + t1[visible, None] * d], axis=1)
+    return visible, clipped
+
+
+def _in_view(pol: np.ndarray) -> np.ndarray:
+    return (pol[:, 0] > MIN_DISTANCE_M) & (np.abs(pol[:, 1]) <= VIEW_HALF_ANGLE_DEG) & (
+        np.abs(pol[:, 2]) <= VIEW_HALF_ANGLE_DEG)
+
+
+def _add_noise(pol: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    noise = rng.normal(0.0, 1.0, size=pol.shape) * np.asarray(NOISE_SIGMA)
+    out = pol.copy()
+    out[:, 0] += noise[:, 0] * pol[:, 0] / 100.0
+    out[:, 1:] += noise[:, 1:]
+    return out
+
+
+_NAMED_POL = "(%s (pol %.2f %.2f %.2f))"
+_LINE_POL = "(L (pol %.2f %.2f %.2f) (pol %.2f %.2f %.2f))"
+
+
+def see_text(head_pose: np.ndarray, ball_pos_m: np.ndarray,
+             players: list[tuple[str, int, dict[str, np.ndarray]]],
+             calibration_m: np.ndarray | None = None, rng: np.random.Generator | None = None) -> str:
+    """The ``(See ...)`` text seen from ``head_pose`` (4x4 world pose of the head).
+
+    ``players``: (team name, unum, {part: 4x4 world pose}) of every robot that can be seen
+    (including the viewer itself). ``calibration_m``: head-frame offset added to every position;
+    ``rng``: noise source, None = no noise.
+    """
+    head_pose = np.asarray(head_pose, dtype=float)
+    rot = head_pose[:3, :3]
+    origin = head_pose[:3, 3]
+    offset = np.zeros(3) if calibration_m is None else np.asarray(calibration_m, dtype=float)
+
+    # One transform for everything: landmarks, line endpoints, ball, players' parts.
+    part_pos = [p[part][:3, 3] for _, _, p in players for part in PLAYER_PARTS if part in p]
+    world_pts = [_STATIC_POINTS, np.asarray(ball_pos_m, dtype=float)[None, :3]]
+    if part_pos:
+        world_pts.append(np.asarray(part_pos))
+    local = (np.concatenate(world_pts) - origin) @ rot + offset
+    n_land = len(_LANDMARK_NAMES)
+    n_static = len(_STATIC_POINTS)
+    _, clipped = clip_segments(local[n_land:n_static].reshape(-1, 2, 3))
+    n_points = len(local) - (n_static - n_land)
+    pts = np.concatenate([local[:n_land], local[n_static:], clipped.reshape(-1, 3)])
+    pol_all = polar_deg(pts)
+    visible = _in_view(pol_all[:n_points])
+    if rng is not None:
+        pol_all = _add_noise(pol_all, rng)
+    pol = pol_all[:n_points]
+    line_pol = pol_all[n_points:]
+
+    vals = pol.tolist()
+    vis = visible.tolist()
+    items: list[str] = []
+    for i, name in enumerate(_LANDMARK_NAMES):
+        if vis[i]:
+            items.append(_NAMED_POL % (name, *vals[i]))
+    if vis[n_land]:
+        items.append(_NAMED_POL % (BALL_NAME, *vals[n_land]))
+    k = n_land + 1
+    for team, unum, poses in players:
+        seen: list[str] = []
+        for part in PLAYER_PARTS:
+            if part not in poses:
+                continue
+            if vis[k]:
+                seen.append(_NAMED_POL % (part, *vals[k]))
+            k += 1
+        if seen:
+            items.append(f"(P (team {team}) (id {unum}) " + " ".join(seen) + ")")
+    lv = line_pol.tolist()
+    for j in range(0, len(lv), 2):
+        items.append(_LINE_POL % (*lv[j], *lv[j + 1]))
+    if not items:
+        return "(See)"
+    return "(See " + " ".join(items) + ")"
+
+
+class VisionSensor:
+    """``See`` for the agents of one server; one calibration error per agent, drawn on first use."""
+
+    def __init__(self, world: Any, rng: np.random.Generator, noise: bool = True) -> None:
+        self._world = world
+        self._rng = rng
+        self.noise = noise
+        self._calibration: dict[int, np.ndarray] = {}
+
+    def calibration_m(self, agent_id: int) -> np.ndarray:
+        """The agent's calibration error (head frame, m); zero when noise is off."""
+        if not self.noise:
+            return np.zeros(3)
+        cal = self._calibration.get(agent_id)
+        if cal is None:
+            cal = self._rng.uniform(-CALIBRATION_ERROR_M, CALIBRATION_ERROR_M, size=3)
+            self._calibration[agent_id] = cal
+        return cal
+
+    def see(self, server: Any, rec: Any) -> str:
+        """The ``(See ...)`` text for agent ``rec`` of ``server``; '' if it has no robot."""
+        if rec.robot_id is None or rec.killed:
+            return ""
+        world = self._world
+        own = world.body_poses(rec.robot_id)
+        players: list[tuple[str, int, dict[str, np.ndarray]]] = []
+        for other in server.agents:
+            if other.robot_id is None or other.killed or other.unum is None or not other.team_name:
+                continue
+            poses = own if other.robot_id == rec.robot_id else world.body_poses(other.robot_id)
+            players.append((other.team_name, int(other.unum), poses))
+        return see_text(own["head"], world.ball_pos_m, players, self.calibration_m(rec.agent_id),
+                        self._rng if self.noise else None)

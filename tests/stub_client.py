@@ -1,0 +1,147 @@
+"""Test helpers for the stub server: a raw agent client and an in-process stub with the fake world."""
+
+from __future__ import annotations
+
+import re
+import select
+import socket
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+from stub_fake_world import FakeWorld
+
+from agent.protocol import sexp
+from agent.protocol.framing import FramedConnection
+from server_stub.config import StubConfig
+from server_stub.launcher import InProcessStub, find_free_port
+
+TIMEOUT_S = 20.0
+NUMBER = re.compile(r"-?\d+\.\d\d")
+
+
+class Client:
+    """A bare agent-port client speaking raw frames."""
+
+    def __init__(self, port: int) -> None:
+        self.sock = socket.create_connection(("127.0.0.1", port), timeout=TIMEOUT_S)
+        self.conn = FramedConnection(self.sock)
+
+    def send(self, text: str | bytes) -> None:
+        self.conn.send(text)
+
+    def send_raw(self, data: bytes) -> None:
+        self.sock.sendall(data)
+
+    def recv(self) -> str:
+        return self.conn.recv_frame(TIMEOUT_S).decode("ascii")
+
+    def has_data(self) -> bool:
+        """Something is waiting on the socket right now (no waiting)."""
+        if self.conn.queued_frames():
+            return True
+        ready, _, _ = select.select([self.sock], [], [], 0)
+        return bool(ready)
+
+    def step(self, reply: str = "") -> str:
+        """Receive one perception and answer it with ``reply`` + (syn)."""
+        p = self.recv()
+        self.send(reply + "(syn)")
+        return p
+
+    def close(self) -> None:
+        self.conn.close()
+
+
+def scene_cmd(robot_type: int | None) -> str:
+    if robot_type is None:
+        return "(scene rsg/agent/nao/nao.rsg)"
+    return f"(scene rsg/agent/nao/nao_hetero.rsg {robot_type})"
+
+
+class Harness:
+    """Clients stepping in lockstep with a sync-mode stub, joined deterministically.
+
+    The server sends a new robot its first 4 perceptions without waiting for ``(syn)``; a
+    joining client therefore stays silent for perceptions 1-3 and answers perception 4 with
+    its init (+ syn). Clients already in the game keep answering every perception, and a new
+    client's scene command is sent before their replies, so it is read in a known cycle.
+    """
+
+    def __init__(self, port: int) -> None:
+        self.port = port
+        self.clients: list[Client] = []
+
+    def join(self, robot_type: int | None = None, team: str | None = "Probe",
+             unum: int = 0) -> tuple[Client, list[str]]:
+        """Connect a new agent; returns it and its first 4 perceptions (the reply to the 4th carries init)."""
+        c = Client(self.port)
+        init = "" if team is None else f"(init (unum {unum})(teamname {team}))"
+        frames: list[str] = []
+        if not self.clients:
+            c.send(scene_cmd(robot_type))
+            frames = [c.recv() for _ in range(4)]
+            c.send(init + "(syn)")
+        else:
+            for o in self.clients:
+                o.recv()
+            c.send(scene_cmd(robot_type))
+            for o in self.clients:
+                o.send("(syn)")
+            for i in range(4):
+                for o in self.clients:
+                    o.recv()
+                    o.send("(syn)")
+                frames.append(c.recv())  # sent together with the others' next perception
+            c.send(init + "(syn)")
+            for o in self.clients:  # take the others' perception that went out with the 4th
+                o.recv()
+                o.send("(syn)")
+        self.clients.append(c)
+        return c, frames
+
+    def tick(self, replies: dict[Client, str] | None = None) -> list[str]:
+        """Every client receives one perception, then every client answers (reply + syn)."""
+        replies = replies or {}
+        frames = [c.recv() for c in self.clients]
+        for c in self.clients:
+            c.send(replies.get(c, "") + "(syn)")
+        return frames
+
+    def leave(self, c: Client) -> None:
+        self.clients.remove(c)
+
+    def close(self) -> None:
+        for c in self.clients:
+            c.close()
+        self.clients.clear()
+
+
+def now_of(perception: str) -> float:
+    return float(re.match(r"\(time \(now (-?[\d.]+)\)\)", perception).group(1))  # type: ignore[union-attr]
+
+
+def hj(perception: str, name: str) -> float:
+    return float(re.search(r"\(HJ \(n " + name + r"\) \(ax (-?[\d.]+)\)\)", perception).group(1))  # type: ignore
+
+
+def top_names(perception: str) -> list[str]:
+    """Top-level predicate names, HJ/FRP labelled with their ``n`` (e.g. 'HJ:hj1')."""
+    out = []
+    for e in sexp.parse(perception):
+        assert isinstance(e, list)
+        name = e[0]
+        n = next((x[1] for x in e[1:] if isinstance(x, list) and x and x[0] == "n"), None)
+        out.append(f"{name}:{n}" if name in ("HJ", "FRP") else name)
+    return out
+
+
+@contextmanager
+def fake_stub(vision: object = None, **changes: object) -> Iterator[InProcessStub]:
+    """An in-process stub on free ports with the fake world (``vision`` None: the real VisionSensor)."""
+    cfg = StubConfig(agent_port=0, monitor_port=find_free_port(), seed=3).with_changes(**changes)
+    kwargs = {} if vision is None else {"vision": vision}
+    stub = InProcessStub(cfg, world=FakeWorld(), **kwargs)
+    try:
+        yield stub
+    finally:
+        stub.stop()

@@ -1,0 +1,94 @@
+"""Progress output, generation lines, the Fig. 3 plot and the text report."""
+
+from __future__ import annotations
+
+import io
+import math
+from pathlib import Path
+
+import pytest
+
+from trainer.checkpoint import EvaluationRecord
+from trainer.ga import GenerationStats
+from trainer.report import (
+    ProgressBar,
+    format_generation_line,
+    plot_fitness_history,
+    step_period_s,
+    summarize_generation,
+    text_report,
+)
+
+
+class _Clock:
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+def _rec(gen: int, ind: int, fitness: float, fell: bool) -> EvaluationRecord:
+    return EvaluationRecord(generation=gen, individual=ind, repeat=0, genes=(0.0,) * 6, fitness=fitness,
+                            distance_m=fitness + 1.0, deviation_m=0.5, fell=fell, fall_time_s=1.0 if fell else None,
+                            sim_time_s=77.0, wall_time_s=2.0)
+
+
+def test_progress_bar_redraws_in_place_on_a_tty() -> None:
+    out = io.StringIO()
+    clock = _Clock()
+    bar = ProgressBar(4, out, width=8, is_tty=True, clock=clock)
+    clock.t = 1.0
+    bar.update(best=1.5)
+    clock.t = 2.0
+    bar.update(best=0.5)
+    text = out.getvalue()
+    assert text.count("\r") == 2 and "\n" not in text
+    assert "2/4" in text and "[####----]" in text
+    assert "best 1.500" in text.rsplit("\r", 1)[1]  # running best kept
+
+
+def test_progress_bar_writes_periodic_lines_when_not_a_tty() -> None:
+    out = io.StringIO()
+    clock = _Clock()
+    bar = ProgressBar(100, out, is_tty=False, line_every_s=10.0, clock=clock)
+    for i in range(100):
+        clock.t = i * 0.5  # 50 s in all -> a line at 0, 10, 20, 30, 40 s and the final one
+        bar.update(best=float(i))
+    lines = out.getvalue().splitlines()
+    assert "\r" not in out.getvalue()
+    assert len(lines) == 6
+    assert lines[-1].startswith("[") and "100/100" in lines[-1] and "best 99.000" in lines[-1]
+
+
+def test_generation_summary_line_has_best_mean_and_fallen_fraction() -> None:
+    recs = [_rec(2, 0, 4.0, False), _rec(2, 1, 2.0, True), _rec(2, 2, -1.0, True), _rec(2, 3, 3.0, False)]
+    summary = summarize_generation(recs, 2)
+    assert summary.best_fitness == 4.0
+    assert summary.mean_fitness == pytest.approx(2.0)
+    assert summary.fallen_fraction == 0.5
+    line = format_generation_line(summary, 28)
+    assert "3/28" in line and "best    4.000" in line and "mean    2.000" in line and "fallen  50%" in line
+
+
+def test_fitness_plot_png_is_written(tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib")
+    history = [GenerationStats(g, 1.0 + g, 0.5 * g, 0, (0.0,) * 6, 100) for g in range(5)]
+    out = plot_fitness_history(history, tmp_path / "plots" / "fitness.png")
+    data = out.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 1000
+
+
+def test_step_period_is_pi_over_omega_cycles() -> None:
+    assert step_period_s(math.pi / 20.5) == pytest.approx(0.41)
+    assert step_period_s(0.0) == math.inf
+
+
+def test_text_report_names_genes_speed_and_step_period_against_the_paper() -> None:
+    genes = (12.5, -20.0, 30.0, -10.0, -25.0, math.pi / 20.5)
+    text = text_report(genes, fitness=33.0, distance_m=34.5, deviation_m=-1.0, speed_m_s=0.448,
+                       wall_time_s=3600.0, trials=2800, generations=28)
+    assert "ch_deg = 12.5" in text and "omega" in text
+    assert "34.50 m" in text and "0.448 m/s" in text
+    assert "step period: 0.410 s" in text and "paper: 0.41 s" in text
+    assert "0.78 trials/s" in text

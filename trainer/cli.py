@@ -1,0 +1,161 @@
+"""``tfswalk train`` and ``tfswalk evaluate``."""
+
+from __future__ import annotations
+
+import json
+import logging
+import sys
+from pathlib import Path
+from typing import Any
+
+import click
+import yaml
+
+from trainer.trial_spec import TRIALS
+
+
+def _load_config_file(path: str | None) -> dict[str, Any]:
+    if path is None:
+        return {}
+    try:
+        data = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError) as exc:
+        raise click.BadParameter(f"cannot read {path}: {exc}", param_hint="--config") from exc
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise click.BadParameter(f"{path} must hold a mapping of settings", param_hint="--config")
+    return data
+
+
+def _check_servers(servers: tuple[str, ...]) -> list[str]:
+    from trainer.worker import ServerAddress
+
+    out = []
+    for s in servers:
+        try:
+            out.append(str(ServerAddress.parse(s)))
+        except ValueError as exc:
+            raise click.BadParameter(str(exc), param_hint="--server") from exc
+    return out
+
+
+@click.command("train")
+@click.option("--config", "config_path", type=click.Path(dir_okay=False), help="YAML file of training settings "
+              "(keys as TrainConfig: generations, population, seed, trial, repeats, ...); options override it.")
+@click.option("--generations", type=click.IntRange(1), help="GA generations (paper: 28).")
+@click.option("--population", type=click.IntRange(2), help="Individuals per generation (paper: 100).")
+@click.option("--workers", type=click.IntRange(1), help="Stub servers to start (default: one per core).")
+@click.option("--server", "servers", multiple=True, metavar="HOST:AGENTPORT:MONITORPORT",
+              help="Use a running rcssserver3d (sync mode, real time off) instead of stubs; repeatable.")
+@click.option("--seed", type=int, help="Seed of the GA and the start jitter (default 1).")
+@click.option("--repeats", type=click.IntRange(1), help="Trials per individual from jittered starts (default 1).")
+@click.option("--trial", type=click.Choice(sorted(TRIALS)), help="paper: 77 s walk, fitness x-0.5|y|; "
+              "run: the league's 20 s run challenge.")
+@click.option("--trial-duration", "trial_duration_s", type=click.FloatRange(0.1), help="Override the trial length, s.")
+@click.option("--template", type=click.Path(exists=True, dir_okay=False),
+              help="Gait YAML whose posture, PD gains and ramp the genes are combined with (default: the starter).")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default="runs/train", show_default=True,
+              help="Results folder (must be new or empty).")
+@click.option("--resume", "resume_dir", type=click.Path(exists=True, file_okay=False),
+              help="Continue a killed run in this folder (its stored settings win).")
+@click.option("--final-repeats", type=click.IntRange(1), help="Trials of the best gait at the end (default 10).")
+@click.option("--log-level", default="WARNING", show_default=True,
+              type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
+def train(config_path: str | None, generations: int | None, population: int | None, workers: int | None,
+          servers: tuple[str, ...], seed: int | None, repeats: int | None, trial: str | None,
+          trial_duration_s: float | None, template: str | None, out_dir: str, resume_dir: str | None,
+          final_repeats: int | None, log_level: str) -> None:
+    """Run the paper's GA: N generations of TFS gaits walked on stub servers (or given rcssserver3d servers).
+
+    Without options this is the paper's run: 28 generations of 100, 77 s trials, on one stub
+    per core. Results (evaluations.jsonl, checkpoint.json, best.yaml, fitness.png, report.txt)
+    go to --out; kill it any time and continue with --resume.
+    """
+    logging.basicConfig(level=log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
+    from trainer.checkpoint import ResultsDirError
+    from trainer.training import TrainConfig, run_training
+
+    settings = _load_config_file(config_path)
+    overrides = {"generations": generations, "population": population, "workers": workers, "seed": seed,
+                 "repeats": repeats, "trial": trial, "trial_duration_s": trial_duration_s, "template": template,
+                 "final_repeats": final_repeats}
+    settings.update({k: v for k, v in overrides.items() if v is not None})
+    if servers:
+        settings["servers"] = _check_servers(servers)
+    try:
+        cfg = TrainConfig.from_dict(settings)
+        cfg.ga_config()
+    except (TypeError, ValueError) as exc:
+        raise click.UsageError(f"bad training settings: {exc}") from exc
+    target = resume_dir or out_dir
+    try:
+        summary = run_training(cfg, target, resume=resume_dir is not None)
+    except ResultsDirError as exc:
+        raise click.ClickException(str(exc)) from exc
+    except KeyboardInterrupt:
+        click.echo(f"\ninterrupted: continue with  tfswalk train --resume {target}", err=True)
+        sys.exit(130)
+    click.echo((Path(target) / "report.txt").read_text(encoding="utf-8"))
+    click.echo(f"best gait: {Path(target) / 'best.yaml'}")
+    if summary.get("speed_m_s") is not None:
+        click.echo(json.dumps({k: summary[k] for k in ("speed_m_s", "distance_m", "deviation_m", "final_falls")}))
+
+
+@click.command("evaluate")
+@click.argument("gait_path", type=click.Path(exists=True, dir_okay=False), metavar="GAIT.yaml")
+@click.option("--trial", type=click.Choice(sorted(TRIALS)), default="paper", show_default=True)
+@click.option("--trial-duration", "trial_duration_s", type=click.FloatRange(0.1), help="Override the trial length, s.")
+@click.option("--server", metavar="HOST:AGENTPORT:MONITORPORT", help="A running rcssserver3d (default: start a stub).")
+@click.option("--repeats", type=click.IntRange(1), default=1, show_default=True,
+              help="Trials from jittered starts (±5 mm, ±0.5 deg); the first is unjittered.")
+@click.option("--seed", type=int, default=1, show_default=True, help="Seed of the start jitter.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object per trial.")
+@click.option("--log-level", default="WARNING", show_default=True,
+              type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
+def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server: str | None, repeats: int,
+             seed: int, as_json: bool, log_level: str) -> None:
+    """Walk one gait: prints distance, speed, deviation and fall time per trial."""
+    logging.basicConfig(level=log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
+    from agent.gait.gait_file import GaitFileError, gait_to_dict, load_gait
+    from trainer.session import TrialSession
+    from trainer.training import jitter_for
+    from trainer.trial_spec import trial_by_name
+    from trainer.worker import ServerAddress, WorkerSpec
+
+    try:
+        gait = load_gait(gait_path)
+    except GaitFileError as exc:
+        raise click.ClickException(str(exc)) from exc
+    spec_trial = trial_by_name(trial)
+    if trial_duration_s is not None:
+        spec_trial = spec_trial.with_duration(trial_duration_s)
+    address = _check_servers((server,))[0] if server else None
+    spec = WorkerSpec(trial=spec_trial, gait_template=gait_to_dict(gait),
+                      server=ServerAddress.parse(address) if address else None,
+                      stub_args=("--no-vision-noise",))
+    session = TrialSession(spec)
+    rows = []
+    try:
+        for r in range(repeats):
+            res = session.evaluate(gait.genes, jitter_for(seed, 0, 0, r, 5.0, 0.5))
+            rows.append(res)
+            if as_json:
+                click.echo(json.dumps(res.as_dict()))
+            else:
+                fall = f"fell at {res.fall_time_s:.2f} s" if res.fell else "no fall"
+                note = " (extrapolated at the wall)" if res.extrapolated else ""
+                click.echo(f"trial {r}: distance {res.distance_m:.2f} m in {res.sim_time_s:.2f} s, speed "
+                           f"{res.mean_speed_m_s:.3f} m/s, deviation {res.deviation_m:+.2f} m, {fall}, "
+                           f"fitness {res.fitness:.2f}{note}")
+    except (ConnectionError, TimeoutError) as exc:
+        raise click.ClickException(f"trial failed: {exc}") from exc
+    finally:
+        session.close()
+    if repeats > 1 and not as_json:
+        import statistics
+
+        click.echo(f"mean over {repeats}: speed {statistics.mean(r.mean_speed_m_s for r in rows):.3f} m/s, "
+                   f"distance {statistics.mean(r.distance_m for r in rows):.2f} m, "
+                   f"|deviation| {statistics.mean(abs(r.deviation_m) for r in rows):.2f} m, "
+                   f"falls {sum(r.fell for r in rows)}/{repeats}")

@@ -1,0 +1,330 @@
+"""A trial session: one server, one agent walking the gait under test, one monitor client,
+all driven cycle by cycle from one thread.
+
+The agent (``agent.loop.AgentSession`` with a ``WalkBehaviour``) answers every perception
+with one frame (``(syn)`` included: the server must run in sync mode); after each cycle the
+monitor client applies whatever monitor frames arrived. Waits are for conditions read back
+from the monitor or the agent's perceptions, counted in cycles — never fixed sleeps.
+
+Trial protocol (works against rcssserver3d and against the stub):
+
+1. ``(playMode BeforeKickOff)``, ``(agent … (move X Y Z ROT))`` to the start, checked against
+   the pose read back (retried), then ``settle_s`` of standing while the agent holds its stand.
+2. ``(time 0)(playMode PlayOn)(ball …)`` — the ball is parked out of the robot's way, the game
+   time reset so half time never interrupts. The walk starts at the agent's first PlayOn
+   perception.
+3. Every monitor frame the judge checks fall (torso up z < 0.6 or z < 0.25 m), time and
+   the wall margin; then ``(playMode BeforeKickOff)``: the agent returns to its stand.
+
+On the stub the settled start state is saved once per start pose with the tfswalk
+extension ``(tfswalkSaveState NAME)`` and every trial starts with
+``(tfswalkRestoreState NAME)``: the stub restores the world bit for bit and drops the
+agent's replies to perceptions from before the restore, so a trial's result depends on its
+gait and start alone (independent trials), and the reset costs a few cycles.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from typing import Any
+
+from agent.behaviours.walk import WalkBehaviour
+from agent.gait.gait_file import GaitFile, gait_from_dict
+from agent.loop import AgentConfig, AgentSession
+from trainer.fitness import PaperTrialJudge, TrackSample, TrialResult, is_fallen, run_challenge_score
+from trainer.monitor_client import (
+    MonitorClient,
+    MonitorSnapshot,
+    agent_move_command,
+    ball_command,
+    heading_to_move_rot,
+    play_mode_command,
+    time_command,
+)
+from trainer.trial_spec import TrialSpec
+from trainer.worker import ServerAddress, WorkerSpec
+
+log = logging.getLogger(__name__)
+
+#: Sim time of one server cycle, s.
+CYCLE_S = 0.02
+#: Placement tolerance when the pose is read back (the league's UT check: 5 cm, 5 deg).
+PLACE_TOL_M = 0.05
+PLACE_TOL_DEG = 5.0
+#: Cycles without any perception after which the server counts as hung.
+STEP_TIMEOUT_S = 10.0
+#: Torso height a move places the robot at (the server's AgentRadius), m.
+PLACE_Z_M = 0.4
+#: Name of the saved start state on a stub.
+START_STATE = "tfswalk_trial_start"
+
+
+class ServerSettingsError(RuntimeError):
+    """A real server is not configured the way training needs (sync on, real time off)."""
+
+
+class TrialSession:
+    """Own one server + agent + monitor; ``evaluate(genes, jitter)`` runs one trial."""
+
+    def __init__(self, spec: WorkerSpec) -> None:
+        self.spec = spec
+        self.template: GaitFile = gait_from_dict(spec.gait_template, where="gait template")
+        self.behaviour = WalkBehaviour(self.template, robot_type=spec.robot_type)
+        self._stub: Any = None
+        self._agent: AgentSession | None = None
+        self._monitor: MonitorClient | None = None
+        self._address: ServerAddress | None = spec.server
+        self._team = "Left"
+        self._unum = 0
+        self._start_saved_for: tuple[float, float, float] | None = None
+        self._settled_xy: tuple[float, float] = spec.trial.start_xy_m
+        self._settled_heading_deg = spec.trial.heading_deg
+        self.trials_run = 0
+        self.server_restarts = 0
+
+    @property
+    def is_stub(self) -> bool:
+        return self.spec.server is None
+
+    # -- lifecycle ---------------------------------------------------------------------
+    def open(self) -> None:
+        if self._agent is not None:
+            return
+        if self.is_stub:
+            from server_stub.launcher import StubProcess
+
+            log_path = None
+            if self.spec.log_dir:
+                log_path = f"{self.spec.log_dir}/stub-{id(self):x}-{self.server_restarts}.log"
+            self._stub = StubProcess.start(extra_args=self.spec.stub_args, log_path=log_path)
+            self._address = ServerAddress(self._stub.host, self._stub.agent_port, self._stub.monitor_port)
+        addr = self._address
+        assert addr is not None
+        self._monitor = MonitorClient(addr.host, addr.monitor_port, timeout_s=10.0)
+        cfg = AgentConfig(host=addr.host, port=addr.agent_port, team=self.spec.team, unum=0,
+                          robot_type=self.spec.robot_type, sync=True, perception_timeout_s=STEP_TIMEOUT_S)
+        self._agent = AgentSession(cfg, self.behaviour)
+        self._agent.connect()
+        world = self._agent.world
+        self._run_until(lambda: world.unum is not None, max_cycles=200, what="the server assigning a unum")
+        self._unum = int(world.unum or 0)
+        self._team = "Left" if world.team_side == "left" else "Right"
+        self._run_until(lambda: self._pose() is not None, max_cycles=200, what="the robot in the monitor stream")
+        if not self.is_stub and self.spec.check_server_settings:
+            check_sync_and_fast(self._agent)
+        self._start_saved_for = None
+
+    def close(self) -> None:
+        if self._agent is not None:
+            self._agent.close()
+            self._agent = None
+        if self._monitor is not None:
+            self._monitor.close()
+            self._monitor = None
+        if self._stub is not None:
+            self._stub.stop()
+            self._stub = None
+
+    def restart(self) -> None:
+        """Throw away the connections (and the own stub) and start again."""
+        self.close()
+        self.server_restarts += 1
+
+    # -- cycle driving -------------------------------------------------------------------
+    def _cycle(self) -> None:
+        agent, monitor = self._agent, self._monitor
+        assert agent is not None and monitor is not None
+        if not agent.step(timeout_s=STEP_TIMEOUT_S):
+            raise TimeoutError(f"no perception for {STEP_TIMEOUT_S:g} s: the server looks hung")
+        monitor.poll(0.0)
+
+    def _run_until(self, cond: Callable[[], bool], max_cycles: int, what: str) -> int:
+        for n in range(max_cycles):
+            if cond():
+                return n
+            self._cycle()
+        if cond():
+            return max_cycles
+        raise TimeoutError(f"gave up after {max_cycles} cycles waiting for {what}")
+
+    def _pose(self) -> Any:
+        snap: MonitorSnapshot | None = self._monitor.latest if self._monitor else None
+        if snap is None:
+            return None
+        return snap.agents.get((self._team, self._unum))
+
+    def _send(self, *commands: str) -> None:
+        assert self._monitor is not None
+        self._monitor.send_commands(list(commands))
+
+    # -- placing -----------------------------------------------------------------------
+    def _place(self, x_m: float, y_m: float, heading_deg: float, attempts: int = 3) -> None:
+        rot = heading_to_move_rot(heading_deg)
+        for attempt in range(1, attempts + 1):
+            self._send(play_mode_command("BeforeKickOff"),
+                       agent_move_command(self._unum, self._team, x_m, y_m, PLACE_Z_M, rot))
+
+            def placed() -> bool:
+                p = self._pose()
+                if p is None:
+                    return False
+                d_heading = (p.yaw_deg - heading_deg + 180.0) % 360.0 - 180.0
+                return math.hypot(p.pos_m[0] - x_m, p.pos_m[1] - y_m) <= PLACE_TOL_M and abs(d_heading) <= PLACE_TOL_DEG
+
+            try:
+                self._run_until(placed, max_cycles=40, what="the placement")
+                return
+            except TimeoutError:
+                log.warning("placement at (%.3f, %.3f, %.1f deg) not confirmed (attempt %d)", x_m, y_m,
+                            heading_deg, attempt)
+        raise TimeoutError(f"could not place the robot at ({x_m:.3f}, {y_m:.3f}) heading {heading_deg:.1f} deg")
+
+    def _settle(self) -> None:
+        world = self._agent.world if self._agent else None
+        assert world is not None
+        self._run_until(lambda: world.play_mode == "BeforeKickOff", max_cycles=20, what="BeforeKickOff")
+        for _ in range(max(1, round(self.spec.trial.settle_s / CYCLE_S))):
+            self._cycle()
+        p = self._pose()
+        if p is not None:
+            self._settled_xy = (float(p.pos_m[0]), float(p.pos_m[1]))
+            self._settled_heading_deg = float(p.yaw_deg)
+
+    def _prepare_start(self, jitter: tuple[float, float, float]) -> list[str]:
+        """Get the robot to the settled start; returns the commands to send with PlayOn."""
+        trial = self.spec.trial
+        sx, sy = trial.start_xy_m
+        dx, dy, dh = jitter
+        if not self.is_stub:
+            self._place(sx + dx, sy + dy, trial.heading_deg + dh)
+            self._settle()
+            return []
+        key = (sx, sy, trial.heading_deg)
+        if self._start_saved_for != key:
+            self._place(sx, sy, trial.heading_deg)
+            self._settle()
+            self._send(f"(tfswalkSaveState {START_STATE})")
+            for _ in range(3):  # trainer commands are read every 2nd cycle
+                self._cycle()
+            self._start_saved_for = key
+            self._base_settled = (self._settled_xy, self._settled_heading_deg)
+        (bx, by), bh = self._base_settled
+        self._settled_xy = (bx + dx, by + dy)
+        self._settled_heading_deg = bh + dh
+        cmds = [f"(tfswalkRestoreState {START_STATE})"]
+        if jitter != (0.0, 0.0, 0.0):
+            p = self._pose()
+            z = float(p.pos_m[2]) if p is not None else PLACE_Z_M
+            cmds.append(agent_move_command(self._unum, self._team, bx + dx, by + dy, z,
+                                           heading_to_move_rot(bh + dh)))
+        return cmds
+
+    # -- one trial -------------------------------------------------------------------------
+    def evaluate(self, genes: tuple[float, ...] | list[float], jitter: tuple[float, float, float] = (0.0, 0.0, 0.0)
+                 ) -> TrialResult:
+        """Walk ``genes`` (ch, ck, A, B, C, ω) from the (jittered) start; returns the judged result."""
+        self.open()
+        t_wall = time.perf_counter()
+        gait = GaitFile.from_genes(list(genes), self.template)
+        self.behaviour.set_gait(gait)
+        trial = self.spec.trial
+        pre = self._prepare_start(tuple(float(j) for j in jitter))  # type: ignore[arg-type]
+        agent = self._agent
+        assert agent is not None
+        world = agent.world
+        self._send(*pre, time_command(0.0), play_mode_command("PlayOn"), ball_command(trial.ball_park_m, (0, 0, 0)))
+        self._run_until(lambda: world.play_mode == "PlayOn", max_cycles=20, what="PlayOn")
+        t0 = float(world.sim_time_s or 0.0)
+        if trial.name == "run":
+            result = self._walk_run_challenge(t0)
+        else:
+            result = self._walk_paper(t0)
+        self._send(play_mode_command("BeforeKickOff"))
+        self.trials_run += 1
+        result.wall_time_s = time.perf_counter() - t_wall
+        return result
+
+    def _walk_paper(self, t0: float) -> TrialResult:
+        trial = self.spec.trial
+        judge = PaperTrialJudge(start_xy=self._settled_xy, start_heading_deg=self._settled_heading_deg,
+                                duration_s=trial.duration_s, wall_margin_m=trial.wall_margin_m)
+        world = self._agent.world  # type: ignore[union-attr]
+        monitor = self._monitor
+        assert monitor is not None
+        max_cycles = int(trial.duration_s / CYCLE_S) + 50
+        for _ in range(max_cycles):
+            self._cycle()
+            p = self._pose()
+            if p is None:
+                continue
+            if judge.update(float(world.sim_time_s or t0) - t0, p.pos_m, p.up_z):
+                break
+        return judge.result()
+
+    def _walk_run_challenge(self, t0: float) -> TrialResult:
+        trial = self.spec.trial
+        world = self._agent.world  # type: ignore[union-attr]
+        track: list[TrackSample] = []
+        feet_off = 0
+        cycles = 0
+        fell = False
+        for _ in range(int(trial.duration_s / CYCLE_S) + 1):
+            self._cycle()
+            cycles += 1
+            forces = world.foot_forces
+            if all(math.dist((0, 0, 0), f.force_n) < 0.01 for k, f in forces.items() if k in ("lf", "rf")):
+                feet_off += 1
+            p = self._pose()
+            if p is None:
+                continue
+            t = float(world.sim_time_s or t0) - t0
+            track.append(TrackSample(t, float(p.pos_m[0]), float(p.pos_m[1]), float(p.pos_m[2]), float(p.up_z)))
+            if is_fallen(p.up_z, p.pos_m[2]):
+                fell = True
+                break
+            if trial.finish_x_m is not None and p.pos_m[0] >= trial.finish_x_m:
+                break
+        score = run_challenge_score(track, feet_off / max(1, cycles))
+        last = track[-1] if track else TrackSample(0.0, *self._settled_xy, 0.0, 1.0)
+        distance = last.x_m - self._settled_xy[0]
+        return TrialResult(
+            fitness=float(score.score), distance_m=distance, deviation_m=last.y_m - self._settled_xy[1], fell=fell,
+            fall_time_s=last.t_s if fell else None, sim_time_s=last.t_s, wall_time_s=0.0, extrapolated=False,
+            mean_speed_m_s=distance / last.t_s if last.t_s > 0 else 0.0, end_reason="fell" if fell else "time",
+        )
+
+
+def check_sync_and_fast(agent: AgentSession, probe_cycles: int = 100) -> None:
+    """Refuse a real server that is not in sync mode with real time off.
+
+    Sync mode: with the agent withholding ``(syn)`` the server must stop sending
+    perceptions. Real time off: the sim time must advance much faster than wall time while
+    the agent answers at once.
+    """
+    world = agent.world
+    t_sim0, t_wall0 = world.sim_time_s or 0.0, time.perf_counter()
+    for _ in range(probe_cycles):
+        agent.step(timeout_s=STEP_TIMEOUT_S)
+    sim_rate = ((world.sim_time_s or 0.0) - t_sim0) / max(1e-9, time.perf_counter() - t_wall0)
+    if sim_rate < 2.0:
+        raise ServerSettingsError(
+            f"the server runs at {sim_rate:.1f}x real time: real-time mode looks ON. Set $enableRealTimeMode = false "
+            "in a copy of rcssserver3d.rb and start the server with --script-path that copy")
+    assert agent.conn is not None
+    deadline = time.monotonic() + 0.3
+    extra = 0
+    while time.monotonic() < deadline:
+        try:
+            agent.conn.recv_frame(timeout_s=max(0.0, deadline - time.monotonic()))
+            extra += 1
+        except TimeoutError:
+            break
+    if extra > 2:
+        raise ServerSettingsError(
+            f"the server sent {extra} perceptions while the agent withheld (syn): sync mode looks OFF. "
+            "Set $agentSyncMode = true in spark.rb (mind the copy in ~/.simspark/spark.rb)")
+    if extra:
+        agent.conn.send("(syn)")  # answer the perception we read unprocessed, so the server carries on

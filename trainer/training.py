@@ -1,0 +1,253 @@
+"""The whole optimisation: GA generations evaluated on a worker pool, logged, checkpointed,
+resumable, reported.
+
+``run_training(cfg)`` is what ``tfswalk train`` calls. Per generation: ``ga.ask()``; every
+individual is walked ``repeats`` times (starts jittered by millimetres and a fraction of a
+degree, the jitter derived from (seed, generation, individual, repeat) so a resumed run
+draws the same starts); each trial is one line of ``evaluations.jsonl``; the mean fitness
+goes to ``ga.tell``; ``checkpoint.json`` is replaced atomically. A killed run resumed with
+``--resume DIR`` reuses the logged trials of the generation in progress and continues with
+exactly the results of an uninterrupted run (trials on the stub are deterministic).
+At the end the best gait is re-evaluated over many jittered starts and written as a gait
+YAML the agent loads, with the fitness plot, the best gait's trajectory plot and a text report.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from agent.gait.gait_file import GaitFile, gait_to_dict, load_gait, save_gait
+from trainer.checkpoint import EvaluationRecord, ResultsDir
+from trainer.fitness import TrialResult
+from trainer.ga import GAConfig, GeneticAlgorithm
+from trainer.pool import WorkerPool
+from trainer.report import (
+    ProgressBar,
+    format_generation_line,
+    plot_fitness_history,
+    summarize_generation,
+    text_report,
+)
+from trainer.trial_spec import trial_by_name
+from trainer.worker import EvalTask, ServerAddress, WorkerSpec
+
+log = logging.getLogger(__name__)
+
+#: The starter gait shipped with the package: the template for posture, PD gains, ramp.
+DEFAULT_TEMPLATE = Path(__file__).resolve().parent.parent / "agent" / "gaits" / "starter.yaml"
+
+
+@dataclass
+class TrainConfig:
+    """Everything a training run depends on (stored in the results folder's config.yaml)."""
+
+    generations: int = 28
+    population: int = 100
+    seed: int = 1
+    trial: str = "paper"
+    trial_duration_s: float | None = None  # None = the trial's own (77 s paper, 20 s run)
+    repeats: int = 1
+    jitter_xy_mm: float = 5.0
+    jitter_heading_deg: float = 0.5
+    final_repeats: int = 10
+    workers: int | None = None  # None = one per core (own stubs) / one per server
+    servers: list[str] = field(default_factory=list)
+    template: str | None = None
+    elite_count: int = 2
+    crossover_fraction: float = 0.8
+    mutation_rate: float = 0.06
+    scaling: str = "shift"
+    robot_type: int = 0
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> TrainConfig:
+        known = set(cls.__dataclass_fields__)
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"unknown training settings: {', '.join(unknown)} (known: {', '.join(sorted(known))})")
+        return cls(**data)
+
+    def ga_config(self) -> GAConfig:
+        return GAConfig(population_size=self.population, generations=self.generations,
+                        crossover_fraction=self.crossover_fraction, mutation_rate=self.mutation_rate,
+                        elite_count=min(self.elite_count, self.population), scaling=self.scaling,
+                        repeats=self.repeats)
+
+    def result_affecting(self) -> dict[str, Any]:
+        """The settings a resume must match (workers/servers may change between runs)."""
+        d = self.to_dict()
+        for k in ("workers", "servers", "final_repeats"):
+            d.pop(k)
+        return d
+
+
+def jitter_for(seed: int, generation: int, individual: int, repeat: int, xy_mm: float,
+               heading_deg: float) -> tuple[float, float, float]:
+    """Start offset (dx_m, dy_m, dheading_deg) of one trial; repeat 0 is the unjittered start."""
+    if repeat == 0:
+        return (0.0, 0.0, 0.0)
+    rng = np.random.default_rng([seed, generation, individual, repeat])
+    dx, dy = rng.uniform(-xy_mm, xy_mm, size=2) / 1000.0
+    return (float(dx), float(dy), float(rng.uniform(-heading_deg, heading_deg)))
+
+
+def default_workers() -> int:
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1))
+
+
+def worker_specs(cfg: TrainConfig, template: GaitFile, log_dir: str | None = None) -> list[WorkerSpec]:
+    trial = trial_by_name(cfg.trial)
+    if cfg.trial_duration_s is not None:
+        trial = trial.with_duration(cfg.trial_duration_s)
+    tdict = gait_to_dict(template)
+    if cfg.servers:
+        addresses = [ServerAddress.parse(s) for s in cfg.servers]
+        return [WorkerSpec(trial=trial, gait_template=tdict, server=a, robot_type=cfg.robot_type, log_dir=log_dir)
+                for a in addresses]
+    n = cfg.workers or default_workers()
+    return [WorkerSpec(trial=trial, gait_template=tdict, robot_type=cfg.robot_type, log_dir=log_dir,
+                       stub_args=("--no-vision-noise",)) for _ in range(n)]
+
+
+def load_template(cfg: TrainConfig) -> GaitFile:
+    return load_gait(cfg.template or DEFAULT_TEMPLATE)
+
+
+def _record(task: EvalTask, payload: dict[str, Any]) -> EvaluationRecord:
+    if "error" in payload:
+        return EvaluationRecord(generation=task.generation, individual=task.individual, repeat=task.repeat,
+                                genes=tuple(task.genes), fitness=float("nan"), distance_m=float("nan"),
+                                deviation_m=float("nan"), fell=True, fall_time_s=None, sim_time_s=0.0,
+                                wall_time_s=0.0, worker=payload.get("worker_pid"), end_reason="error")
+    result = TrialResult.from_dict({k: v for k, v in payload.items() if k in TrialResult.__dataclass_fields__})
+    return EvaluationRecord.from_trial(task.generation, task.individual, task.repeat, list(task.genes), result,
+                                       payload.get("worker_pid"))
+
+
+def evaluate_generation(pool: WorkerPool, population: np.ndarray, generation: int, cfg: TrainConfig,
+                        results: ResultsDir, progress: ProgressBar | None,
+                        reuse: dict[tuple[int, int], EvaluationRecord] | None = None) -> np.ndarray:
+    """Mean fitness per individual over ``cfg.repeats`` trials (NaN for an individual whose trials all failed)."""
+    tasks: list[EvalTask] = []
+    per_ind: dict[int, list[float]] = {i: [] for i in range(len(population))}
+    reuse = reuse or {}
+    tid = 0
+    for i, genes in enumerate(population):
+        for r in range(cfg.repeats):
+            if (i, r) in reuse:
+                per_ind[i].append(reuse[(i, r)].fitness)
+                if progress:
+                    progress.update(best=reuse[(i, r)].fitness)
+                continue
+            j = jitter_for(cfg.seed, generation, i, r, cfg.jitter_xy_mm, cfg.jitter_heading_deg)
+            tasks.append(EvalTask(tid, generation, i, r, tuple(float(g) for g in genes), j))
+            tid += 1
+    for task, payload in pool.evaluate(tasks):
+        rec = _record(task, payload)
+        results.log_evaluation(rec)
+        per_ind[task.individual].append(rec.fitness)
+        if progress:
+            progress.update(best=rec.fitness)
+    out = np.empty(len(population))
+    for i, fits in per_ind.items():
+        finite = [f for f in fits if math.isfinite(f)]
+        out[i] = float(np.mean(finite)) if finite else float("nan")
+    return out
+
+
+def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: bool = False,
+                 stream: IO[str] = sys.stderr, task_timeout_s: float = 300.0) -> dict[str, Any]:
+    """Run (or resume) the optimisation into ``out_dir``; returns the summary of the final evaluation."""
+    out = Path(out_dir)
+    t_start = time.perf_counter()
+    if resume:
+        results = ResultsDir.open_for_resume(out)
+        stored = TrainConfig.from_dict(results.config["train"])
+        if stored.result_affecting() != cfg.result_affecting():
+            log.warning("resuming with the folder's stored settings (the command line differs)")
+        cfg = TrainConfig(**{**stored.to_dict(), "workers": cfg.workers, "servers": cfg.servers,
+                             "final_repeats": cfg.final_repeats})
+    else:
+        results = ResultsDir.create(out, {"train": cfg.to_dict()})
+    template = load_template(cfg)
+    save_gait(template, out / "template.yaml")
+    ga = results.ga
+    if ga is None:
+        ga = GeneticAlgorithm(cfg.ga_config(), np.random.default_rng(cfg.seed))
+    specs = worker_specs(cfg, template, log_dir=str(out))
+    total = cfg.generations * cfg.population * cfg.repeats
+    progress = ProgressBar(total, stream, label="trials")
+    progress.update(done=ga.generation * cfg.population * cfg.repeats, advance=0)
+    with results, WorkerPool(specs, task_timeout_s=task_timeout_s) as pool:
+        while not ga.done:
+            population = ga.ask()
+            gen = ga.generation
+            reuse = results.reusable_evaluations(gen, population) if resume else {}
+            t_gen = time.perf_counter()
+            fitness = evaluate_generation(pool, population, gen, cfg, results, progress, reuse)
+            stats = ga.tell(fitness)
+            results.write_checkpoint(ga, {"wall_time_s": time.perf_counter() - t_start})
+            recs = [r for r in results.evaluations() if r.generation == gen]
+            summary = summarize_generation(recs, gen)
+            stream.write(("\n" if progress.is_tty else "") + format_generation_line(summary, cfg.generations)
+                         + f"  {time.perf_counter() - t_gen:.1f} s\n")
+            stream.flush()
+            log.info("generation %d: best %.3f", gen, stats.best_fitness)
+        train_wall_s = time.perf_counter() - t_start
+        final = final_evaluation(pool, ga, cfg, template, out)
+    return write_reports(ga, cfg, template, out, final, train_wall_s, total)
+
+
+def final_evaluation(pool: WorkerPool, ga: GeneticAlgorithm, cfg: TrainConfig, template: GaitFile,
+                     out: Path) -> list[dict[str, Any]]:
+    """Re-walk the best gait from ``final_repeats`` jittered starts; writes ``best.yaml``."""
+    assert ga.best_genes is not None
+    genes = tuple(float(g) for g in ga.best_genes)
+    gait = GaitFile.from_genes(list(genes), template)
+    save_gait(gait, out / "best.yaml")
+    tasks = [EvalTask(i, -1, 0, i, genes, jitter_for(cfg.seed, 10_000, 0, i, cfg.jitter_xy_mm,
+                                                      cfg.jitter_heading_deg)) for i in range(cfg.final_repeats)]
+    return [payload for _, payload in pool.evaluate(tasks)]
+
+
+def write_reports(ga: GeneticAlgorithm, cfg: TrainConfig, template: GaitFile, out: Path,
+                  final: Sequence[dict[str, Any]], train_wall_s: float, trials: int) -> dict[str, Any]:
+    ok = [f for f in final if "error" not in f]
+    def mean(key: str) -> float:
+        vals = [float(f[key]) for f in ok if f.get(key) is not None]
+        return float(np.mean(vals)) if vals else float("nan")
+    summary = {
+        "best_genes": [float(g) for g in ga.best_genes] if ga.best_genes is not None else None,
+        "final_trials": len(final), "final_falls": sum(1 for f in ok if f.get("fell")),
+        "fitness": mean("fitness"), "distance_m": mean("distance_m"), "deviation_m": mean("deviation_m"),
+        "speed_m_s": mean("mean_speed_m_s"), "train_wall_s": train_wall_s, "trials": trials,
+        "trials_per_s": trials / train_wall_s if train_wall_s > 0 else float("nan"),
+    }
+    try:
+        plot_fitness_history(ga.history, out / "fitness.png")
+    except Exception as exc:  # plotting is optional
+        log.warning("no fitness plot: %s", exc)
+    report = text_report(summary["best_genes"] or [], fitness=summary["fitness"], distance_m=summary["distance_m"],
+                         deviation_m=summary["deviation_m"], speed_m_s=summary["speed_m_s"],
+                         fell=summary["final_falls"] > 0, wall_time_s=train_wall_s, trials=trials,
+                         generations=len(ga.history))
+    report += (f"\nfinal re-evaluation: {len(ok)} trials from jittered starts, "
+               f"{summary['final_falls']} fell\n")
+    (out / "report.txt").write_text(report, encoding="utf-8")
+    import json
+
+    (out / "summary.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
+    return summary

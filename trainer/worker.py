@@ -1,0 +1,118 @@
+"""One evaluation worker: owns one server (a stub it starts, or a given rcssserver3d) and
+one agent, and evaluates gaits sent to it by the pool.
+
+Runs in its own process (``worker_main``). A trial whose server dies or stops sending
+frames makes the worker restart its server (when it owns one) or reconnect, and re-run
+the trial; after ``max_attempts`` failures the task is answered with an error result so the
+run never stalls.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection
+from typing import Any
+
+from trainer.trial_spec import TrialSpec
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True, slots=True)
+class ServerAddress:
+    """A running rcssserver3d-compatible server: ``host:agent_port:monitor_port``."""
+
+    host: str
+    agent_port: int
+    monitor_port: int
+
+    @classmethod
+    def parse(cls, text: str) -> ServerAddress:
+        """``'127.0.0.1:3100:3200'`` -> ServerAddress; ``ValueError`` with the expected form otherwise."""
+        parts = text.rsplit(":", 2)
+        if len(parts) != 3:
+            raise ValueError(f"server address {text!r} is not HOST:AGENT_PORT:MONITOR_PORT")
+        host, a, m = parts
+        try:
+            agent_port, monitor_port = int(a), int(m)
+        except ValueError:
+            raise ValueError(f"server address {text!r}: ports must be integers") from None
+        if not host or not (0 < agent_port < 65536 and 0 < monitor_port < 65536):
+            raise ValueError(f"server address {text!r}: need a host and ports in 1..65535")
+        return cls(host, agent_port, monitor_port)
+
+    def __str__(self) -> str:
+        return f"{self.host}:{self.agent_port}:{self.monitor_port}"
+
+
+@dataclass(frozen=True, slots=True)
+class WorkerSpec:
+    """What a worker needs. ``server`` None: start an own stub (``stub_args`` passed on)."""
+
+    trial: TrialSpec
+    gait_template: dict[str, Any]
+    server: ServerAddress | None = None
+    stub_args: tuple[str, ...] = ()
+    robot_type: int = 0
+    team: str = "tfswalk"
+    max_attempts: int = 3
+    log_dir: str | None = None
+    check_server_settings: bool = True
+
+
+@dataclass(frozen=True, slots=True)
+class EvalTask:
+    """One trial of one individual. ``jitter`` = (dx_m, dy_m, dheading_deg) of the start."""
+
+    task_id: int
+    generation: int
+    individual: int
+    repeat: int
+    genes: tuple[float, ...]
+    jitter: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def worker_main(conn: Connection, spec: WorkerSpec) -> None:
+    """Process entry point: serve tasks from ``conn`` until it sends ``None`` or closes."""
+    from trainer.session import TrialSession  # imported here: the parent process needs no MuJoCo
+
+    logging.basicConfig(level=os.environ.get("TFSWALK_WORKER_LOG", "WARNING"))
+    session = TrialSession(spec)
+    try:
+        while True:
+            try:
+                task = conn.recv()
+            except (EOFError, OSError):
+                break
+            if task is None:
+                break
+            result = _evaluate_with_retries(session, task, spec.max_attempts)
+            try:
+                conn.send(("result", result))
+            except (OSError, ValueError):
+                break
+    finally:
+        session.close()
+
+
+def _evaluate_with_retries(session: Any, task: EvalTask, max_attempts: int) -> dict[str, Any]:
+    errors: list[str] = []
+    for attempt in range(1, max_attempts + 1):
+        t0 = time.perf_counter()
+        try:
+            result = session.evaluate(task.genes, task.jitter)
+        except Exception as exc:  # a dead or hung server: restart it and re-run the trial
+            errors.append(f"attempt {attempt}: {type(exc).__name__}: {exc}")
+            log.warning("trial %s failed (%s); restarting the server", task.task_id, exc)
+            session.restart()
+            continue
+        out = result.as_dict()
+        out["wall_time_s"] = time.perf_counter() - t0
+        out["attempts"] = attempt
+        out["worker_pid"] = os.getpid()
+        return out
+    return {"error": "; ".join(errors), "fitness": float("nan"), "attempts": max_attempts, "worker_pid": os.getpid()}
