@@ -166,7 +166,7 @@ class AgentSession:
                 continue
             newer = self.conn.recv_available()
             if newer:
-                self.stale_dropped += len(newer)
+                self._absorb_stale([frame, *newer[:-1]])
                 frame = newer[-1]
             return frame
 
@@ -199,12 +199,23 @@ class AgentSession:
             except ConnectionClosed:
                 newer = []
             if newer:
-                self.stale_dropped += len(newer)
+                self._absorb_stale([frame, *newer[:-1]])
                 frame = newer[-1]
         payload = self._handle(frame, first=False)
         if payload:
             self._send(payload)
         return True
+
+    def _absorb_stale(self, frames: list[bytes]) -> None:
+        """Perceptions that a newer one overtook: not acted on, but still taken into the world
+        model (the one GS that carries unum and team may be among them)."""
+        for stale in frames:
+            self.stale_dropped += 1
+            try:
+                self.world.update(parse_perception(stale))
+            except ProtocolError as exc:
+                self.parse_errors += 1
+                _log.warning("skipping a stale frame that does not parse: %s", exc)
 
     def _handle(self, frame: bytes, *, first: bool) -> str:
         """Parse + update + act + encode; returns the reply frame text ('' = nothing to send)."""

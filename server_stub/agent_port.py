@@ -191,6 +191,10 @@ class AgentConnection:
     report_team: bool = False
     initialised: bool = False
     dropped_frames: int = 0
+    #: tfswalk extension: after ``(tfswalkRestoreState)`` the reply to the perception of the
+    #: pre-restore state (everything up to its ``(syn)``) is dropped, so that a restored trial
+    #: depends on the saved state alone (exact in sync mode)
+    discard_until_syn: bool = False
     _warned: set[str] = field(default_factory=set)
     #: per-listener hear capacity (reference §3.2 mHearMax 2, inc 1, decay 2) for 'team'/'opp'
     hear_credit: dict[str, int] = field(default_factory=lambda: {"team": 2, "opp": 2})
@@ -289,6 +293,9 @@ class AgentConnection:
         rec = self.record
         if name == "syn":
             self.synced = True
+            self.discard_until_syn = False
+            return
+        if self.discard_until_syn and name != "scene":
             return
         rid = rec.robot_id
         if name == "scene":

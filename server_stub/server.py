@@ -305,6 +305,17 @@ class StubServer:
             self.close()
             log.info("stub stopped after %d cycles (sim time %.2f s)", self.cycle, self.sim_time_s)
 
+    def discard_pre_restore_replies(self) -> None:
+        """After a state restore: drop each agent's reply to the perception of the old state.
+
+        Trainer commands run after the sync wait, so every perception sent so far has been
+        answered; the one sent in this cycle's SenseAgent still shows the pre-restore state,
+        and the agent's reply to it (everything up to its ``(syn)``) is dropped.
+        """
+        for conn in self._conns.values():
+            if conn.record.robot_id is not None:
+                conn.discard_until_syn = True
+
     def _idle(self) -> bool:
         """Sync mode without free run: nothing to simulate while no robot exists or is being built."""
         if not self.config.sync or self.config.free_run:

@@ -333,6 +333,9 @@ class TrainerCommands:
         if state is None:
             raise _BadCommand("tfswalkRestoreState", f"no saved state named {name!r}")
         self._server.world.restore_state(state)
+        discard = getattr(self._server, "discard_pre_restore_replies", None)
+        if discard is not None:
+            discard()
 
 
 def _drop_ball_position(x_m: float, y_m: float) -> tuple[float, float]:

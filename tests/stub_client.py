@@ -25,6 +25,7 @@ class Client:
     def __init__(self, port: int) -> None:
         self.sock = socket.create_connection(("127.0.0.1", port), timeout=TIMEOUT_S)
         self.conn = FramedConnection(self.sock)
+        self.history: list[str] = []  # every perception received, in order
 
     def send(self, text: str | bytes) -> None:
         self.conn.send(text)
@@ -33,7 +34,9 @@ class Client:
         self.sock.sendall(data)
 
     def recv(self) -> str:
-        return self.conn.recv_frame(TIMEOUT_S).decode("ascii")
+        frame = self.conn.recv_frame(TIMEOUT_S).decode("ascii")
+        self.history.append(frame)
+        return frame
 
     def has_data(self) -> bool:
         """Something is waiting on the socket right now (no waiting)."""
@@ -87,7 +90,7 @@ class Harness:
             c.send(scene_cmd(robot_type))
             for o in self.clients:
                 o.send("(syn)")
-            for i in range(4):
+            for _ in range(4):
                 for o in self.clients:
                     o.recv()
                     o.send("(syn)")

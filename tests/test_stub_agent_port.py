@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import re
 import struct
 from pathlib import Path
@@ -174,14 +175,15 @@ def test_init_places_left_robot_at_init_position_facing_plus_x() -> None:
 def test_two_agents_two_teams_and_a_third_team_fails() -> None:
     with fake_stub() as stub:
         h = Harness(stub.agent_port)
-        h.join(team="Alpha", unum=5)
-        h.join(team="Beta")
-        h.join(team="Gamma")
-        frames = [h.tick() for _ in range(3)]
-        recs = {r.team_name: r for r in stub.server.agents}
+        a, _ = h.join(team="Alpha", unum=5)
+        b, _ = h.join(team="Beta")
+        c, _ = h.join(team="Gamma")
+        for _ in range(3):
+            h.tick()
+        recs = {r.team_name: copy.copy(r) for r in stub.server.agents}
         world_calls = list(stub.server.world.calls)
         h.close()
-    fa, fb, fc = ([f[k] for f in frames] for k in range(3))
+    fa, fb, fc = a.history, b.history, c.history
     assert any("(unum 5) (team left)" in f for f in fa)
     assert any("(unum 1) (team right)" in f for f in fb)
     assert all("(unum" not in f for f in fc)
@@ -195,11 +197,13 @@ def test_two_agents_two_teams_and_a_third_team_fails() -> None:
 def test_duplicate_unum_fails() -> None:
     with fake_stub() as stub:
         h = Harness(stub.agent_port)
-        h.join(unum=4)
-        h.join(unum=4)
-        frames_b = [h.tick()[1] for _ in range(3)]
+        a, _ = h.join(unum=4)
+        b, _ = h.join(unum=4)
+        for _ in range(3):
+            h.tick()
         h.close()
-    assert all("(unum" not in f for f in frames_b)
+    assert sum("(unum 4) (team left)" in f for f in a.history) == 1
+    assert all("(unum" not in f for f in b.history)
 
 
 def test_second_scene_command_is_ignored() -> None:
@@ -293,11 +297,12 @@ def test_lle3_speed_integrates_into_llj3_degrees() -> None:
     with fake_stub() as stub:
         h = Harness(stub.agent_port)
         c, _ = h.join()
-        start = h.tick({c: "(lle3 -0.5)"})[0]
+        start = h.tick({c: "(lle3 0.5)"})[0]
         frames = [h.tick()[0] for _ in range(51)]
         h.close()
-    # first effect two perceptions later; the velocity persists: 50 cycles = 1 s of -0.5 rad/s = -28.65 deg
-    assert hj(frames[-1], "llj3") - hj(start, "llj3") == pytest.approx(-28.65, abs=0.01)
+    # first effect two perceptions later; the velocity persists: 50 cycles = 1 s of 0.5 rad/s = 28.65 deg
+    # (-0.5 would run into llj3's -25 deg stop within 1 s)
+    assert hj(frames[-1], "llj3") - hj(start, "llj3") == pytest.approx(28.65, abs=0.01)
 
 
 # --- robustness -----------------------------------------------------------------------------
@@ -309,21 +314,22 @@ def test_bad_input_from_one_client_does_not_stop_another() -> None:
         cut, _ = h.join(team="Cut")
         silent = Client(stub.agent_port)
         big = Client(stub.agent_port)
-        h.tick({bad: "(he1 0.5"})  # unbalanced: ignored
-        h.tick({bad: "(he2 0.3))(he1 junk)"})  # extra ')': the part before applied
-        h.tick({bad: "(rle7 1)(xyz 3)(lae9 2)(pass)"})  # type-4 joint on type 0, unknown effectors
         for c in h.clients:
             c.recv()
-        bad.send_raw(b"\xff\xfe binary junk")
-        bad.send("(syn)")
-        good.send("(syn)")
+        bad.send("(he1 0.5")  # unbalanced: the whole frame is ignored
+        bad.send("(he2 0.3))(he1 junk)")  # extra ')': the part before it is applied
+        bad.send("(rle7 1)(xyz 3)(lae9 2)(pass)")  # a type-4 joint on type 0, unknown effectors
+        bad.send("(he1 nan)(beam 1 inf 0)(say a b)(init)")  # bad arguments
+        bad.send(b"\xff\xfe binary junk")
+        for c in h.clients:
+            c.send("(syn)")
         big.send_raw(struct.pack(">I", 0xFFFFFFF0) + b"x")  # oversize prefix: disconnected
         cut.send_raw(struct.pack(">I", 100) + b"(he1 ")  # then disconnects mid-frame
         cut.close()
         h.leave(cut)
         times = [now_of(h.tick()[0]) for _ in range(10)]
         assert big.sock.recv(10) == b""  # the server closed it
-        agents = list(stub.server.agents)
+        agents = [copy.copy(r) for r in stub.server.agents]
         robots = stub.server.world.robot_ids
         angles = stub.server.world.joint_angles_deg(agents[1].robot_id)
         h.close()
@@ -347,7 +353,7 @@ def test_a_disconnect_removes_the_robot_and_frees_unum() -> None:
         for _ in range(3):
             h.tick()
         robots = stub.server.world.robot_ids
-        recs = list(stub.server.agents)
+        recs = [copy.copy(r) for r in stub.server.agents]
         h.close()
     assert len(robots) == 1 and [r.unum for r in recs] == [3]
 

@@ -25,6 +25,7 @@ gait and start alone (independent trials), and the reset costs a few cycles.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -243,9 +244,10 @@ class TrialSession:
         else:
             result = self._walk_paper(t0)
         self._send(play_mode_command("BeforeKickOff"))
+        # the walk behaviour resets (and takes the next gait) when it sees the mode leave PlayOn
+        self._run_until(lambda: world.play_mode != "PlayOn", max_cycles=20, what="the end of PlayOn")
         self.trials_run += 1
-        result.wall_time_s = time.perf_counter() - t_wall
-        return result
+        return dataclasses.replace(result, wall_time_s=time.perf_counter() - t_wall)
 
     def _walk_paper(self, t0: float) -> TrialResult:
         trial = self.spec.trial

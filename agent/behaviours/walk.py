@@ -93,15 +93,18 @@ class WalkBehaviour:
 
     def act(self, world: Any) -> Action:
         play_on = world.play_mode == PLAY_ON
+        started = False
         if play_on and not self._in_play:
             self._start(world)
+            started = True
         elif not play_on and self._in_play:
             self._in_play = False
             self.walking = False
             self._pd = _pd_for(self._pending, self.robot_type)
 
         angles = world.joint_angles_deg
-        rates = world.joint_rates_deg_s
+        # at the start the rates still compare with the frame before (perhaps another pose)
+        rates = dict.fromkeys(angles, 0.0) if started else world.joint_rates_deg_s
         if self._in_play and not self.fallen:
             if self._fall.update(world.accel_m_s2, world.gyro_deg_s):
                 self.fallen = True
@@ -136,6 +139,10 @@ class WalkBehaviour:
         self.walking = True
         self.phase_rad = 0.0
         self.ramp = 0.0
+        # forget the previous trial entirely: a trainer may have replaced the robot's state
+        # (move, or the stub's state restore), so neither the last rates nor the command
+        # believed in flight describe the robot any more
+        self._in_flight = {}
         world.reset_history()
 
     def _posture(self, gait: GaitFile) -> dict[str, float]:

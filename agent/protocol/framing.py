@@ -181,7 +181,10 @@ class FramedConnection:
 
     def _read_once(self) -> None:
         """One recv (the caller made sure it will not block for long); queue complete frames."""
-        data = self._sock.recv(_RECV_CHUNK_BYTES)
+        try:
+            data = self._sock.recv(_RECV_CHUNK_BYTES)
+        except (ConnectionResetError, ConnectionAbortedError):
+            data = b""  # a reset peer has closed the connection as surely as one that sent FIN
         if not data:
             self._eof = True
             return
