@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 from agent.protocol.errors import ParseError
 from agent.protocol.framing import FrameDecoder, encode_frame
 from agent.robot_types import ROBOT_TYPES, joint_by_effector
+from server_stub.listen import listen_socket
 
 if TYPE_CHECKING:
     from server_stub.server import AgentRecord
@@ -368,15 +369,7 @@ class AgentListener:
     """The listening TCP socket of the agent port (non-blocking, SO_REUSEADDR like the real server)."""
 
     def __init__(self, host: str, port: int) -> None:
-        sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        try:
-            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-            sock.bind((host, port))
-            sock.listen(socket.SOMAXCONN)
-            sock.setblocking(False)
-        except OSError:
-            sock.close()
-            raise
+        sock = listen_socket(host, port)
         self.sock = sock
         self.host = host
         self.port: int = sock.getsockname()[1]

@@ -14,10 +14,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-try:  # one table for the whole project when the protocol library has it
-    from agent.protocol.perceptors import PLAY_MODES as _PLAY_MODES
-except ImportError:  # pragma: no cover - only while agent.protocol.perceptors is missing
-    _PLAY_MODES = None
+from agent.protocol.perceptors import PLAY_MODES as _PLAY_MODES
 
 __all__ = [
     "BALL_RADIUS_M",
@@ -33,13 +30,7 @@ __all__ = [
 log = logging.getLogger(__name__)
 
 #: rcssserver3d 0.7.3 play modes; tuple index = monitor ``play_mode`` index (reference §3.3).
-PLAY_MODES: tuple[str, ...] = tuple(_PLAY_MODES) if _PLAY_MODES is not None else (
-    "BeforeKickOff", "KickOff_Left", "KickOff_Right", "PlayOn", "KickIn_Left", "KickIn_Right",
-    "corner_kick_left", "corner_kick_right", "goal_kick_left", "goal_kick_right",
-    "offside_left", "offside_right", "GameOver", "Goal_Left", "Goal_Right",
-    "free_kick_left", "free_kick_right", "direct_free_kick_left", "direct_free_kick_right",
-    "pass_left", "pass_right",
-)
+PLAY_MODES: tuple[str, ...] = tuple(_PLAY_MODES)
 _PLAY_MODE_INDEX = {name: i for i, name in enumerate(PLAY_MODES)}
 
 #: Field geometry, m (reference §10.1).

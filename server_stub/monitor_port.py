@@ -25,6 +25,7 @@ import numpy as np
 
 from agent.protocol.errors import FrameError
 from agent.protocol.framing import DEFAULT_MAX_FRAME_BYTES, ConnectionClosed, FramedConnection, encode_frame
+from server_stub.listen import listen_socket
 from server_stub.scene_graph_writer import AgentSceneInfo, PredicateWriter, SceneGraphWriter
 from server_stub.trainer_commands import TrainerCommands
 
@@ -73,15 +74,7 @@ class MonitorPort:
         self._full_state_requested = False
         seed = getattr(getattr(server, "config", None), "seed", None)
         self.trainer = TrainerCommands(server, self.request_full_state, np.random.default_rng(seed))
-        sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        try:
-            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-            sock.bind((host, port))
-            sock.listen(socket.SOMAXCONN)
-            sock.setblocking(False)
-        except OSError:
-            sock.close()
-            raise
+        sock = listen_socket(host, port)
         self._listener: socket.socket | None = sock
         self.port: int = sock.getsockname()[1]
         log.info("monitor port listening on %s:%d", host, self.port)

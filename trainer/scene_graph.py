@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from agent.protocol.errors import ProtocolError
+from agent.protocol.perceptors import PLAY_MODES
 from agent.protocol.sexp import parse
 
 __all__ = [
@@ -61,13 +62,7 @@ _log = logging.getLogger(__name__)
 
 #: Play-mode names by monitor index for rcssserver3d 0.7.3 (§3.3); used when a stream has
 #: not (yet) sent its own ``play_modes`` list.
-PLAY_MODES_073: tuple[str, ...] = (
-    "BeforeKickOff", "KickOff_Left", "KickOff_Right", "PlayOn", "KickIn_Left", "KickIn_Right",
-    "corner_kick_left", "corner_kick_right", "goal_kick_left", "goal_kick_right",
-    "offside_left", "offside_right", "GameOver", "Goal_Left", "Goal_Right",
-    "free_kick_left", "free_kick_right", "direct_free_kick_left", "direct_free_kick_right",
-    "pass_left", "pass_right",
-)
+PLAY_MODES_073: tuple[str, ...] = tuple(PLAY_MODES)
 #: Simulated time between two monitor frames (every 2nd 0.02 s cycle), s.
 MONITOR_FRAME_S = 0.04
 

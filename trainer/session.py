@@ -45,7 +45,6 @@ from trainer.monitor_client import (
     play_mode_command,
     time_command,
 )
-from trainer.trial_spec import TrialSpec
 from trainer.worker import ServerAddress, WorkerSpec
 
 log = logging.getLogger(__name__)
