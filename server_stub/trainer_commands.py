@@ -114,6 +114,7 @@ class TrainerCommands:
             "getAck": lambda args: None,
             "tfswalkSaveState": self._save_state,
             "tfswalkRestoreState": self._restore_state,
+            "tfswalkStandReset": self._stand_reset,
         }
 
     @property
@@ -336,6 +337,54 @@ class TrainerCommands:
         discard = getattr(self._server, "discard_pre_restore_replies", None)
         if discard is not None:
             discard()
+        self._request_full_state()  # a fresh cache: the next deltas depend on the restored state alone
+
+
+    def _stand_reset(self, args: list[SExpr]) -> None:
+        """``(tfswalkStandReset NAME (unum N) (team Left) (pos X Y) (rot DEG) [(settle CYCLES)]
+        [(ball X Y Z)] [(joints (NAME DEG) ...)])``: a canonical standing start, saved as NAME.
+
+        The robot gets the joint angles (others 0), zero velocities and motor commands, the
+        torso at (X, Y) with the soles on the ground and rotation Rz(DEG) (the ``move``
+        convention: 0 faces +y), the ball at rest at (X, Y, Z); the world runs CYCLES cycles
+        (default 50) with the motors holding still, and the result is saved as NAME — the
+        same state on every stub, whatever ran before. Like a restore, it drops the agents'
+        replies to the perception of the old state and sends a full state to the monitors.
+        """
+        if not args or not isinstance(args[0], str):
+            raise _BadCommand("tfswalkStandReset", "needs a NAME first")
+        name = args[0]
+        rec = self._find(args[1:], "tfswalkStandReset")
+        rid = self._robot_id(rec, "tfswalkStandReset")
+        pos = _sub(args, "pos")
+        rot = _sub(args, "rot")
+        if pos is None or rot is None:
+            raise _BadCommand("tfswalkStandReset", "needs (pos X Y) and (rot DEG)")
+        x, y = _floats("pos", pos, 2)
+        (yaw,) = _floats("rot", rot, 1)
+        settle_atoms = _sub(args, "settle")
+        settle = _int("settle", settle_atoms[0]) if settle_atoms else 50
+        if not 0 <= settle <= 5000:
+            raise _BadCommand("tfswalkStandReset", f"settle must be 0..5000 cycles, got {settle}")
+        ball_atoms = _sub(args, "ball")
+        ball = _floats("ball", ball_atoms, 3) if ball_atoms is not None else None
+        joints: dict[str, float] = {}
+        for a in args:
+            if isinstance(a, list) and a and a[0] == "joints":
+                for item in a[1:]:
+                    if not (isinstance(item, list) and len(item) == 2 and all(isinstance(v, str) for v in item)):
+                        raise _BadCommand("joints", "each joint is (NAME DEG)")
+                    (joints[str(item[0])],) = _floats("joints", [str(item[1])], 1)
+        world = self._server.world
+        unknown = sorted(set(joints) - set(world.joint_names(rid)))
+        if unknown:
+            raise _BadCommand("joints", f"unknown joints for this robot: {', '.join(unknown)}")
+        world.stand_reset(rid, joints, (x, y), yaw, settle_cycles=settle, ball_pos_m=ball)
+        self._saved_states[name] = world.save_state()
+        discard = getattr(self._server, "discard_pre_restore_replies", None)
+        if discard is not None:
+            discard()
+        self._request_full_state()
 
 
 def _drop_ball_position(x_m: float, y_m: float) -> tuple[float, float]:

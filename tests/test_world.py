@@ -267,3 +267,32 @@ def test_cycle_must_be_a_multiple_of_the_substep() -> None:
     with pytest.raises(ValueError):
         NaoWorld(substep_s=0.003)
     assert NaoWorld(substep_s=0.002).sim_time_s == 0.0
+
+
+def test_all_joints_swinging_at_6_rad_s_into_their_stops_stay_finite_without_recovery() -> None:
+    """Formerly 'Nan, Inf or huge value in QACC' within 0.2 s (stops too stiff and underdamped for the substep)."""
+    w = NaoWorld()
+    rid = w.add_robot(0, (0.0, -5.0, 0.385))
+    names = w.joint_names(rid)
+    for k in range(75):
+        w.set_joint_velocities(rid, {n: 6.0 * math.sin(math.pi * k * 0.02 + 0.7 * i) for i, n in enumerate(names)})
+        w.step_cycle()
+    assert np.all(np.isfinite(w.data.qpos)) and np.all(np.isfinite(w.data.qvel))
+    assert w.recoveries == 0
+
+
+def test_a_blown_up_robot_is_restored_with_zero_velocity_and_the_others_are_untouched() -> None:
+    w = NaoWorld()
+    bad = w.add_robot(0, (0.0, -5.0, 0.385))
+    good = w.add_robot(0, (2.0, -5.0, 0.385))
+    _settle(w, 10)
+    before = w.torso_pos_m(bad)
+    dof = w.model.jnt_dofadr[w.model.joint(f"r{bad}_rlj4").id]
+    w.data.qvel[dof] = 1e12  # a numerical blow-up in the making
+    w.step_cycle()
+    assert w.recoveries == 1
+    assert np.all(np.isfinite(w.data.qpos)) and np.all(np.isfinite(w.data.qvel))
+    np.testing.assert_allclose(w.torso_pos_m(bad), before, atol=1e-3)
+    assert w.torso_pos_m(good)[2] == pytest.approx(0.3818, abs=0.002)
+    _settle(w, 20)
+    assert w.recoveries == 1 and w.body_poses(bad)["torso"][2, 2] > 0.99

@@ -60,12 +60,17 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
 @click.option("--resume", "resume_dir", type=click.Path(exists=True, file_okay=False),
               help="Continue a killed run in this folder (its stored settings win).")
 @click.option("--final-repeats", type=click.IntRange(1), help="Trials of the best gait at the end (default 10).")
+@click.option("--backend", type=click.Choice(["local", "dask"]), default=None,
+              help="Where trials run: local worker processes (default) or a Dask cluster (needs "
+              "pip install 'tfswalk[cluster]'; without --cluster a local Dask cluster of --workers workers).")
+@click.option("--cluster", "cluster_address", metavar="ADDRESS",
+              help="Dask scheduler to run the trials on, e.g. tcp://host:8786 (implies --backend dask).")
 @click.option("--log-level", default="WARNING", show_default=True,
               type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
 def train(config_path: str | None, generations: int | None, population: int | None, workers: int | None,
           servers: tuple[str, ...], seed: int | None, repeats: int | None, trial: str | None,
           trial_duration_s: float | None, template: str | None, out_dir: str, resume_dir: str | None,
-          final_repeats: int | None, log_level: str) -> None:
+          final_repeats: int | None, backend: str | None, cluster_address: str | None, log_level: str) -> None:
     """Run the paper's GA: N generations of TFS gaits walked on stub servers (or given rcssserver3d servers).
 
     Without options this is the paper's run: 28 generations of 100, 77 s trials, on one stub
@@ -74,6 +79,7 @@ def train(config_path: str | None, generations: int | None, population: int | No
     """
     logging.basicConfig(level=log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
     from trainer.checkpoint import ResultsDirError
+    from trainer.cluster import ClusterError
     from trainer.training import TrainConfig, run_training
 
     settings = _load_config_file(config_path)
@@ -88,10 +94,16 @@ def train(config_path: str | None, generations: int | None, population: int | No
         cfg.ga_config()
     except (TypeError, ValueError) as exc:
         raise click.UsageError(f"bad training settings: {exc}") from exc
+    if cluster_address is not None and backend == "local":
+        raise click.UsageError("--cluster runs the trials on Dask: it cannot go with --backend local")
+    backend = "dask" if cluster_address is not None else (backend or "local")
+    if backend == "dask" and cfg.servers:
+        raise click.UsageError("--server needs the local back end (Dask workers start their own stubs)")
     target = resume_dir or out_dir
     try:
-        summary = run_training(cfg, target, resume=resume_dir is not None)
-    except ResultsDirError as exc:
+        summary = run_training(cfg, target, resume=resume_dir is not None, backend=backend,
+                               cluster_address=cluster_address)
+    except (ResultsDirError, ClusterError) as exc:
         raise click.ClickException(str(exc)) from exc
     except KeyboardInterrupt:
         click.echo(f"\ninterrupted: continue with  tfswalk train --resume {target}", err=True)

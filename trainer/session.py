@@ -16,11 +16,14 @@ Trial protocol (works against rcssserver3d and against the stub):
 3. Every monitor frame the judge checks fall (torso up z < 0.6 or z < 0.25 m), time and
    the wall margin; then ``(playMode BeforeKickOff)``: the agent returns to its stand.
 
-On the stub the settled start state is saved once per start pose with the tfswalk
-extension ``(tfswalkSaveState NAME)`` and every trial starts with
-``(tfswalkRestoreState NAME)``: the stub restores the world bit for bit and drops the
-agent's replies to perceptions from before the restore, so a trial's result depends on its
-gait and start alone (independent trials), and the reset costs a few cycles.
+On the stub, step 1 is one tfswalk extension command instead,
+``(tfswalkStandReset NAME (unum N)(team T)(pos X Y)(rot R)(settle C)(ball …)(joints …))``,
+sent in the same frame as PlayOn: the stub resets the whole world to a canonical state — the
+robot in the agent's stand pose at the (jittered) start, soles on the ground, zero
+velocities and commands, settled for ``settle_s`` with the motors holding still — and drops
+the agent's reply to the perception of the old state. A trial's result then depends on its
+gait and start alone: the same on every stub, whatever ran before (independent trials, and
+GA runs that reproduce across workers and resumes), for about 15 ms of overhead.
 """
 
 from __future__ import annotations
@@ -62,6 +65,15 @@ PLACE_Z_M = 0.4
 START_STATE = "tfswalk_trial_start"
 
 
+def stand_reset_command(name: str, unum: int, team: str, x_m: float, y_m: float, rot_deg: float,
+                        joints_deg: dict[str, float], settle_cycles: int,
+                        ball_m: tuple[float, float, float]) -> str:
+    """The stub's ``(tfswalkStandReset ...)`` (see ``server_stub.trainer_commands``); full precision."""
+    joints = "".join(f"({n} {v!r})" for n, v in sorted(joints_deg.items()))
+    return (f"(tfswalkStandReset {name} (unum {unum})(team {team})(pos {x_m!r} {y_m!r})(rot {rot_deg!r})"
+            f"(settle {int(settle_cycles)})(ball {ball_m[0]!r} {ball_m[1]!r} {ball_m[2]!r})(joints {joints}))")
+
+
 class ServerSettingsError(RuntimeError):
     """A real server is not configured the way training needs (sync on, real time off)."""
 
@@ -84,6 +96,7 @@ class TrialSession:
         self._settled_heading_deg = spec.trial.heading_deg
         self.trials_run = 0
         self.server_restarts = 0
+        self._genes: tuple[float, ...] = tuple(self.template.genes)
 
     @property
     def is_stub(self) -> bool:
@@ -167,15 +180,8 @@ class TrialSession:
             self._send(play_mode_command("BeforeKickOff"),
                        agent_move_command(self._unum, self._team, x_m, y_m, PLACE_Z_M, rot))
 
-            def placed() -> bool:
-                p = self._pose()
-                if p is None:
-                    return False
-                d_heading = (p.yaw_deg - heading_deg + 180.0) % 360.0 - 180.0
-                return math.hypot(p.pos_m[0] - x_m, p.pos_m[1] - y_m) <= PLACE_TOL_M and abs(d_heading) <= PLACE_TOL_DEG
-
             try:
-                self._run_until(placed, max_cycles=40, what="the placement")
+                self._run_until(lambda: self._pose_near(x_m, y_m, heading_deg), max_cycles=40, what="the placement")
                 return
             except TimeoutError:
                 log.warning("placement at (%.3f, %.3f, %.1f deg) not confirmed (attempt %d)", x_m, y_m,
@@ -202,25 +208,21 @@ class TrialSession:
             self._place(sx + dx, sy + dy, trial.heading_deg + dh)
             self._settle()
             return []
-        key = (sx, sy, trial.heading_deg)
-        if self._start_saved_for != key:
-            self._place(sx, sy, trial.heading_deg)
-            self._settle()
-            self._send(f"(tfswalkSaveState {START_STATE})")
-            for _ in range(3):  # trainer commands are read every 2nd cycle
-                self._cycle()
-            self._start_saved_for = key
-            self._base_settled = (self._settled_xy, self._settled_heading_deg)
-        (bx, by), bh = self._base_settled
-        self._settled_xy = (bx + dx, by + dy)
-        self._settled_heading_deg = bh + dh
-        cmds = [f"(tfswalkRestoreState {START_STATE})"]
-        if jitter != (0.0, 0.0, 0.0):
-            p = self._pose()
-            z = float(p.pos_m[2]) if p is not None else PLACE_Z_M
-            cmds.append(agent_move_command(self._unum, self._team, bx + dx, by + dy, z,
-                                           heading_to_move_rot(bh + dh)))
-        return cmds
+        # the stub: one command puts the robot into a canonical standing state at the
+        # (jittered) start, bit-identical on every stub whatever ran before
+        joints = self.behaviour.stand_pose_deg(GaitFile.from_genes(list(self._genes), self.template))
+        self._settled_xy = (sx + dx, sy + dy)
+        self._settled_heading_deg = trial.heading_deg + dh
+        return [stand_reset_command(START_STATE, self._unum, self._team, sx + dx, sy + dy,
+                                    heading_to_move_rot(trial.heading_deg + dh), joints,
+                                    round(trial.settle_s / CYCLE_S), trial.ball_park_m)]
+
+    def _pose_near(self, x_m: float, y_m: float, heading_deg: float) -> bool:
+        p = self._pose()
+        if p is None:
+            return False
+        d_heading = (p.yaw_deg - heading_deg + 180.0) % 360.0 - 180.0
+        return math.hypot(p.pos_m[0] - x_m, p.pos_m[1] - y_m) <= PLACE_TOL_M and abs(d_heading) <= PLACE_TOL_DEG
 
     # -- one trial -------------------------------------------------------------------------
     def evaluate(self, genes: tuple[float, ...] | list[float], jitter: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -229,6 +231,7 @@ class TrialSession:
         self.open()
         t_wall = time.perf_counter()
         gait = GaitFile.from_genes(list(genes), self.template)
+        self._genes = tuple(float(g) for g in genes)
         self.behaviour.set_gait(gait)
         trial = self.spec.trial
         pre = self._prepare_start(tuple(float(j) for j in jitter))  # type: ignore[arg-type]

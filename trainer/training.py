@@ -169,7 +169,8 @@ def evaluate_generation(pool: WorkerPool, population: np.ndarray, generation: in
 
 
 def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: bool = False,
-                 stream: IO[str] = sys.stderr, task_timeout_s: float = 300.0) -> dict[str, Any]:
+                 stream: IO[str] = sys.stderr, task_timeout_s: float = 300.0,
+                 backend: str = "local", cluster_address: str | None = None) -> dict[str, Any]:
     """Run (or resume) the optimisation into ``out_dir``; returns the summary of the final evaluation."""
     out = Path(out_dir)
     t_start = time.perf_counter()
@@ -191,7 +192,9 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
     total = cfg.generations * cfg.population * cfg.repeats
     progress = ProgressBar(total, stream, label="trials")
     progress.update(done=ga.generation * cfg.population * cfg.repeats, advance=0)
-    with results, WorkerPool(specs, task_timeout_s=task_timeout_s) as pool:
+    from trainer.cluster import make_pool  # cluster back end hook (issue 6): 'local' WorkerPool or 'dask' DaskPool
+
+    with results, make_pool(backend, specs, cluster_address, task_timeout_s) as pool:
         while not ga.done:
             population = ga.ask()
             gen = ga.generation

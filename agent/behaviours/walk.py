@@ -91,6 +91,10 @@ class WalkBehaviour:
         if not self._in_play:
             self._pd = _pd_for(gait, self.robot_type)
 
+    def stand_pose_deg(self, gait: GaitFile | None = None) -> dict[str, float]:
+        """Joint targets (deg, perceptor names) of the stand this behaviour holds outside PlayOn."""
+        return self._stand_targets(gait or self._pending)[0]
+
     def act(self, world: Any) -> Action:
         play_on = world.play_mode == PLAY_ON
         started = False

@@ -40,11 +40,16 @@ CLOCK_ARMATURE = 1e6
 
 #: ODE angular-motor FMax, N*m (``hingejoint.rsg``).
 MOTOR_FMAX_NM = 10.0
-#: Motor friction-row solver settings: a stiff, nearly hard velocity constraint.
+#: Motor friction-row solver settings: a stiff, nearly hard velocity constraint (impedance 0.999
+#: was measured too: 2x less solver work but 7 deg creep in 5 s of standing, so it stays 0.9999).
 MOTOR_SOLREF = (0.01, 1.0)
 MOTOR_SOLIMP = (0.9999, 0.9999, 0.001)
-#: Joint-stop settings: stiff and lightly damped, standing in for ODE's stop ERP 0.8 with bounce 1.
-LIMIT_SOLREF = (0.01, 0.2)
+#: Joint stops: time constant two substeps (MuJoCo's own minimum), damping ratio 0.3, standing in
+#: for ODE's stop ERP 0.8 with bounce 1 (the joint bounces back inside its range). Natural
+#: frequency 1/(2*dt*0.3): 1.67 rad per substep at any substep. The former damping ratio 0.2
+#: (2.5 rad per substep) let a stop fight a saturated motor into "Nan, Inf or huge value in QACC".
+LIMIT_TIMECONST_SUBSTEPS = 2.0
+LIMIT_DAMPRATIO = 0.3
 LIMIT_SOLIMP = (0.95, 0.99, 0.001)
 
 #: Contact settings robot <-> world (ODE: mu = inf with slip 5e-3, soft ERP 0.4, CFM 1e-4).
@@ -62,7 +67,7 @@ ALL_BITS = (1 << 31) - 1
 #: Robots use bits 1..30: at most 30 robots at once.
 MAX_ROBOT_SLOTS = 30
 
-#: Default physics substep, s.
+#: Default physics substep, s (4 per 0.02 s cycle; 10 ms is faster but not robust, see the README).
 DEFAULT_TIMESTEP_S = 0.005
 
 
@@ -231,17 +236,32 @@ def _geom_xml(part: Part, prefix: str, contype: int, conaffinity: int) -> str:
     )
 
 
-def _joint_xml(robot_type: int, spec: JointSpec, prefix: str, child_centre: tuple[float, float, float]) -> str:
+def limit_solref(timestep_s: float) -> tuple[float, float]:
+    """``solreflimit`` of every hinge stop for substep ``timestep_s`` (time constant, damping ratio)."""
+    return (LIMIT_TIMECONST_SUBSTEPS * timestep_s, LIMIT_DAMPRATIO)
+
+
+#: The stop settings at the default substep (kept for callers of the former constant).
+LIMIT_SOLREF = limit_solref(DEFAULT_TIMESTEP_S)
+
+
+def _joint_xml(
+    robot_type: int,
+    spec: JointSpec,
+    prefix: str,
+    child_centre: tuple[float, float, float],
+    timestep_s: float = DEFAULT_TIMESTEP_S,
+) -> str:
     anchor = joint_anchor_m(robot_type, spec)
     pos = tuple(a - c for a, c in zip(anchor, child_centre, strict=True))
     return (
         f'<joint name="{prefix}{spec.perceptor}" type="hinge" pos="{_v(pos)}" axis="{_v(spec.axis)}" '
         f'range="{_f(spec.min_rad)} {_f(spec.max_rad)}" limited="true" '
-        f'solreflimit="{_v(LIMIT_SOLREF)}" solimplimit="{_v(LIMIT_SOLIMP)}"/>'
+        f'solreflimit="{_v(limit_solref(timestep_s))}" solimplimit="{_v(LIMIT_SOLIMP)}"/>'
     )
 
 
-def robot_body_xml(placement: RobotPlacement, indent: str = "    ") -> str:
+def robot_body_xml(placement: RobotPlacement, indent: str = "    ", timestep_s: float = DEFAULT_TIMESTEP_S) -> str:
     """The ``<body>`` tree of one robot (torso with a free joint), for a ``<worldbody>``."""
     t = placement.robot_type
     prefix = placement.prefix
@@ -268,7 +288,7 @@ def robot_body_xml(placement: RobotPlacement, indent: str = "    ") -> str:
         if part.parent is None:
             lines.append(f'{inner}<freejoint name="{prefix}root"/>')
         else:
-            lines.append(inner + _joint_xml(t, joint_of_child[part.name], prefix, part.centre_m))
+            lines.append(inner + _joint_xml(t, joint_of_child[part.name], prefix, part.centre_m, timestep_s))
         lines.append(f'{inner}<inertial pos="0 0 0" mass="{_f(part.mass_kg)}" diaginertia="{_v(inertia_diag(part))}"/>')
         lines.append(inner + _geom_xml(part, prefix, contype, conaffinity))
         if part.parent is None:
@@ -328,7 +348,7 @@ def build_robot_mjcf(robot_type: int, prefix: str = "", timestep_s: float = DEFA
         + "  <worldbody>\n"
         + _clock_xml()
         + "\n"
-        + robot_body_xml(pl, "  ")
+        + robot_body_xml(pl, "  ", timestep_s)
         + "\n  </worldbody>\n  <tendon>\n"
         + robot_tendons_xml(pl)
         + "\n  </tendon>\n</mujoco>\n"
@@ -398,7 +418,7 @@ def ball_xml(pos_m: Sequence[float] = (0.0, 0.0, BALL_RADIUS_M)) -> str:
 def build_scene(robots: Sequence[RobotPlacement] = (), timestep_s: float = DEFAULT_TIMESTEP_S) -> str:
     """A complete MJCF world: field, walls, goals, ball, motor clock and ``robots``."""
     body = [_clock_xml(), field_xml(), ball_xml()]
-    body += [robot_body_xml(r, "  ") for r in robots]
+    body += [robot_body_xml(r, "  ", timestep_s) for r in robots]
     tendons = [robot_tendons_xml(r) for r in robots]
     out = _header("rcssserver3d_field", timestep_s) + "  <worldbody>\n" + "\n".join(body) + "\n  </worldbody>\n"
     if tendons:

@@ -24,6 +24,7 @@ from agent.robot_types import TYPE_GEOMETRY, joints_for_type
 from server_stub.physics.model import (
     BALL_RADIUS_M,
     CLOCK_NAME,
+    DEFAULT_TIMESTEP_S,
     MAX_ROBOT_SLOTS,
     RobotPlacement,
     build_scene,
@@ -36,6 +37,10 @@ log = logging.getLogger(__name__)
 GRAVITY_M_S2 = np.array([0.0, 0.0, -9.81])
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 _FRICTION_TENDON = int(mujoco.mjtConstraint.mjCNSTR_FRICTION_TENDON)
+_W = mujoco.mjtWarning
+_BAD_WARNINGS = tuple(int(w) for w in (_W.mjWARN_BADQACC, _W.mjWARN_BADQVEL, _W.mjWARN_BADQPOS))
+#: A robot dof faster than this (rad/s or m/s) is a numerical blow-up in the making (motors: <= 8.8 rad/s).
+MAX_SANE_ROBOT_SPEED = 500.0
 
 
 def yaw_quat_wxyz(yaw_deg: float) -> np.ndarray:
@@ -64,6 +69,9 @@ class _Robot:
     body_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
     torso_body: int = 0
     foot_geoms: dict[int, tuple[str, int]] = field(default_factory=dict)
+    name_index: dict[str, int] = field(default_factory=dict)
+    foot_lut: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    foot_keys: list[tuple[str, int]] = field(default_factory=list)
     tendon_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
     v_prev: np.ndarray = field(default_factory=lambda: np.zeros(3))
     acc: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -75,7 +83,7 @@ class NaoWorld:
     ``substep_s``: MuJoCo time step; ``cycle_s`` must be a whole multiple of it.
     """
 
-    def __init__(self, substep_s: float = 0.005, cycle_s: float = 0.02) -> None:
+    def __init__(self, substep_s: float = DEFAULT_TIMESTEP_S, cycle_s: float = 0.02) -> None:
         n = cycle_s / substep_s
         if substep_s <= 0 or abs(n - round(n)) > 1e-9 or round(n) < 1:
             raise ValueError(f"cycle_s ({cycle_s}) must be a positive whole multiple of substep_s ({substep_s})")
@@ -90,6 +98,9 @@ class NaoWorld:
         self._any_pending = False
         self._kin_dirty = True
         self._quat_buf = np.zeros(9)
+        self._f6 = np.zeros(6)
+        self._bad_seen = 0
+        self._recoveries = 0
         self.model: mujoco.MjModel
         self.data: mujoco.MjData
         self._compile(None)
@@ -127,7 +138,9 @@ class NaoWorld:
                 d.qpos[qa : qa + nq] = od.qpos[oqa : oqa + nq]
                 d.qvel[da : da + nd] = od.qvel[oda : oda + nd]
                 d.qacc_warmstart[da : da + nd] = od.qacc_warmstart[oda : oda + nd]
+        m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)  # recovered per robot in step_cycle
         self.model, self.data = m, d
+        self._bad_seen = 0
         self._clock_qadr = int(m.jnt_qposadr[_jid(m, CLOCK_NAME)])
         self._clock_dadr = int(m.jnt_dofadr[_jid(m, CLOCK_NAME)])
         ball_j = _jid(m, "ball")
@@ -153,6 +166,10 @@ class NaoWorld:
                 g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, r.prefix + part)
                 if g >= 0:
                     r.foot_geoms[g] = (key, int(m.geom_bodyid[g]))
+            r.foot_lut = np.full(m.ngeom, -1, dtype=np.intp)
+            r.foot_keys = list(r.foot_geoms.values())
+            for k, g in enumerate(r.foot_geoms):
+                r.foot_lut[g] = k
             tids = []
             for s in specs:
                 tid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, f"{r.prefix}{s.perceptor}_motor")
@@ -167,6 +184,7 @@ class NaoWorld:
             vmax += [s.max_speed_rad_s for s in specs]
             n = len(specs)
             r.sl = slice(start, start + n)
+            r.name_index = {name: start + k for k, name in enumerate(r.names)}
             start += n
             if r.rid in old_cmd:
                 cmd.append(old_cmd[r.rid][0])
@@ -177,9 +195,12 @@ class NaoWorld:
         self._hinge_qadr = np.concatenate(qadr) if qadr else np.zeros(0, dtype=np.intp)
         self._wrap_idx = np.array(wrap, dtype=np.intp)
         self._lo, self._hi, self._vmax = np.array(lo), np.array(hi), np.array(vmax)
+        self._vmax_list: list[float] = [float(x) for x in vmax]
         self._cmd = np.concatenate(cmd) if cmd else np.zeros(0)
         self._pending = np.concatenate(pend) if pend else np.zeros(0)
         self._any_pending = bool(np.any(~np.isnan(self._pending)))
+        rob = [r.dof_adrs for r in self._robots.values()]
+        self._robot_dofs = np.concatenate(rob) if rob else np.zeros(0, dtype=np.intp)
         self.data.qvel[self._clock_dadr] = 1.0
         self.model.wrap_prm[self._wrap_idx] = -self._cmd
         mujoco.mj_forward(self.model, self.data)
@@ -233,6 +254,7 @@ class NaoWorld:
         for r in self._robots.values():
             n = len(r.names)
             r.sl = slice(start, start + n)
+            r.name_index = {name: start + k for k, name in enumerate(r.names)}
             start += n
         self._cmd = np.concatenate(cmd) if cmd else np.zeros(0)
         self._pending = np.concatenate(pend) if pend else np.zeros(0)
@@ -265,22 +287,24 @@ class NaoWorld:
         (rcssserver3d 0.7.3); otherwise ignored and the previous velocity stays. The last
         command per joint and cycle wins. Raises ``KeyError`` for an unknown joint.
         """
-        r = self._robot(rid)
-        try:
-            i = r.sl.start + r.names.index(perceptor_name)
-        except ValueError:
-            raise KeyError(f"robot {rid} (type {r.robot_type}) has no joint {perceptor_name!r}") from None
+        self._set_one(self._robot(rid), perceptor_name, speed_rad_s)
+
+    def _set_one(self, r: _Robot, perceptor_name: str, speed_rad_s: float) -> None:
+        i = r.name_index.get(perceptor_name)
+        if i is None:
+            raise KeyError(f"robot {r.rid} (type {r.robot_type}) has no joint {perceptor_name!r}")
         v = float(speed_rad_s)
-        if math.isnan(v):
+        if v != v:  # NaN: ignored
             return
-        vmax = self._vmax[i]
+        vmax = self._vmax_list[i]
         self._pending[i] = vmax if v > vmax else (-vmax if v < -vmax else v)
         self._any_pending = True
 
     def set_joint_velocities(self, rid: int, speeds_rad_s: Mapping[str, float]) -> None:
         """``set_joint_velocity`` for every (perceptor name, speed) of ``speeds_rad_s``."""
+        r = self._robot(rid)
         for name, v in speeds_rad_s.items():
-            self.set_joint_velocity(rid, name, v)
+            self._set_one(r, name, v)
 
     def joint_velocity_commands(self, rid: int) -> dict[str, float]:
         """The motor target velocities (rad/s) in force for robot ``rid``."""
@@ -322,9 +346,73 @@ class NaoWorld:
             a_world = (v - r.v_prev) * inv_dt - GRAVITY_M_S2
             r.acc = buf.reshape(3, 3).T @ a_world
             r.v_prev = v
+        qpos0, qvel0, warm0, time0 = d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), d.time
         mujoco.mj_step(m, d, self._nsub)
+        if self._unstable():
+            self._recover(qpos0, qvel0, warm0, time0)
         self._cycle += 1
         self._kin_dirty = True
+
+    @property
+    def recoveries(self) -> int:
+        """How many cycles had to be recovered from a numerical blow-up (see ``step_cycle``)."""
+        return self._recoveries
+
+    def _unstable(self) -> bool:
+        d = self.data
+        bad = sum(d.warning[w].number for w in _BAD_WARNINGS)
+        if bad != self._bad_seen:
+            self._bad_seen = bad
+            return True
+        if self._robot_dofs.size == 0:
+            return False
+        speed = float(np.max(np.abs(d.qvel[self._robot_dofs])))
+        return not speed <= MAX_SANE_ROBOT_SPEED  # also catches NaN
+
+    def _recover(self, qpos0: np.ndarray, qvel0: np.ndarray, warm0: np.ndarray, time0: float) -> None:
+        """Undo a cycle that blew up: restore its start state, zero the offending robots' velocities, rerun it.
+
+        Offenders are the robots with a non-finite or insane state after the bad cycle (or, if the
+        blow-up spread through the shared solver, all robots). If the rerun blows up too, every
+        velocity is zeroed and the cycle's physics is skipped (time still advances).
+        """
+        m, d = self.model, self.data
+        self._recoveries += 1
+        bad_rids = []
+        for r in self._robots.values():
+            v = d.qvel[r.dof_adrs]
+            q = d.qpos[r.qadr]
+            if not (np.all(np.isfinite(q)) and np.all(np.abs(v) <= MAX_SANE_ROBOT_SPEED)):
+                bad_rids.append(r)
+        if not bad_rids:
+            bad_rids = list(self._robots.values())
+        log.warning(
+            "physics blow-up at t=%.3f s (robots %s): restoring the cycle with their velocities zeroed",
+            self.sim_time_s, [r.rid for r in bad_rids],
+        )
+        for attempt in range(2):
+            d.qpos[:] = qpos0
+            d.qvel[:] = qvel0
+            d.qacc_warmstart[:] = 0.0 if attempt else warm0
+            d.time = time0
+            offenders = bad_rids if attempt == 0 else list(self._robots.values())
+            for r in offenders:
+                d.qvel[r.dof_adrs] = 0.0
+                d.qacc_warmstart[r.dof_adrs] = 0.0
+            if attempt == 1:
+                d.qvel[self._ball_dadr : self._ball_dadr + 6] = 0.0
+            d.qvel[self._clock_dadr] = 1.0
+            mujoco.mj_step(m, d, self._nsub)
+            if not self._unstable():
+                return
+        log.error("physics blow-up persists at t=%.3f s: skipping this cycle's physics", self.sim_time_s)
+        d.qpos[:] = qpos0
+        d.qvel[:] = 0.0
+        d.qvel[self._clock_dadr] = 1.0
+        d.qacc_warmstart[:] = 0.0
+        d.time = time0 + self.cycle_s
+        mujoco.mj_forward(m, d)
+        self._unstable()  # re-baseline the warning counters
 
     @property
     def sim_time_s(self) -> float:
@@ -377,35 +465,35 @@ class NaoWorld:
         if ncon == 0:
             return {}
         con = d.contact
-        g1 = con.geom1[:ncon]
-        g2 = con.geom2[:ncon]
-        feet = np.fromiter(r.foot_geoms, dtype=np.intp)
-        hit = np.nonzero(np.isin(g1, feet) | np.isin(g2, feet))[0]
-        acc: dict[str, list] = {}
-        f6 = np.zeros(6)
-        for k in hit:
-            mujoco.mj_contactForce(m, d, int(k), f6)
-            frame = con.frame[k].reshape(3, 3)
-            fw = frame.T @ f6[:3]  # force on geom2, world frame
-            ga, gb = int(g1[k]), int(g2[k])
-            if gb in r.foot_geoms:
-                key, body = r.foot_geoms[gb]
-                f_on_foot = fw
-            else:
-                key, body = r.foot_geoms[ga]
-                f_on_foot = -fw
-            mag = float(np.linalg.norm(f_on_foot))
-            e = acc.setdefault(key, [np.zeros(3), np.zeros(3), 0.0, body])
-            e[0] += con.pos[k] * mag
-            e[1] += f_on_foot
-            e[2] += mag
+        geoms = con.geom[:ncon]
+        lut = r.foot_lut
+        key1 = lut[geoms[:, 0]]
+        key2 = lut[geoms[:, 1]]
+        hit = np.nonzero((key1 >= 0) | (key2 >= 0))[0]
+        if hit.size == 0:
+            return {}
+        f6 = self._f6
+        fc = np.empty((hit.size, 3))
+        for n, k in enumerate(hit.tolist()):
+            mujoco.mj_contactForce(m, d, k, f6)  # contact frame, force on geom2
+            fc[n] = f6[:3]
+        frames = con.frame[hit].reshape(-1, 3, 3)
+        fw = np.einsum("kji,kj->ki", frames, fc)  # world frame
+        on2 = key2[hit] >= 0
+        f_on_foot = np.where(on2[:, None], fw, -fw)
+        keys = np.where(on2, key2[hit], key1[hit])
+        mag = np.sqrt(np.einsum("ki,ki->k", f_on_foot, f_on_foot))
+        pos = con.pos[hit]
         out = {}
-        for key, (cw, fsum, mag, body) in acc.items():
-            if mag <= 0.0:
+        for kidx in np.unique(keys).tolist():
+            sel = keys == kidx
+            total = float(mag[sel].sum())
+            if total <= 0.0:
                 continue
+            key, body = r.foot_keys[kidx]
             rot = d.xmat[body].reshape(3, 3)
-            centre = rot.T @ (cw / mag - d.xpos[body])
-            out[key] = (centre, rot.T @ fsum)
+            cw = (pos[sel] * mag[sel, None]).sum(axis=0) / total
+            out[key] = (rot.T @ (cw - d.xpos[body]), rot.T @ f_on_foot[sel].sum(axis=0))
         return out
 
     def body_poses(self, rid: int) -> dict[str, np.ndarray]:
@@ -444,6 +532,55 @@ class NaoWorld:
             d.qpos[r.root_qadr + 3 : r.root_qadr + 7] = yaw_quat_wxyz(float(yaw_deg))
         d.qvel[r.dof_adrs] = 0.0
         self._kin_dirty = True
+
+    def stand_reset(self, rid: int, joint_angles_deg: Mapping[str, float], pos_xy_m: Sequence[float],
+                    yaw_deg: float, settle_cycles: int = 50,
+                    ball_pos_m: Sequence[float] | None = None) -> None:
+        """Put robot ``rid`` into a canonical standing state (a tfswalk trainer extension).
+
+        The joints get ``joint_angles_deg`` (unlisted joints 0), all velocities and motor
+        commands 0, the torso yaw ``yaw_deg`` (torso rotation Rz(yaw), 0 faces world +y) at
+        ``pos_xy_m`` with the soles touching the ground; the ball goes to ``ball_pos_m`` at
+        rest; then the world runs ``settle_cycles`` cycles with the motors holding still.
+        With a single robot the whole MuJoCo state is reset first (``mj_resetData``), so the
+        result is bit-identical on every server built from the same model, whatever ran
+        before — the basis of reproducible GA runs across workers. With several robots only
+        this robot and the solver's warm start are reset (the others keep their state).
+        """
+        r = self._robot(rid)
+        m, d = self.model, self.data
+        if len(self._robots) == 1:
+            mujoco.mj_resetData(m, d)
+            d.qvel[self._clock_dadr] = 1.0
+        else:
+            d.qacc_warmstart[:] = 0.0
+        d.qvel[r.dof_adrs] = 0.0
+        for name, adr in zip(r.names, r.qadr, strict=True):
+            d.qpos[adr] = math.radians(float(joint_angles_deg.get(name, 0.0)))
+        d.qpos[r.root_qadr : r.root_qadr + 3] = (float(pos_xy_m[0]), float(pos_xy_m[1]), 1.0)
+        d.qpos[r.root_qadr + 3 : r.root_qadr + 7] = yaw_quat_wxyz(float(yaw_deg))
+        mujoco.mj_kinematics(m, d)
+        lowest = math.inf
+        for g in r.foot_geoms:
+            half = m.geom_size[g]
+            rot = d.geom_xmat[g].reshape(3, 3)
+            corner_z = float(d.geom_xpos[g][2]) - float(np.abs(rot[2, :]) @ half)
+            lowest = min(lowest, corner_z)
+        d.qpos[r.root_qadr + 2] = 1.0 - lowest
+        if ball_pos_m is not None:
+            d.qpos[self._ball_qadr : self._ball_qadr + 3] = [float(x) for x in ball_pos_m]
+            d.qpos[self._ball_qadr + 3 : self._ball_qadr + 7] = (1.0, 0.0, 0.0, 0.0)
+            d.qvel[self._ball_dadr : self._ball_dadr + 6] = 0.0
+        self._cmd[r.sl] = 0.0
+        self._pending[r.sl] = np.nan
+        self._any_pending = bool(np.any(~np.isnan(self._pending)))
+        m.wrap_prm[self._wrap_idx] = -self._cmd
+        r.v_prev = np.zeros(3)
+        r.acc = np.array([0.0, 0.0, 9.81])
+        mujoco.mj_forward(m, d)
+        self._kin_dirty = False
+        for _ in range(max(0, int(settle_cycles))):
+            self.step_cycle()
 
     @property
     def ball_pos_m(self) -> np.ndarray:
