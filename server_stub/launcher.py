@@ -8,6 +8,7 @@ one child process, started in its own process group, and stops only that process
 
 from __future__ import annotations
 
+import ctypes
 import logging
 import os
 import signal
@@ -17,7 +18,7 @@ import sys
 import tempfile
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import TracebackType
 from typing import IO, Any
@@ -31,6 +32,7 @@ log = logging.getLogger(__name__)
 #: Text the stub's CLI prints when a port is taken (the launcher retries on it).
 PORT_IN_USE_MARKER = "port in use"
 _START_RETRIES = 4
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
 _POLL_S = 0.05
 
 
@@ -92,6 +94,26 @@ def _tail(path: Path, max_bytes: int = 4000) -> str:
     except OSError:
         return ""
     return data[-max_bytes:].decode("utf-8", "replace")
+
+
+def _die_with_parent() -> Callable[[], None] | None:
+    """On Linux: a pre-exec hook that makes the stub receive SIGTERM when the process that
+    started it dies (even by SIGKILL), so a killed trainer worker leaves no orphan server."""
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        prctl = libc.prctl
+    except (OSError, AttributeError):
+        return None
+    parent = os.getpid()
+
+    def hook() -> None:
+        prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+        if os.getppid() != parent:  # the parent died before the hook ran
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    return hook
 
 
 class StubProcess:
@@ -163,7 +185,7 @@ class StubProcess:
                "--monitor-port", str(monitor_port), *extra_args]
         try:
             proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log_file, stderr=subprocess.STDOUT,
-                                    start_new_session=True)
+                                    start_new_session=True, preexec_fn=_die_with_parent())
         except OSError as exc:
             log_file.close()
             raise StubStartError(f"cannot run {cmd[0]}: {exc}") from exc

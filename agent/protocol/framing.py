@@ -35,8 +35,11 @@ MAX_PREFIX_VALUE = 0xFFFFFFFF
 _RECV_CHUNK_BYTES = 256 * 1024
 
 
-class ConnectionClosed(FrameError):
-    """The peer closed the connection (EOF). ``mid_frame`` is True if it stopped inside a frame."""
+class ConnectionClosed(FrameError, ConnectionError):
+    """The peer closed the connection (EOF). ``mid_frame`` is True if it stopped inside a frame.
+
+    Also a ``ConnectionError``, so code that handles lost connections catches it.
+    """
 
     def __init__(self, message: str, position: int | None = None, *, mid_frame: bool = False) -> None:
         super().__init__(message, position)

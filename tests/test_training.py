@@ -1,0 +1,91 @@
+"""The whole optimisation on stub servers: a small GA run end to end, resume after a kill,
+and a worker lost mid-run. Trials are short (1 s) so this stays a CI test."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from agent.gait.gait_file import gait_to_dict, load_gait
+from trainer.pool import WorkerPool
+from trainer.training import TrainConfig, run_training
+from trainer.trial_spec import PAPER_TRIAL
+from trainer.worker import EvalTask, WorkerSpec
+
+SMALL = dict(population=6, generations=3, trial_duration_s=1.0, workers=2, final_repeats=2, seed=7)
+
+
+def _fitness_table(folder: Path) -> dict[tuple[int, int, int], float]:
+    rows = [json.loads(line) for line in (folder / "evaluations.jsonl").read_text().splitlines() if line.strip()]
+    return {(r["generation"], r["individual"], r["repeat"]): r["fitness"] for r in rows}
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("run") / "full"
+    run_training(TrainConfig(**SMALL), out, stream=open(os.devnull, "w"))
+    return out
+
+
+def test_a_small_run_writes_every_result_a_person_wants(uninterrupted: Path) -> None:
+    for name in ("config.yaml", "evaluations.jsonl", "checkpoint.json", "best.yaml", "report.txt",
+                 "summary.json", "fitness.png"):
+        assert (uninterrupted / name).is_file(), name
+    table = _fitness_table(uninterrupted)
+    assert len(table) == 3 * 6
+    checkpoint = json.loads((uninterrupted / "checkpoint.json").read_text())
+    assert checkpoint["ga"]["generation"] == 3
+    best = load_gait(uninterrupted / "best.yaml")
+    assert list(best.genes) == checkpoint["best"]["genes"]
+
+
+def test_the_best_gait_never_gets_worse_from_generation_to_generation(uninterrupted: Path) -> None:
+    history = json.loads((uninterrupted / "checkpoint.json").read_text())["ga"]["history"]
+    best = [h["best_fitness"] for h in history]
+    assert best == sorted(best)  # elitism on deterministic trials
+
+
+def test_a_killed_run_resumed_gives_the_results_of_an_uninterrupted_one(uninterrupted: Path, tmp_path: Path) -> None:
+    out = tmp_path / "killed"
+    args = [sys.executable, "-m", "agent.cli", "train", "--out", str(out), "--population", "6", "--generations",
+            "3", "--trial-duration", "1", "--workers", "2", "--final-repeats", "2", "--seed", "7"]
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            ck = out / "checkpoint.json"
+            if ck.exists() and json.loads(ck.read_text())["ga"]["generation"] >= 1:
+                break
+            time.sleep(0.05)
+        assert proc.poll() is None, "the run ended before it could be killed"
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    run_training(TrainConfig(**SMALL), out, resume=True, stream=open(os.devnull, "w"))
+    assert _fitness_table(out) == _fitness_table(uninterrupted)
+    assert load_gait(out / "best.yaml").genes == load_gait(uninterrupted / "best.yaml").genes
+
+
+def test_a_worker_killed_mid_run_loses_no_evaluation() -> None:
+    starter = load_gait("gaits/starter.yaml")
+    spec = WorkerSpec(trial=PAPER_TRIAL.with_duration(1.0), gait_template=gait_to_dict(starter),
+                      stub_args=("--no-vision-noise",))
+    tasks = [EvalTask(i, 0, i, 0, tuple(starter.genes), (0.0, 0.0, 0.1 * i)) for i in range(8)]
+    results: dict[int, dict] = {}
+    with WorkerPool([spec, spec]) as pool:
+        for n, (task, payload) in enumerate(pool.evaluate(tasks)):
+            results.setdefault(task.task_id, payload)
+            if n == 1:
+                pool.kill_worker(0)
+        assert pool.stats.worker_restarts >= 1
+    assert sorted(results) == list(range(8))
+    assert all("error" not in r for r in results.values())

@@ -1,0 +1,102 @@
+"""Trials on real stub servers: placement, fitness, independence and reproducibility.
+
+Each test starts its own stub subprocess(es) on checked-free loopback ports.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from agent.gait.gait_file import gait_to_dict, load_gait
+from trainer.session import TrialSession, stand_reset_command
+from trainer.trial_spec import PAPER_TRIAL, RUN_TRIAL
+from trainer.worker import WorkerSpec
+
+STARTER = load_gait("gaits/starter.yaml")
+WILD = (0.0, -10.0, 40.0, -40.0, -30.0, 0.9)  # falls within a second or two
+
+
+def _spec(duration_s: float, trial=PAPER_TRIAL) -> WorkerSpec:
+    return WorkerSpec(trial=trial.with_duration(duration_s), gait_template=gait_to_dict(STARTER),
+                      stub_args=("--no-vision-noise",))
+
+
+@pytest.fixture(scope="module")
+def session():
+    s = TrialSession(_spec(3.0))
+    yield s
+    s.close()
+
+
+def test_starter_gait_walks_forward_along_the_trial_heading(session: TrialSession) -> None:
+    r = session.evaluate(STARTER.genes)
+    assert not r.fell
+    assert r.sim_time_s == pytest.approx(3.0, abs=0.05)
+    assert r.distance_m > 0.3
+    assert r.fitness == pytest.approx(r.distance_m - 0.5 * abs(r.deviation_m))
+
+
+def test_a_wild_gait_falls_and_the_trial_ends_at_the_fall(session: TrialSession) -> None:
+    r = session.evaluate(WILD)
+    assert r.fell and r.end_reason == "fell"
+    assert r.fall_time_s is not None and r.fall_time_s < 3.0
+
+
+def test_a_trial_does_not_depend_on_the_trials_before_it(session: TrialSession) -> None:
+    first = session.evaluate(STARTER.genes)
+    session.evaluate(WILD)
+    session.evaluate((15.0, -35.0, 21.0, -7.0, -35.0, 0.43))
+    again = session.evaluate(STARTER.genes)
+    assert again.as_dict() | {"wall_time_s": 0} == first.as_dict() | {"wall_time_s": 0}
+
+
+def test_the_same_gait_gives_the_same_fitness_on_another_stub(session: TrialSession) -> None:
+    other = TrialSession(_spec(3.0))
+    try:
+        jitter = (0.003, -0.002, 0.3)
+        assert other.evaluate(STARTER.genes, jitter).fitness == session.evaluate(STARTER.genes, jitter).fitness
+    finally:
+        other.close()
+
+
+def test_a_fraction_of_a_degree_of_start_jitter_is_a_different_trial(session: TrialSession) -> None:
+    base = session.evaluate(STARTER.genes)
+    turned = session.evaluate(STARTER.genes, (0.0, 0.0, 0.3))
+    assert turned.fitness != base.fitness  # chaotic but deterministic
+
+
+def test_a_pure_shift_of_the_start_is_a_symmetry_of_the_stub(session: TrialSession) -> None:
+    # Unlike ODE on the real server (where 4 mm changed a walk's outcome), MuJoCo on a flat
+    # floor gives the identical walk, shifted: position jitter alone tests nothing here.
+    base = session.evaluate(STARTER.genes)
+    shifted = session.evaluate(STARTER.genes, (0.004, 0.0, 0.0))
+    assert shifted.fitness == pytest.approx(base.fitness, abs=1e-9)
+
+
+def test_a_server_that_dies_is_restarted_and_the_trial_rerun() -> None:
+    s = TrialSession(_spec(1.0))
+    try:
+        before = s.evaluate(STARTER.genes)
+        s._stub.stop()  # the server dies between trials
+        with pytest.raises((ConnectionError, TimeoutError, OSError)):
+            s.evaluate(STARTER.genes)
+        s.restart()
+        assert s.evaluate(STARTER.genes).fitness == before.fitness
+    finally:
+        s.close()
+
+
+def test_the_run_challenge_trial_scores_speed_from_the_start_line() -> None:
+    s = TrialSession(_spec(3.0, RUN_TRIAL))
+    try:
+        r = s.evaluate(STARTER.genes)
+    finally:
+        s.close()
+    assert not r.fell
+    assert r.distance_m > 0.3
+
+
+def test_the_stand_reset_command_carries_every_value_at_full_precision() -> None:
+    cmd = stand_reset_command("s", 1, "Left", -21.0, -21.000000123, 135.0, {"llj3": 10.1234567891}, 50,
+                              (14.0, -9.0, 0.042))
+    assert "(pos -21.0 -21.000000123)" in cmd and "(llj3 10.1234567891)" in cmd and "(settle 50)" in cmd
