@@ -181,11 +181,14 @@ class AgentSession:
 
     # -- the cycle ---------------------------------------------------------------------------
 
-    def step(self, timeout_s: float | None = None) -> bool:
+    def step(self, timeout_s: float | None = None, before_reply: Callable[[], None] | None = None) -> bool:
         """Receive one perception (waiting at most ``timeout_s``), update, act, send one frame.
 
-        Returns False if no perception came in time (nothing sent). Raises ConnectionClosed when
-        the server closed the connection.
+        ``before_reply`` runs after the reply is computed and before it is sent: a trainer in
+        the same thread sends its monitor-port commands there, so that in sync mode they are
+        in the server's socket before the ``(syn)`` that releases the next cycle (the server
+        then reads them at a deterministic cycle). Returns False if no perception came in
+        time (nothing sent). Raises ConnectionClosed when the server closed the connection.
         """
         if self.conn is None:
             raise RuntimeError("call connect() first")
@@ -202,6 +205,8 @@ class AgentSession:
                 self._absorb_stale([frame, *newer[:-1]])
                 frame = newer[-1]
         payload = self._handle(frame, first=False)
+        if before_reply is not None:
+            before_reply()
         if payload:
             self._send(payload)
         return True

@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from agent.gait.gait_file import load_gait, starter_gait_path
-from trainer.gym_env import CYCLE_S, NaoWalkEnv
+from trainer.gym_env import NaoWalkEnv
 
 
 def _run(env: NaoWalkEnv, action_fn, sim_s: float) -> tuple[int, float, float]:
@@ -40,6 +40,7 @@ def main() -> None:
     small = env.action_space.high * 0.05
     steps, sim, wall = _run(env, lambda: (small * rng.uniform(-1, 1, size=small.shape)).astype(np.float32),
                             args.seconds)
+    joint_step_s = wall / steps
     print(f"joint_velocity: {steps / wall:8.1f} env steps/s  {sim / wall:6.1f} sim s per wall s  "
           f"({steps} steps, {sim:.1f} sim s, {wall:.2f} wall s)")
 
@@ -62,7 +63,7 @@ def main() -> None:
         env.reset(seed=0)
     reset = (time.perf_counter() - t0) / 200
     print(f"perception text + parse: {per * 1e6:.0f} us per cycle "
-          f"({per / CYCLE_S * 100:.2f}% of real time); reset (state restore): {reset * 1e3:.2f} ms")
+          f"({per / joint_step_s * 100:.0f}% of a joint_velocity step); reset (state restore): {reset * 1e3:.2f} ms")
 
 
 if __name__ == "__main__":

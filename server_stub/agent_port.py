@@ -25,6 +25,7 @@ import re
 import socket
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cache
 from typing import TYPE_CHECKING, Any
 
 from agent.protocol.errors import ParseError
@@ -63,6 +64,13 @@ _ALL_EFFECTORS = frozenset(name for t in ROBOT_TYPES for name in joint_by_effect
 # balanced, flat expressions, so a regex scan gives exactly what the general parser would.
 _FAST_FRAME = re.compile(rb"(?:\([a-z]+[0-9]* [-+0-9.eE]+\)|\((?:syn|pass)\))*")
 _FAST_ITEM = re.compile(rb"\(([a-z]+[0-9]*)(?: ([-+0-9.eE]+))?\)")
+
+
+@cache
+def _hinge_table(robot_type: int) -> dict[bytes, str]:
+    """Effector name (bytes) -> perceptor name of every hinge of ``robot_type``."""
+    return {name.encode("ascii"): joint.perceptor for name, joint in joint_by_effector(robot_type).items()}
+
 
 Command = tuple[str, list[Any]]
 
@@ -234,6 +242,8 @@ class AgentConnection:
                 break
             taken += len(data)
             frames.extend(self.decoder.feed(data))
+            if len(data) < _RECV_CHUNK_BYTES:
+                break  # the kernel buffer is drained: no need for a recv that fails
         return frames
 
     def mid_frame(self) -> bool:
@@ -281,14 +291,49 @@ class AgentConnection:
             log.warning("agent %s: " + message, self.record.agent_id, *args)
 
     # --- effectors ---------------------------------------------------------------------------
-    def handle_frames(self, frames: list[bytes], set_joint_velocity: Callable[[int, str, float], None]) -> None:
-        """Realise every command of ``frames`` in order (hinges now, the rest stored for pre-physics)."""
+    def handle_frames(self, frames: list[bytes], set_joint_velocity: Callable[[int, str, float], None],
+                      set_joint_velocities: Callable[[int, dict[str, float]], None] | None = None) -> None:
+        """Realise every command of ``frames`` in order (hinges now, the rest stored for pre-physics).
+
+        ``set_joint_velocities(rid, {perceptor: speed})``, if given, takes a frame's hinge commands
+        in one call (last value per joint wins, as with one call per command).
+        """
         for data in frames:
+            if set_joint_velocities is not None and _FAST_FRAME.fullmatch(data):
+                self._fast_frame(data, set_joint_velocity, set_joint_velocities)
+                continue
             commands, problem = parse_agent_frame(data)
             if problem is not None:
                 log.warning("agent %s: %s (frame %r)", self.record.agent_id, problem, data[:80])
             for name, args in commands:
                 self._apply(name, args, set_joint_velocity)
+
+    def _fast_frame(self, data: bytes, set_joint_velocity: Callable[[int, str, float], None],
+                    set_joint_velocities: Callable[[int, dict[str, float]], None]) -> None:
+        """A flat frame of ``(name value)``/``(syn)``/``(pass)`` items (as :func:`parse_agent_frame`'s fast path).
+
+        Hinge commands are collected into one dict; anything else goes through :meth:`_apply`,
+        in order, so the result is the same as applying the commands one by one.
+        """
+        rec = self.record
+        rid = rec.robot_id
+        table = _hinge_table(rec.robot_type) if rid is not None else None
+        speeds: dict[str, float] = {}
+        isfinite = math.isfinite
+        for name_b, value_b in _FAST_ITEM.findall(data):
+            perceptor = table.get(name_b) if table is not None else None
+            if perceptor is not None and value_b and not self.discard_until_syn:
+                try:
+                    value = float(value_b)
+                except ValueError:
+                    value = math.nan
+                if isfinite(value):
+                    speeds[perceptor] = value
+                    continue
+            name = name_b.decode("ascii")
+            self._apply(name, [value_b.decode("ascii")] if value_b else [], set_joint_velocity)
+        if speeds:
+            set_joint_velocities(rid, speeds)  # type: ignore[arg-type]
 
     def _apply(self, name: str, args: list[Any], set_joint_velocity: Callable[[int, str, float], None]) -> None:
         rec = self.record

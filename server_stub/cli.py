@@ -43,13 +43,15 @@ _LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 @click.option("--referee/--no-referee", default=False, show_default=True,
               help="Basic automatic referee (half time, goals, ball out).")
 @click.option("--render-dir", type=click.Path(file_okay=False), default=None,
-              help="Directory for rendered frames (not yet supported).")
+              help="Write PNG frames of the run here (offscreen MuJoCo rendering; needs EGL or OSMesa).")
+@click.option("--render-every", "render_every", type=click.IntRange(1), default=5, show_default=True,
+              help="With --render-dir: one frame every N cycles (5 = 10 frames per simulated second).")
 @click.option("--max-frame-bytes", type=click.IntRange(1), default=None, help="Largest frame accepted.")
 @click.option("--log-level", type=click.Choice(_LOG_LEVELS, case_sensitive=False), default="INFO",
               show_default=True)
 def stub(agent_port: int, monitor_port: int, host: str, sync: bool, free_run: bool, substep_s: float,
          seed: int | None, vision_noise: bool, beam_noise: bool, own_half_beam: bool, referee: bool,
-         render_dir: str | None, max_frame_bytes: int | None, log_level: str) -> None:
+         render_dir: str | None, render_every: int, max_frame_bytes: int | None, log_level: str) -> None:
     """Run the MuJoCo stand-in for rcssserver3d 0.7.3 (agent and monitor protocols)."""
     logging.basicConfig(level=log_level.upper(), stream=sys.stderr,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
@@ -59,11 +61,18 @@ def stub(agent_port: int, monitor_port: int, host: str, sync: bool, free_run: bo
         config = StubConfig(host=host, agent_port=agent_port, monitor_port=monitor_port, sync=sync,
                             realtime=not sync, substep_s=substep_s, seed=seed, vision_noise=vision_noise,
                             beam_noise=beam_noise, start_any_field_position=not own_half_beam, referee=referee,
-                            free_run=free_run, render_dir=render_dir, log_level=log_level.upper(), **extra)
+                            free_run=free_run, render_dir=render_dir, render_every_cycles=render_every,
+                            log_level=log_level.upper(), **extra)
     except ValueError as exc:
         raise click.UsageError(str(exc)) from None
     if render_dir is not None:
-        log.warning("--render-dir is not yet supported: no frames are rendered")
+        from server_stub.render import RenderUnavailable, choose_gl_backend
+
+        try:
+            backend = choose_gl_backend()
+        except RenderUnavailable as exc:
+            raise click.ClickException(f"--render-dir: {exc}") from None
+        log.info("rendering a frame every %d cycles to %s (%s)", render_every, render_dir, backend)
     if agent_port != 0 and agent_port == monitor_port:
         raise click.UsageError(f"--agent-port and --monitor-port must differ (both {agent_port})")
 

@@ -52,6 +52,8 @@ class StubConfig:
     referee: bool = False
     free_run: bool = False
     render_dir: str | None = None
+    #: With ``render_dir``: a PNG frame every this many cycles (5 = 10 frames per simulated second).
+    render_every_cycles: int = 5
     max_frame_bytes: int = DEFAULT_MAX_FRAME_BYTES
     log_level: str = "INFO"
     #: Bytes of unsent perceptions kept per agent before new frames for it are dropped.
@@ -68,6 +70,8 @@ class StubConfig:
             raise ValueError(f"substep_s must be in (0, {CYCLE_S}], got {self.substep_s!r}")
         if abs(CYCLE_S / self.substep_s - round(CYCLE_S / self.substep_s)) > 1e-6:
             raise ValueError(f"substep_s must divide the {CYCLE_S} s cycle, got {self.substep_s!r}")
+        if not isinstance(self.render_every_cycles, int) or self.render_every_cycles < 1:
+            raise ValueError(f"render_every_cycles must be an integer >= 1, got {self.render_every_cycles!r}")
         if self.max_frame_bytes <= 0:
             raise ValueError(f"max_frame_bytes must be > 0, got {self.max_frame_bytes}")
         if not (self.half_time_s > 0):

@@ -72,6 +72,7 @@ class MonitorPort:
         self._predicates = PredicateWriter()
         self._structure_version: int | None = None
         self._full_state_requested = False
+        self._orders: dict[tuple[tuple[str, ...], tuple[str, ...]], np.ndarray | None] = {}
         seed = getattr(getattr(server, "config", None), "seed", None)
         self.trainer = TrainerCommands(server, self.request_full_state, np.random.default_rng(seed))
         sock = listen_socket(host, port)
@@ -83,6 +84,11 @@ class MonitorPort:
     @property
     def monitor_count(self) -> int:
         return len(self._monitors)
+
+    @property
+    def listening_socket(self) -> socket.socket | None:
+        """The listening socket (for a selector: :meth:`poll_accept` has work when it is readable)."""
+        return self._listener
 
     def request_full_state(self) -> None:
         """Make the next :meth:`send_updates` send a full state to every monitor."""
@@ -180,8 +186,31 @@ class MonitorPort:
 
     def _matrices(self) -> np.ndarray:
         world = self._server.world
-        poses = [world.body_poses(a.robot_id) for a in self._writer.agents]
-        return self._writer.collect_matrices(_ball_pose(world), poses)
+        writer = self._writer
+        if hasattr(world, "body_pose_array"):
+            arrays = []
+            for k, a in enumerate(writer.agents):
+                order = self._part_order(world, a.robot_id, writer.part_names(k))
+                arr = world.body_pose_array(a.robot_id)
+                arrays.append(arr if order is None else arr[order])
+            return writer.collect_arrays(_ball_pose(world), arrays)
+        poses = [world.body_poses(a.robot_id) for a in writer.agents]
+        return writer.collect_matrices(_ball_pose(world), poses)
+
+    def _part_order(self, world: Any, rid: int, names: tuple[str, ...]) -> np.ndarray | None:
+        """Index of each scene part in the world's ``body_pose_array`` order (None: same order)."""
+        world_names = tuple(world.body_part_names(rid))
+        key = (world_names, names)
+        order = self._orders.get(key, False)
+        if order is False:
+            index = {n: i for i, n in enumerate(world_names)}
+            missing = [n for n in names if n not in index]
+            if missing:
+                raise KeyError(f"robot {rid} has no body part(s) {missing}")
+            perm = [index[n] for n in names]
+            order = None if perm == list(range(len(world_names))) else np.array(perm, dtype=np.intp)
+            self._orders[key] = order
+        return order  # type: ignore[return-value]
 
     def _full_frame(self, update_cache: bool) -> str:
         game = self._server.game

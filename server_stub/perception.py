@@ -22,6 +22,7 @@ from agent.robot_types import joints_for_type
 __all__ = ["PerceptionTemplate", "format_gs", "format_hear", "format_time", "template_for_type"]
 
 _FRP = "(FRP (n %s) (c %%.2f %%.2f %%.2f) (f %%.2f %%.2f %%.2f))"
+_GYR_ACC = "(GYR (n torso) (rt %.2f %.2f %.2f))(ACC (n torso) (a %.2f %.2f %.2f))"
 
 
 def format_time(now_s: float) -> str:
@@ -56,7 +57,7 @@ class PerceptionTemplate:
     lj6 for type 4).
     """
 
-    __slots__ = ("robot_type", "joint_names", "_segments", "_inserts")
+    __slots__ = ("robot_type", "joint_names", "_segments", "_inserts", "_formats")
 
     def __init__(self, robot_type: int) -> None:
         joints = joints_for_type(robot_type)
@@ -81,6 +82,8 @@ class PerceptionTemplate:
         segments.append((fmt, start, len(self.joint_names)))
         self._segments = tuple(segments)
         self._inserts = tuple(inserts)
+        #: whole-body format per tuple of optional perceptors present (See, feet)
+        self._formats: dict[tuple[str, ...], str] = {}
 
     def body(self, gyro_deg_s: Sequence[float], accel_m_s2: Sequence[float], angles_deg: Sequence[float],
              see: str, foot_forces: Mapping[str, tuple[Sequence[float], Sequence[float]]]) -> str:
@@ -88,32 +91,51 @@ class PerceptionTemplate:
 
         ``foot_forces`` maps 'lf'/'rf'('lf1'/'rf1') to (centre_m, force_n); a missing key = no contact.
         """
+        fmt, args = self._body_format_args(gyro_deg_s, accel_m_s2, angles_deg, see, foot_forces)
+        return fmt % tuple(args)
+
+    def _body_format_args(self, gyro_deg_s: Sequence[float], accel_m_s2: Sequence[float],
+                          angles_deg: Sequence[float], see: str,
+                          foot_forces: Mapping[str, tuple[Sequence[float], Sequence[float]]]) -> tuple[str, list]:
+        """The body's format string (cached per combination of See/feet present) and its arguments."""
         g = gyro_deg_s
         a = accel_m_s2
-        parts = ["(GYR (n torso) (rt %.2f %.2f %.2f))(ACC (n torso) (a %.2f %.2f %.2f))" % (
-            g[0], g[1], g[2], a[0], a[1], a[2])]
-        angles = tuple(angles_deg)
+        args: list = [g[0], g[1], g[2], a[0], a[1], a[2]]
+        angles = angles_deg if isinstance(angles_deg, (list, tuple)) else list(angles_deg)
         inserts = self._inserts
-        for k, (fmt, lo, hi) in enumerate(self._segments):
-            parts.append(fmt % angles[lo:hi])
+        present: list[str] = []
+        for k, (_, lo, hi) in enumerate(self._segments):
+            args.extend(angles[lo:hi])
             if k < len(inserts):
                 key = inserts[k]
                 if key == "see":
                     if see:
-                        parts.append(see)
+                        args.append(see)
+                        present.append(key)
                 else:
                     ff = foot_forces.get(key)
                     if ff is not None:
                         c, f = ff
-                        parts.append(_frp_format(key) % (c[0], c[1], c[2], f[0], f[1], f[2]))
-        return "".join(parts)
+                        args.extend((c[0], c[1], c[2], f[0], f[1], f[2]))
+                        present.append(key)
+        shape = tuple(present)
+        fmt = self._formats.get(shape)
+        if fmt is None:
+            parts = [_GYR_ACC]
+            for k, (seg, _, _) in enumerate(self._segments):
+                parts.append(seg)
+                if k < len(inserts) and inserts[k] in shape:
+                    parts.append("%s" if inserts[k] == "see" else _frp_format(inserts[k]))
+            fmt = "".join(parts)
+            self._formats[shape] = fmt
+        return fmt, args
 
     def frame(self, now_s: float, gs: str, hears: Sequence[str], gyro_deg_s: Sequence[float],
               accel_m_s2: Sequence[float], angles_deg: Sequence[float], see: str,
               foot_forces: Mapping[str, tuple[Sequence[float], Sequence[float]]]) -> str:
         """The whole perception string (time, GS, hear..., body)."""
-        return "".join((format_time(now_s), gs, *hears,
-                        self.body(gyro_deg_s, accel_m_s2, angles_deg, see, foot_forces)))
+        fmt, args = self._body_format_args(gyro_deg_s, accel_m_s2, angles_deg, see, foot_forces)
+        return ("(time (now %.2f))%s" + fmt) % (now_s, "".join((gs, *hears)) if hears else gs, *args)
 
 
 @cache

@@ -527,6 +527,7 @@ class FrameDumper:
         assert r is not None
         world = self.world
         ids = world.robot_ids
+        r.floor_tiles_m = 1.0 if ids else 0.0  # the checker patch only makes sense close up
         if ids:
             if ids[0] != self._followed:
                 self._camera.reset()

@@ -17,6 +17,7 @@ Also here: the game-state predicate list (first expression of a frame), full and
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Protocol
@@ -121,6 +122,8 @@ class SceneGraphWriter:
         self._delta_frags: list[str] = []
         self._delta_slots: list[int] = []
         self._delta_changed: list[str] = []
+        self._delta_changed_affine: list[str] = []
+        self._delta_frags_escaped: list[str] = []
         self._last_sent = np.zeros((1, 16))
         self._cache_valid = False
         self.set_structure(())
@@ -144,6 +147,7 @@ class SceneGraphWriter:
         delta: list[str] = ["(" + "".join(static_scene.STATIC_NODES_RDS)]
         delta_slots: list[int] = []
         changed: list[str] = []
+        changed_affine: list[str] = []
 
         def add_dynamic(rsg_children: str, rds_children: str, close: str = ")") -> None:
             full.append("(nd TRF (SLT ")
@@ -153,6 +157,7 @@ class SceneGraphWriter:
             delta_slots.append(len(delta))
             delta.append("(nd" + rds_children + close)
             changed.append("(nd (SLT %s)" + rds_children.replace("%", "%%") + close)
+            changed_affine.append("(nd (SLT " + _SLT_AFFINE_FMT + ")" + rds_children.replace("%", "%%") + close)
 
         add_dynamic(static_scene.BALL_MESH_RSG, static_scene.BALL_MESH_RDS)
         for info in self._agents:
@@ -168,6 +173,8 @@ class SceneGraphWriter:
         delta.append(")")
         self._full_frags, self._full_slots = full, full_slots
         self._delta_frags, self._delta_slots, self._delta_changed = delta, delta_slots, changed
+        self._delta_changed_affine = changed_affine
+        self._delta_frags_escaped = [frag.replace("%", "%%") for frag in delta]
         self._last_sent = np.zeros((len(full_slots), 16))
         self._cache_valid = False
 
@@ -184,6 +191,17 @@ class SceneGraphWriter:
         for names, poses in zip(self._part_names, agent_poses, strict=True):
             mats.append(np.asarray([poses[n] for n in names], dtype=float))
         stacked = np.concatenate(mats, axis=0)
+        return stacked.transpose(0, 2, 1).reshape(-1, 16)
+
+    def part_names(self, k: int) -> tuple[str, ...]:
+        """Body part names of the ``k``-th agent of the structure, in scene order."""
+        return self._part_names[k]
+
+    def collect_arrays(self, ball_pose: np.ndarray, part_arrays: Sequence[np.ndarray]) -> np.ndarray:
+        """As :meth:`collect_matrices`, from one (n, 4, 4) array per agent already in :meth:`part_names` order."""
+        if len(part_arrays) != len(self._agents):
+            raise ValueError(f"{len(part_arrays)} pose arrays for {len(self._agents)} agents")
+        stacked = np.concatenate([np.asarray(ball_pose, dtype=float).reshape(1, 4, 4), *part_arrays], axis=0)
         return stacked.transpose(0, 2, 1).reshape(-1, 16)
 
     # --- text ----------------------------------------------------------------------------------
@@ -203,23 +221,34 @@ class SceneGraphWriter:
 
     def delta(self, matrices: np.ndarray) -> str:
         """The RDS scene expression: SLTs only for transforms that changed since last sent."""
+        last = self._last_sent
         if not self._cache_valid:
             changed_idx = np.arange(len(self._delta_slots))
         else:
-            moved = np.abs(matrices - self._last_sent) > SLT_CHANGE_THRESHOLD
-            # NaN compares False: a NaN appearing or disappearing counts as a change.
-            moved |= np.isnan(matrices) != np.isnan(self._last_sent)
+            diff = matrices - last
+            moved = np.abs(diff) > SLT_CHANGE_THRESHOLD
+            if math.isnan(diff.sum()):  # only then can a NaN have appeared or disappeared
+                # NaN compares False: a NaN appearing or disappearing counts as a change.
+                moved |= np.isnan(matrices) != np.isnan(last)
             changed_idx = np.flatnonzero(moved.any(axis=1))
-        frags = self._delta_frags
-        if len(changed_idx):
-            frags = list(frags)
-            changed = matrices[changed_idx]
-            self._last_sent[changed_idx] = changed
-            slots = self._delta_slots
-            templates = self._delta_changed
-            for i, numbers in zip(changed_idx.tolist(), _format_rows(changed), strict=True):
-                frags[slots[i]] = templates[i] % numbers
-            self._cache_valid = True
+        if not len(changed_idx):
+            return "".join(self._delta_frags)
+        changed = matrices[changed_idx]
+        last[changed_idx] = changed
+        self._cache_valid = True
+        slots = self._delta_slots
+        idx = changed_idx.tolist()
+        if (changed[:, _BOTTOM_COLS] == _BOTTOM_ROW).all():
+            # one format operation for the whole expression: constant text escaped, %g slots for the numbers
+            frags = list(self._delta_frags_escaped)
+            templates = self._delta_changed_affine
+            for i in idx:
+                frags[slots[i]] = templates[i]
+            return "".join(frags) % tuple(changed[:, _AFFINE_COLS].ravel().tolist())
+        frags = list(self._delta_frags)
+        templates = self._delta_changed
+        for i, numbers in zip(idx, _format_rows(changed), strict=True):
+            frags[slots[i]] = templates[i] % numbers
         return "".join(frags)
 
 

@@ -61,6 +61,8 @@ HEAR_DISTANCE_M = 50.0
 _SYNC_POLL_S = 0.1
 #: Idle tick (sync mode, no robot, no free run): how often monitors are served while waiting, s.
 _IDLE_TICK_S = 0.04
+#: selector key of the monitor port's listening socket
+_MONITOR_KEY = "monitor"
 _DEFAULT: Any = object()
 
 
@@ -118,6 +120,7 @@ class _PlaceholderMonitor:
     def __init__(self, host: str, port: int) -> None:
         self._listener = AgentListener(host, port)
         self.port = self._listener.port
+        self.listening_socket = self._listener.sock
 
     def poll_accept(self) -> None:
         for sock, peer in self._listener.accept_all():
@@ -175,6 +178,15 @@ class StubServer:
         self.physics_wall_s = 0.0
         self._soon: list[Callable[[], None]] = []
         self._soon_lock = threading.Lock()
+        #: the monitor's listening socket is in the selector (else poll_accept runs at every poll)
+        self._monitor_polled = False
+        #: PNG frame dumper (``config.render_dir``); the renderer is imported only when asked for
+        self.frame_dumper: Any = None
+        if config.render_dir is not None:
+            from server_stub.render import FrameDumper
+
+            self.frame_dumper = FrameDumper(world, config.render_dir, config.render_every_cycles,
+                                            team_of=self._team_of_robot)
 
     # --- sockets -----------------------------------------------------------------------------
     @property
@@ -208,6 +220,10 @@ class StubServer:
         self._listener = listener
         self._selector = selectors.DefaultSelector()
         self._selector.register(listener.sock, selectors.EVENT_READ, None)
+        mon_sock = getattr(self.monitor, "listening_socket", None)
+        if mon_sock is not None:
+            self._selector.register(mon_sock, selectors.EVENT_READ, _MONITOR_KEY)
+            self._monitor_polled = True
         self._bound.set()
         log.info("agent port %s:%d, monitor port %s:%d bound", cfg.host, self.agent_port, cfg.host,
                  self.monitor_port)
@@ -229,6 +245,15 @@ class StubServer:
         if self.monitor is not None:
             self.monitor.close()
             self.monitor = None
+        if self.frame_dumper is not None:
+            self.frame_dumper.close()
+
+    def _team_of_robot(self, rid: int) -> str | None:
+        """Team side ('left'/'right') of the agent owning NaoWorld robot ``rid`` (None: no team)."""
+        for rec in self.agents:
+            if rec.robot_id == rid:
+                return rec.team_side
+        return None
 
     # --- public control ----------------------------------------------------------------------
     def request_stop(self) -> None:
@@ -344,14 +369,15 @@ class StubServer:
         """One full cycle (StartCycle, SenseAgent, Step, EndCycle)."""
         monitor_cycle = self.cycle % MONITOR_EVERY_CYCLES == 0
         # StartCycle
-        if self.monitor is not None:
+        ready = self._poll(0.0)
+        if self.monitor is not None and (_MONITOR_KEY in ready or not self._monitor_polled):
             self.monitor.poll_accept()
-        self._accept_and_read()
+        self._accept_and_read(ready)
         if self.config.sync:
             while not self._stop.is_set() and not self._all_synced():
-                self._wait_readable(_SYNC_POLL_S)
-                self._accept_and_read()
-                if self.monitor is not None:
+                ready = self._poll(_SYNC_POLL_S)
+                self._accept_and_read(ready)
+                if self.monitor is not None and (_MONITOR_KEY in ready or not self._monitor_polled):
                     self.monitor.poll_accept()
         if monitor_cycle and self.monitor is not None:
             self.monitor.read_trainer_commands()
@@ -373,6 +399,8 @@ class StubServer:
         self.physics_wall_s += time.perf_counter() - t0
         self.cycle += 1
         self.sim_time_s = self.cycle * CYCLE_S
+        if self.frame_dumper is not None:
+            self.frame_dumper.after_cycle(self.cycle)
         self._game_update()
         # EndCycle
         self._compute_perceptions(says)
@@ -389,14 +417,30 @@ class StubServer:
         if self._selector is not None:
             self._selector.select(max(0.0, timeout_s))
 
-    def _accept_and_read(self) -> None:
+    def _poll(self, timeout_s: float) -> set[Any]:
+        """Selector keys (agent id, ``None`` = agent listener, ``_MONITOR_KEY``) readable within ``timeout_s``."""
+        if self._selector is None:
+            return set()
+        return {key.data for key, _ in self._selector.select(max(0.0, timeout_s))}
+
+    def _accept_and_read(self, ready: set[Any] | None = None) -> None:
+        """Accept pending agents and read every agent's pending frames.
+
+        ``ready`` (from :meth:`_poll`): only the sockets in it are read (and the listener accepted
+        from only if it is in it); connections accepted now are read at once. None: try them all.
+        """
         assert self._listener is not None and self._selector is not None
-        for sock, peer in self._listener.accept_all():
-            self._add_connection(sock, peer)
+        new: set[int] = set()
+        if ready is None or None in ready:
+            for sock, peer in self._listener.accept_all():
+                new.add(self._add_connection(sock, peer))
         for conn in list(self._conns.values()):
             if conn.closed or conn.eof:
                 continue
             conn.flush()
+            aid = conn.record.agent_id
+            if ready is not None and aid not in ready and aid not in new:
+                continue
             try:
                 frames = conn.read_frames()
             except FrameError as exc:
@@ -404,14 +448,19 @@ class StubServer:
                 self._disconnect(conn)
                 continue
             if frames:
-                conn.handle_frames(frames, self._set_joint_velocity)
+                conn.handle_frames(frames, self._set_joint_velocity, self._set_joint_velocities)
             if conn.eof:
                 self._disconnect(conn)
 
     def _set_joint_velocity(self, rid: int, perceptor: str, speed_rad_s: float) -> None:
         self.world.set_joint_velocity(rid, perceptor, speed_rad_s)
 
-    def _add_connection(self, sock: Any, peer: str) -> None:
+    @property
+    def _set_joint_velocities(self) -> Callable[[int, dict[str, float]], None] | None:
+        """The world's batch setter (None for a world without one: then one call per command)."""
+        return getattr(self.world, "set_joint_velocities", None)
+
+    def _add_connection(self, sock: Any, peer: str) -> int:
         assert self._selector is not None
         aid = self._next_agent_id
         self._next_agent_id += 1
@@ -423,6 +472,7 @@ class StubServer:
         self.agents.append(rec)
         self._selector.register(sock, selectors.EVENT_READ, aid)
         log.info("agent %d connected from %s", aid, peer)
+        return aid
 
     def _disconnect(self, conn: AgentConnection) -> None:
         rec = conn.record
@@ -638,11 +688,19 @@ class StubServer:
             else:
                 gs = gs_plain
             tpl = template_for_type(rec.robot_type)
-            angles = world.joint_angles_deg(rid)
+            angles = self._angles_deg(rid, tpl.joint_names)
             see = ""
             if conn.perceptions % VISION_EVERY_PERCEPTIONS == 0 and self.vision is not None:
                 see = self.vision.see(self, rec)
-            text = tpl.frame(now_s, gs, hears.get(rec.agent_id, ()), world.gyro_deg_s(rid), world.accel_m_s2(rid),
-                             [angles[n] for n in tpl.joint_names], see, world.foot_forces(rid))
+            text = tpl.frame(now_s, gs, hears.get(rec.agent_id, ()), np.asarray(world.gyro_deg_s(rid)).tolist(),
+                             np.asarray(world.accel_m_s2(rid)).tolist(), angles, see, world.foot_forces(rid))
             conn.perceptions += 1
             conn.next_frame = encode_frame(text)
+
+    def _angles_deg(self, rid: int, names: tuple[str, ...]) -> list[float]:
+        """Hinge angles (deg) of robot ``rid`` in the order ``names``."""
+        world = self.world
+        if hasattr(world, "joint_angles_rad") and world.joint_names(rid) == names:
+            return np.degrees(world.joint_angles_rad(rid)).tolist()
+        angles = world.joint_angles_deg(rid)
+        return [angles[n] for n in names]

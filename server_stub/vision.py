@@ -111,17 +111,20 @@ def clip_segments(seg_local_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     n = len(seg_local_m)
     dist = (seg_local_m.reshape(-1, 3) @ _FRUSTUM_NORMALS.T).reshape(n, 2, 4)  # >= 0 inside
-    da, db = dist[:, 0, :], dist[:, 1, :]
+    da, db = dist.transpose(1, 0, 2).copy()  # contiguous (n, 4) each: small ufuncs are much faster so
     a_out, b_out = da < 0, db < 0
-    visible = ~(a_out & b_out).any(axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         t_cross = da / (da - db)  # only used where exactly one endpoint is outside (denominator != 0)
-    t0 = np.where(a_out & ~b_out, t_cross, 0.0).max(axis=1)
-    t1 = np.where(b_out & ~a_out, t_cross, 1.0).min(axis=1)
-    visible &= t0 <= t1
-    seg = seg_local_m[visible]
-    a, d = seg[:, 0, :], seg[:, 1, :] - seg[:, 0, :]
-    clipped = np.stack([a + t0[visible, None] * d, a + t1[visible, None] * d], axis=1)
+    # entry parameter per plane; 2 (> any exit parameter) where both ends are outside that plane
+    t_in = np.where(a_out > b_out, t_cross, (a_out & b_out) * 2.0).T.copy()
+    t_out = np.where(b_out > a_out, t_cross, 1.0).T.copy()
+    t = np.empty((n, 2))
+    np.maximum(np.maximum(t_in[0], t_in[1]), np.maximum(t_in[2], t_in[3]), out=t[:, 0])
+    np.minimum(np.minimum(t_out[0], t_out[1]), np.minimum(t_out[2], t_out[3]), out=t[:, 1])
+    visible = t[:, 0] <= t[:, 1]
+    a = seg_local_m[:, 0, :]
+    d = seg_local_m[:, 1, :] - a
+    clipped = (a[:, None, :] + t[:, :, None] * d[:, None, :])[visible]
     return visible, clipped
 
 
@@ -131,15 +134,19 @@ def _in_view(pol: np.ndarray) -> np.ndarray:
 
 
 def _add_noise(pol: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    noise = rng.normal(0.0, 1.0, size=pol.shape) * np.asarray(NOISE_SIGMA)
-    out = pol.copy()
-    out[:, 0] += noise[:, 0] * pol[:, 0] / 100.0
-    out[:, 1:] += noise[:, 1:]
-    return out
+    noise = rng.normal(0.0, 1.0, size=pol.shape) * _NOISE_SIGMA
+    d_noise = noise[:, 0]
+    d_noise *= pol[:, 0]
+    d_noise /= 100.0  # distance noise in percent of the distance
+    return pol + noise
 
 
 _NAMED_POL = "(%s (pol %.2f %.2f %.2f))"
 _LINE_POL = "(L (pol %.2f %.2f %.2f) (pol %.2f %.2f %.2f))"
+_NOISE_SIGMA = np.asarray(NOISE_SIGMA)
+#: format of each landmark then the ball, in report order
+_POINT_FMTS = tuple(_NAMED_POL.replace("%s", name) for name in (*_LANDMARK_NAMES, BALL_NAME))
+_PART_FMTS = {part: _NAMED_POL.replace("%s", part) for part in PLAYER_PARTS}
 
 
 def see_text(head_pose: np.ndarray, ball_pos_m: np.ndarray,
@@ -151,16 +158,27 @@ def see_text(head_pose: np.ndarray, ball_pos_m: np.ndarray,
     (including the viewer itself). ``calibration_m``: head-frame offset added to every position;
     ``rng``: noise source, None = no noise.
     """
-    head_pose = np.asarray(head_pose, dtype=float)
+    seen_players = []
+    part_pos = []
+    for team, unum, poses in players:
+        parts = [part for part in PLAYER_PARTS if part in poses]
+        seen_players.append((team, unum, parts))
+        part_pos.extend(poses[part][:3, 3] for part in parts)
+    return _see(np.asarray(head_pose, dtype=float), ball_pos_m, seen_players,
+                np.asarray(part_pos) if part_pos else None, calibration_m, rng)
+
+
+def _see(head_pose: np.ndarray, ball_pos_m: np.ndarray, players: list[tuple[str, int, list[str]]],
+         part_pos_m: np.ndarray | None, calibration_m: np.ndarray | None, rng: np.random.Generator | None) -> str:
+    """``see_text`` with the players given as (team, unum, part names) and their (K, 3) world positions in order."""
     rot = head_pose[:3, :3]
     origin = head_pose[:3, 3]
-    offset = np.zeros(3) if calibration_m is None else np.asarray(calibration_m, dtype=float)
+    offset = _ZERO3 if calibration_m is None else np.asarray(calibration_m, dtype=float)
 
     # One transform for everything: landmarks, line endpoints, ball, players' parts.
-    part_pos = [p[part][:3, 3] for _, _, p in players for part in PLAYER_PARTS if part in p]
     world_pts = [_STATIC_POINTS, np.asarray(ball_pos_m, dtype=float)[None, :3]]
-    if part_pos:
-        world_pts.append(np.asarray(part_pos))
+    if part_pos_m is not None:
+        world_pts.append(part_pos_m)
     local = (np.concatenate(world_pts) - origin) @ rot + offset
     n_land = len(_LANDMARK_NAMES)
     n_static = len(_STATIC_POINTS)
@@ -171,34 +189,32 @@ def see_text(head_pose: np.ndarray, ball_pos_m: np.ndarray,
     visible = _in_view(pol_all[:n_points])
     if rng is not None:
         pol_all = _add_noise(pol_all, rng)
-    pol = pol_all[:n_points]
-    line_pol = pol_all[n_points:]
 
-    vals = pol.tolist()
+    # One format operation: the formats of the reported items joined, then all their numbers.
     vis = visible.tolist()
-    items: list[str] = []
-    for i, name in enumerate(_LANDMARK_NAMES):
-        if vis[i]:
-            items.append(_NAMED_POL % (name, *vals[i]))
-    if vis[n_land]:
-        items.append(_NAMED_POL % (BALL_NAME, *vals[n_land]))
+    fmts = [f for f, v in zip(_POINT_FMTS, vis, strict=False) if v]
+    rows = [i for i in range(n_land + 1) if vis[i]]
     k = n_land + 1
-    for team, unum, poses in players:
+    for team, unum, parts in players:
         seen: list[str] = []
-        for part in PLAYER_PARTS:
-            if part not in poses:
-                continue
+        for part in parts:
             if vis[k]:
-                seen.append(_NAMED_POL % (part, *vals[k]))
+                seen.append(_PART_FMTS[part])
+                rows.append(k)
             k += 1
         if seen:
-            items.append(f"(P (team {team}) (id {unum}) " + " ".join(seen) + ")")
-    lv = line_pol.tolist()
-    for j in range(0, len(lv), 2):
-        items.append(_LINE_POL % (*lv[j], *lv[j + 1]))
-    if not items:
+            fmts.append(f"(P (team {team}) (id {unum}) ".replace("%", "%%") + " ".join(seen) + ")")
+    n_lines = len(clipped)
+    fmts.extend([_LINE_POL] * n_lines)
+    if not fmts:
         return "(See)"
-    return "(See " + " ".join(items) + ")"
+    values = pol_all[rows].ravel().tolist()
+    if n_lines:
+        values += pol_all[n_points:].ravel().tolist()
+    return ("(See " + " ".join(fmts) + ")") % tuple(values)
+
+
+_ZERO3 = np.zeros(3)
 
 
 class VisionSensor:
@@ -209,6 +225,7 @@ class VisionSensor:
         self._rng = rng
         self.noise = noise
         self._calibration: dict[int, np.ndarray] = {}
+        self._rows: dict[tuple[str, ...], tuple[list[str], np.ndarray, int]] = {}
 
     def calibration_m(self, agent_id: int) -> np.ndarray:
         """The agent's calibration error (head frame, m); zero when noise is off."""
@@ -224,6 +241,35 @@ class VisionSensor:
         """The ``(See ...)`` text for agent ``rec`` of ``server``; '' if it has no robot."""
         if rec.robot_id is None or rec.killed:
             return ""
+        world = self._world
+        if not hasattr(world, "body_pose_array"):
+            return self._see_from_dicts(server, rec)
+        own = world.body_pose_array(rec.robot_id)
+        players: list[tuple[str, int, list[str]]] = []
+        positions = []
+        for other in server.agents:
+            if other.robot_id is None or other.killed or other.unum is None or not other.team_name:
+                continue
+            poses = own if other.robot_id == rec.robot_id else world.body_pose_array(other.robot_id)
+            parts, rows, _ = self._part_rows(world, other.robot_id)
+            players.append((other.team_name, int(other.unum), parts))
+            positions.append(poses[rows, :3, 3])
+        head = own[self._part_rows(world, rec.robot_id)[2]]
+        return _see(head, world.ball_pos_m, players, np.concatenate(positions) if positions else None,
+                    self.calibration_m(rec.agent_id), self._rng if self.noise else None)
+
+    def _part_rows(self, world: Any, rid: int) -> tuple[list[str], np.ndarray, int]:
+        """(seen parts present on the robot, their rows in ``body_pose_array``, the head's row)."""
+        names = tuple(world.body_part_names(rid))
+        entry = self._rows.get(names)
+        if entry is None:
+            index = {n: i for i, n in enumerate(names)}
+            parts = [p for p in PLAYER_PARTS if p in index]
+            entry = (parts, np.array([index[p] for p in parts], dtype=np.intp), index["head"])
+            self._rows[names] = entry
+        return entry
+
+    def _see_from_dicts(self, server: Any, rec: Any) -> str:
         world = self._world
         own = world.body_poses(rec.robot_id)
         players: list[tuple[str, int, dict[str, np.ndarray]]] = []

@@ -22,7 +22,7 @@ from click.testing import CliRunner
 distributed = pytest.importorskip("distributed")
 psutil = pytest.importorskip("psutil")
 
-from trainer.cluster import ClusterError, DaskPool, make_pool  # noqa: E402
+from trainer.cluster import LOCAL_SCHEDULER_KWARGS, ClusterError, DaskPool, make_pool  # noqa: E402
 from trainer.cluster_worker import stub_pids, worker_pid  # noqa: E402
 from trainer.ga import GAConfig, GeneticAlgorithm  # noqa: E402
 from trainer.pool import WorkerPool  # noqa: E402
@@ -55,7 +55,7 @@ def _alive(pid: int) -> bool:
 def cluster() -> Iterator[Any]:
     """A running 2-worker cluster the pools connect to by address (as to a remote one)."""
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as c:
+                                  dashboard_address=None, scheduler_kwargs=LOCAL_SCHEDULER_KWARGS) as c:
         yield c
 
 
@@ -142,26 +142,28 @@ def test_killing_a_worker_mid_generation_loses_no_evaluation(cluster: Any) -> No
     for t in _tasks(4):
         tasks += [EvalTask(len(tasks) + r, 0, t.individual, r, t.genes) for r in range(2)]
     results: list[tuple[EvalTask, dict[str, Any]]] = []
-    orphans: list[int] = []
+    victim_stubs: list[Any] = []
+    left_behind: list[Any] = []
     killed_pid = None
     try:
         with DaskPool(cluster.scheduler_address, None, make_spec) as pool:
             client = pool.client
             for task, result in pool.evaluate(tasks):
                 results.append((task, result))
-                if killed_pid is None:
-                    busy = [addr for addr, keys in client.processing().items() if keys]
-                    assert busy, "no task in flight to kill"
+                busy = [addr for addr, keys in client.processing().items() if keys]
+                if killed_pid is None and busy:  # kill a worker with a trial in flight
                     victim = busy[0]
-                    orphans += client.run(stub_pids, pool.plugin_name, workers=[victim])[victim]
+                    pids = client.run(stub_pids, pool.plugin_name, workers=[victim])[victim]
+                    victim_stubs += [psutil.Process(pid) for pid in pids]
                     killed_pid = client.run(worker_pid, workers=[victim])[victim]
-                    client.run(os._exit, 1, workers=[victim], wait=False)
+                    os.kill(killed_pid, signal.SIGKILL)  # a worker process of the fixture's cluster
             remaining = set(client.run(worker_pid).values())
+        _, left_behind = psutil.wait_procs(victim_stubs, timeout=10.0)  # a stub dies with its worker
     finally:
-        for pid in orphans:  # a worker killed outright cannot stop its stub
-            if _alive(pid):
-                os.kill(pid, signal.SIGKILL)
+        for proc in left_behind:
+            proc.kill()
     assert killed_pid is not None and killed_pid not in remaining
+    assert not left_behind
     keys = sorted((t.individual, t.repeat) for t, _ in results)
     assert keys == sorted((t.individual, t.repeat) for t in tasks)
     assert not [r for _, r in results if "error" in r]
@@ -191,8 +193,8 @@ def test_training_on_a_dask_local_cluster_logs_every_trial_of_the_local_run(trai
         assert math.isfinite(dask[key]["fitness"])
 
 
-@pytest.mark.xfail(strict=False, reason="needs trials that are equal on every fresh stub (canonical trial start, "
-                   "being added to the stub); two stubs now differ by ~1e-4 in fitness")
+@pytest.mark.xfail(strict=False, reason="trials are not yet reproducible: the same genes on one session now and "
+                   "then give another fitness (e.g. -0.0310 vs -0.0204 for a 1 s trial), see the cluster report")
 def test_training_on_dask_gives_the_local_back_ends_results_for_the_same_seed(trained: tuple[dict, dict]) -> None:
     local, dask = trained
     assert {k: (v["genes"], v["fitness"]) for k, v in dask.items()} == \

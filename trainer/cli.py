@@ -171,3 +171,4 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
                    f"distance {statistics.mean(r.distance_m for r in rows):.2f} m, "
                    f"|deviation| {statistics.mean(abs(r.deviation_m) for r in rows):.2f} m, "
                    f"falls {sum(r.fell for r in rows)}/{repeats}")
+from trainer.render_cli import render  # noqa: E402, F401

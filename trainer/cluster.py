@@ -44,6 +44,9 @@ INSTALL_HINT = "pip install 'tfswalk[cluster]'"
 DEFAULT_MAX_RESUBMITS = 3
 #: Longest wait for one completion before the in-flight tasks are checked for timeouts, s.
 _POLL_S = 1.0
+#: The scheduler's HTTP server (health and metrics routes; it has one even without a dashboard)
+#: on a free loopback port, not on 8787.
+LOCAL_SCHEDULER_KWARGS: dict[str, Any] = {"dashboard": False, "dashboard_address": "127.0.0.1:0"}
 #: How often the number of worker threads of a remote cluster is read again, s.
 _SIZE_REFRESH_S = 2.0
 
@@ -151,7 +154,7 @@ class DaskPool:
                 self._cluster = distributed.LocalCluster(
                     n_workers=self._n_workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                     scheduler_port=0, dashboard_address=None, worker_dashboard_address=None,
-                    silence_logs=logging.WARNING)
+                    scheduler_kwargs=LOCAL_SCHEDULER_KWARGS, silence_logs=logging.WARNING)
                 self._client = distributed.Client(self._cluster, timeout=self._connect_timeout_s)
             else:
                 self._client = distributed.Client(self._address, timeout=self._connect_timeout_s)
@@ -215,6 +218,7 @@ class DaskPool:
                 for fut in done:
                     flight = running.pop(fut)
                     payload = self._payload(fut, flight, queue)
+                    fut.release()  # else a worker lost later makes the scheduler re-run a fetched trial
                     if payload is None:
                         continue
                     self.stats.evaluations += 1

@@ -35,17 +35,20 @@ class TrialSessions(WorkerPlugin):
         self._spec = spec
         self._sessions: dict[int, Any] = {}
         self._lock: threading.Lock | None = None
+        self.closed = False
 
     def __getstate__(self) -> dict[str, Any]:
-        return {"name": self.name, "_spec": self._spec, "_sessions": {}, "_lock": None}
+        return {"name": self.name, "_spec": self._spec, "_sessions": {}, "_lock": None, "closed": False}
 
     def setup(self, worker: Worker) -> None:
         self._lock = threading.Lock()
         self._sessions = {}
+        self.closed = False
 
     def teardown(self, worker: Worker) -> None:
         lock = self._lock or threading.Lock()
         with lock:
+            self.closed = True
             sessions, self._sessions = list(self._sessions.values()), {}
         for session in sessions:
             try:
@@ -61,6 +64,8 @@ class TrialSessions(WorkerPlugin):
             self._lock = threading.Lock()
         key = threading.get_ident()
         with self._lock:
+            if self.closed:
+                raise RuntimeError(f"the tfswalk plugin {self.name!r} was removed from this worker")
             session = self._sessions.get(key)
             if session is None:
                 spec = self._spec if isinstance(self._spec, WorkerSpec) else self._spec()
@@ -80,23 +85,44 @@ class TrialSessions(WorkerPlugin):
         return pids
 
 
-def _plugin(name: str) -> TrialSessions:
-    plugin = get_worker().plugins.get(name)
+def _plugin(name: str, worker: Worker | None = None) -> TrialSessions:
+    plugin = (worker or get_worker()).plugins.get(name)
     if not isinstance(plugin, TrialSessions):
         raise RuntimeError(f"worker has no tfswalk plugin {name!r} (was the pool closed?)")
     return plugin
 
 
+class _GuardedSession:
+    """A session that refuses trials once its plugin is removed, and closes what a trial opened meanwhile."""
+
+    def __init__(self, plugin: TrialSessions, session: Any) -> None:
+        self._plugin = plugin
+        self._session = session
+        self.spec: WorkerSpec = session.spec
+
+    def evaluate(self, genes: tuple[float, ...], jitter: tuple[float, float, float]) -> Any:
+        if self._plugin.closed:
+            raise RuntimeError("the pool was closed")
+        try:
+            return self._session.evaluate(genes, jitter)
+        finally:
+            if self._plugin.closed:  # removed mid-trial: the retry may have started a new stub
+                self._session.close()
+
+    def restart(self) -> None:
+        self._session.restart()
+
+
 def run_task(plugin_name: str, task: EvalTask) -> dict[str, Any]:
     """Evaluate one task on this worker thread's session; the result dict of the local pool's workers."""
     plugin = _plugin(plugin_name)
-    session = plugin.session_for_this_thread()
+    session = _GuardedSession(plugin, plugin.session_for_this_thread())
     return _evaluate_with_retries(session, task, session.spec.max_attempts)
 
 
-def stub_pids(plugin_name: str) -> list[int]:
-    """``client.run`` target: the stub pids of this worker's sessions."""
-    return _plugin(plugin_name).stub_pids()
+def stub_pids(plugin_name: str, dask_worker: Worker | None = None) -> list[int]:
+    """``client.run`` target (it passes ``dask_worker``): the stub pids of this worker's sessions."""
+    return _plugin(plugin_name, dask_worker).stub_pids()
 
 
 def worker_pid() -> int:

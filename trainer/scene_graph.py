@@ -71,6 +71,11 @@ _NAOBODY_RE = re.compile(r"(?:^|/)naobody(\d+)\.obj$")
 _MATNUM_RE = re.compile(r"^matNum(\d+)$")
 _MESH_KINDS = frozenset({"StaticMesh", "SMN"})
 _FOUL_TEAMS = {1: "Left", 2: "Right"}
+# Fast path for partial updates (see SceneGraph._apply_delta_fast).
+_DELTA_ITEM_RE = re.compile(r"\((SLT|setVisible) ([^()]*)\)")
+_RDS_HEADER_RE = re.compile(r"\(RDS(?: [^()]*)?\)")
+_SKELETON_TOKEN_RE = re.compile(r"\(|\)|[^\s()]+")
+_MAX_SKELETONS = 16
 
 
 class SceneGraphError(ProtocolError):
@@ -247,6 +252,10 @@ class SceneGraph:
         self.last_frame_full = False
         self._ball_chain: list[SceneNode] | None = None
         self._agents: list[_AgentIndex] = []
+        # fast partial-update path: the model's nodes in pre-order, and per known delta
+        # skeleton (delta text without its SLT/setVisible items) the node owning each position
+        self._flat_nodes: list[SceneNode] = []
+        self._skeletons: dict[str, list[int]] = {}
 
     # ------------------------------------------------------------------ input
     def apply_frame(self, data: bytes | str) -> str:
@@ -255,7 +264,17 @@ class SceneGraph:
         Raises :class:`agent.protocol.errors.ParseError` on bad S-expression syntax and
         :class:`SceneGraphError` on a frame that is not predicates/header/nodes.
         """
-        return self.apply_parsed(parse(data))
+        text: str | None = None
+        if self.root is not None and not self.needs_full_state:
+            text = _ascii_text(data)
+            if text is not None:
+                result = self._apply_delta_fast(text)
+                if result is not None:
+                    return result
+        result = self.apply_parsed(parse(data))
+        if result == "partial" and text is not None:
+            self._learn_skeleton(text)
+        return result
 
     def apply_parsed(self, exprs: Sequence[object]) -> str:
         """Apply one already-parsed frame (see :meth:`apply_frame`)."""
@@ -289,6 +308,118 @@ class SceneGraph:
             setattr(node, attr, value)
         self.partial_updates_applied += 1
         return "partial"
+
+    # ------------------------------------------------------- fast partial path
+    def _split_delta(self, text: str) -> tuple[int, list[tuple[int, str, str]], str] | None:
+        """Header start, items ``(skeleton position, "SLT"|"setVisible", content)`` and skeleton
+        (the node text without those items) of an RDS frame text, or None when not canonical."""
+        h = text.find("(RDS")
+        if h < 0:
+            return None
+        m = _RDS_HEADER_RE.match(text, h)
+        if m is None:
+            return None
+        body = text[m.end():]
+        items: list[tuple[int, str, str]] = []
+        if "(setVisible" in body:
+            parts = _DELTA_ITEM_RE.split(body)
+            pos = len(parts[0])
+            for k in range(1, len(parts), 3):
+                items.append((pos, parts[k], parts[k + 1]))
+                pos += len(parts[k + 2])
+            skeleton = "".join(parts[0::3])
+        else:
+            pieces = body.split("(SLT ")
+            rests = [pieces[0]]
+            pos = len(pieces[0])
+            for piece in pieces[1:]:
+                content, close, rest = piece.partition(")")
+                if not close or "(" in content:
+                    return None
+                items.append((pos, "SLT", content))
+                rests.append(rest)
+                pos += len(rest)
+            skeleton = "".join(rests)
+        return h, items, skeleton
+
+    def _apply_delta_fast(self, text: str) -> str | None:
+        """Apply a partial frame whose node skeleton is known (same result as the generic path).
+
+        The delta tree mirrors the model, so once a delta with a given skeleton was matched by
+        the generic path, every later delta with the same skeleton has its ``(nd`` lists in the
+        model's pre-order: each SLT / setVisible item belongs to the node owning its position.
+        Returns None (nothing changed) whenever the generic path must decide.
+        """
+        if not self._skeletons:
+            return None
+        split = self._split_delta(text)
+        if split is None:
+            return None
+        h, items, skeleton = split
+        owners = self._skeletons.get(skeleton)
+        if owners is None:
+            return None
+        nodes = self._flat_nodes
+        slt_nodes: list[SceneNode] = []
+        slt_texts: list[str] = []
+        visible: list[tuple[SceneNode, str]] = []
+        for pos, what, content in items:
+            node_id = owners[pos]
+            if node_id < 0:
+                return None
+            node = nodes[node_id]
+            if what == "SLT":
+                if node.kind in _MESH_KINDS:
+                    return None
+                slt_nodes.append(node)
+                slt_texts.append(content)
+            else:
+                visible.append((node, content))
+        contents = " ".join(slt_texts)
+        # the skeleton is printable (it was learnt from a printable frame); the items must be too
+        if not contents.isprintable() or any(not c.isprintable() for _, c in visible):
+            return None
+        try:
+            head = parse(text[:h])
+        except ProtocolError:
+            return None
+        if len(head) != 1 or not isinstance(head[0], list):
+            return None
+        # from here on this is exactly what the generic path does
+        self.new_fouls = []
+        self._apply_predicates(head[0])
+        self.frames_applied += 1
+        self.last_frame_full = False
+        values = _slt_values(contents, slt_texts)
+        if values is not None:
+            new_slts = [values[i:i + 16] for i in range(0, len(values), 16)]
+        else:
+            new_slts = [self._parse_slt(["SLT", *c.split()], n.slt) for n, c in zip(slt_nodes, slt_texts, strict=True)]
+        updates: list[tuple[SceneNode, str, object]] = [(n, "slt", v) for n, v in zip(slt_nodes, new_slts, strict=True)]
+        for node, content in visible:
+            atoms = content.split()
+            updates.append((node, "visible", bool(atoms) and atoms[0] != "0"))
+        for node, attr, value in updates:
+            setattr(node, attr, value)
+        self.partial_updates_applied += 1
+        return "partial"
+
+    def _learn_skeleton(self, text: str) -> None:
+        """Remember the skeleton of a partial frame the generic path has just matched."""
+        if not text.isprintable():
+            return
+        split = self._split_delta(text)
+        if split is None:
+            return
+        skeleton = split[2]
+        if skeleton in self._skeletons:
+            return
+        owners = _skeleton_owners(skeleton, len(self._flat_nodes))
+        if owners is None:
+            return
+        if len(self._skeletons) >= _MAX_SKELETONS:
+            self._skeletons.clear()
+        self._skeletons[skeleton] = owners
 
     # ------------------------------------------------------------ predicates
     def _apply_predicates(self, predicates: list[object]) -> None:
@@ -350,11 +481,12 @@ class SceneGraph:
             self.invalid_value_count += 1
             return previous if previous is not None else list(_IDENTITY16)
         try:
-            values = [float(v) for v in item[1:]]  # type: ignore[arg-type]
+            values = list(map(float, item[1:]))  # type: ignore[arg-type]
         except (ValueError, TypeError):
             self.invalid_value_count += 1
             return previous if previous is not None else list(_IDENTITY16)
-        if not all(math.isfinite(v) for v in values):
+        total = sum(values)  # finite sum => every value finite (nan/inf propagate)
+        if total - total != 0.0 and not all(math.isfinite(v) for v in values):
             self.nan_count += 1
             return previous if previous is not None else list(_IDENTITY16)
         return values
@@ -395,6 +527,8 @@ class SceneGraph:
             old = old_root.children[i] if old_root is not None and i < len(old_root.children) else None
             root.children.append(self._build(expr, old))  # type: ignore[arg-type]
         self.root = root
+        self._flat_nodes = list(_iter_preorder(root))
+        self._skeletons = {}
         self.needs_full_state = False
         self.full_states_applied += 1
         self._index_objects()
@@ -552,6 +686,96 @@ def _find_mesh_chain(node: SceneNode, chain: list[SceneNode],
             return found
         chain.pop()
     return None
+
+
+def _slt_values(contents: str, slt_texts: list[str]) -> list[float] | None:
+    """All SLT numbers at once when every SLT is 16 single-spaced finite numbers, else None."""
+    for c in slt_texts:
+        if c.count(" ") != 15:
+            return None
+    atoms = contents.split(" ")
+    if "" in atoms:
+        return None
+    try:
+        values = list(map(float, atoms))
+    except ValueError:
+        return None
+    total = sum(values)
+    if total - total != 0.0:  # a nan/inf somewhere (or an overflow): the per-SLT rules decide
+        return None
+    return values
+
+
+def _ascii_text(data: bytes | bytearray | memoryview | str) -> str | None:
+    """The frame as text if it is pure ASCII, else None (the generic parser reports the error)."""
+    if isinstance(data, str):
+        return data if data.isascii() else None
+    raw = bytes(data)
+    return raw.decode("ascii") if raw.isascii() else None
+
+
+def _iter_preorder(root: SceneNode) -> Iterator[SceneNode]:
+    """Every node under ``root`` (root excluded) in pre-order."""
+    stack = list(reversed(root.children))
+    while stack:
+        node = stack.pop()
+        yield node
+        stack.extend(reversed(node.children))
+
+
+def _skeleton_owners(skeleton: str, node_count: int) -> list[int] | None:
+    """Per position of a delta skeleton, the pre-order index of the node an item put there belongs to.
+
+    -1 where an item would not be a direct item of a node (inside an atom, before a list's
+    head, in the outer list). None unless the skeleton is the canonical shape: one outer list
+    holding only ``(nd …)`` lists, which hold atoms and ``(nd …)`` lists, ``node_count`` in all.
+    """
+    owners = [-1] * (len(skeleton) + 1)
+    stack: list[int] = []
+    pending = False  # a list was opened and its head not read yet
+    outer_done = False
+    next_id = 0
+    state = -1
+    last_end = 0
+    for m in _SKELETON_TOKEN_RE.finditer(skeleton):
+        start, end = m.span()
+        for p in range(last_end, start + 1):
+            owners[p] = state
+        tok = m.group()
+        if tok == "(":
+            if not stack:
+                if outer_done:
+                    return None
+                stack.append(-1)
+            else:
+                if pending:
+                    return None
+                stack.append(-1)
+                pending = True
+            state = -1
+        elif tok == ")":
+            if pending:
+                return None
+            stack.pop()
+            if not stack:
+                outer_done = True
+            state = stack[-1] if len(stack) > 1 else -1
+        else:
+            if pending:
+                if tok != "nd":
+                    return None
+                stack[-1] = next_id
+                next_id += 1
+                pending = False
+                state = stack[-1]
+            elif len(stack) <= 1:
+                return None
+        last_end = end
+    if stack or not outer_done or next_id != node_count:
+        return None
+    for p in range(last_end, len(skeleton) + 1):
+        owners[p] = -1
+    return owners
 
 
 def _iter_meshes(node: SceneNode) -> Iterator[SceneNode]:

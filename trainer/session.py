@@ -32,7 +32,7 @@ import dataclasses
 import logging
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 from agent.behaviours.walk import WalkBehaviour
@@ -97,6 +97,7 @@ class TrialSession:
         self.trials_run = 0
         self.server_restarts = 0
         self._genes: tuple[float, ...] = tuple(self.template.genes)
+        self._outbox: list[str] = []
 
     @property
     def is_stub(self) -> bool:
@@ -144,15 +145,24 @@ class TrialSession:
     def restart(self) -> None:
         """Throw away the connections (and the own stub) and start again."""
         self.close()
+        self._outbox = []
         self.server_restarts += 1
 
     # -- cycle driving -------------------------------------------------------------------
-    def _cycle(self) -> None:
+    def _cycle(self) -> int:
+        """One server cycle: the agent answers its perception (queued trainer commands go out
+        just before its ``(syn)``), then the monitor frames that arrived are applied. Returns
+        how many monitor frames were applied."""
         agent, monitor = self._agent, self._monitor
         assert agent is not None and monitor is not None
-        if not agent.step(timeout_s=STEP_TIMEOUT_S):
+        if not agent.step(timeout_s=STEP_TIMEOUT_S, before_reply=self._flush):
             raise TimeoutError(f"no perception for {STEP_TIMEOUT_S:g} s: the server looks hung")
-        monitor.poll(0.0)
+        return monitor.poll(0.0)
+
+    def _flush(self) -> None:
+        if self._outbox and self._monitor is not None:
+            self._monitor.send_commands(self._outbox)
+            self._outbox = []
 
     def _run_until(self, cond: Callable[[], bool], max_cycles: int, what: str) -> int:
         for n in range(max_cycles):
@@ -170,8 +180,8 @@ class TrialSession:
         return snap.agents.get((self._team, self._unum))
 
     def _send(self, *commands: str) -> None:
-        assert self._monitor is not None
-        self._monitor.send_commands(list(commands))
+        """Queue trainer commands; they go out in one frame before the agent's next ``(syn)``."""
+        self._outbox.extend(commands)
 
     # -- placing -----------------------------------------------------------------------
     def _place(self, x_m: float, y_m: float, heading_deg: float, attempts: int = 3) -> None:
@@ -238,6 +248,7 @@ class TrialSession:
         agent = self._agent
         assert agent is not None
         world = agent.world
+        self._monitor.pop_snapshots()  # type: ignore[union-attr]  # frames of earlier trials are no samples
         self._send(*pre, time_command(0.0), play_mode_command("PlayOn"), ball_command(trial.ball_park_m, (0, 0, 0)))
         self._run_until(lambda: world.play_mode == "PlayOn", max_cycles=20, what="PlayOn")
         t0 = float(world.sim_time_s or 0.0)
@@ -255,18 +266,29 @@ class TrialSession:
         trial = self.spec.trial
         judge = PaperTrialJudge(start_xy=self._settled_xy, start_heading_deg=self._settled_heading_deg,
                                 duration_s=trial.duration_s, wall_margin_m=trial.wall_margin_m)
-        world = self._agent.world  # type: ignore[union-attr]
-        monitor = self._monitor
-        assert monitor is not None
-        max_cycles = int(trial.duration_s / CYCLE_S) + 50
-        for _ in range(max_cycles):
-            self._cycle()
-            p = self._pose()
-            if p is None:
-                continue
-            if judge.update(float(world.sim_time_s or t0) - t0, p.pos_m, p.up_z):
+        for t_s, pose in self._walk_samples(trial.duration_s):
+            if judge.update(t_s, pose.pos_m, pose.up_z):
                 break
         return judge.result()
+
+    def _walk_samples(self, duration_s: float) -> Iterator[tuple[float, Any]]:
+        """(game time, torso pose) of every monitor frame of the walk, in stream order.
+
+        The trial clock is the game time of the monitor frames (set to 0 with PlayOn), not
+        the agent's: which perception a monitor frame arrives with depends on the operating
+        system's scheduling, the frames' own content does not — so the judged trial is the
+        same whatever the timing. Stops after ``duration_s`` plus a margin of cycles.
+        """
+        assert self._monitor is not None
+        max_cycles = int(duration_s / CYCLE_S) + 100
+        for _ in range(max_cycles):
+            self._cycle()
+            for snap in self._monitor.pop_snapshots():
+                if snap.play_mode != "PlayOn":
+                    continue
+                pose = snap.agents.get((self._team, self._unum))
+                if pose is not None:
+                    yield float(snap.game_time_s), pose
 
     def _walk_run_challenge(self, t0: float) -> TrialResult:
         trial = self.spec.trial
@@ -275,21 +297,16 @@ class TrialSession:
         feet_off = 0
         cycles = 0
         fell = False
-        for _ in range(int(trial.duration_s / CYCLE_S) + 1):
-            self._cycle()
+        for t, p in self._walk_samples(trial.duration_s):
             cycles += 1
             forces = world.foot_forces
             if all(math.dist((0, 0, 0), f.force_n) < 0.01 for k, f in forces.items() if k in ("lf", "rf")):
                 feet_off += 1
-            p = self._pose()
-            if p is None:
-                continue
-            t = float(world.sim_time_s or t0) - t0
             track.append(TrackSample(t, float(p.pos_m[0]), float(p.pos_m[1]), float(p.pos_m[2]), float(p.up_z)))
             if is_fallen(p.up_z, p.pos_m[2]):
                 fell = True
                 break
-            if trial.finish_x_m is not None and p.pos_m[0] >= trial.finish_x_m:
+            if t >= trial.duration_s or (trial.finish_x_m is not None and p.pos_m[0] >= trial.finish_x_m):
                 break
         score = run_challenge_score(track, feet_off / max(1, cycles))
         last = track[-1] if track else TrackSample(0.0, *self._settled_xy, 0.0, 1.0)

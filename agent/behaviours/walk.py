@@ -125,8 +125,7 @@ class WalkBehaviour:
         else:
             targets, trates = self._stand_targets(self._pending)
         speeds = self._pd.speeds(targets, trates, angles, rates, self._in_flight)
-        clamp = self._pd.clamp_target
-        self.last_targets_deg = {n: clamp(n, t) for n, t in targets.items()}
+        self.last_targets_deg = self._pd.clamp_targets(targets)
         self.last_target_rates_deg_s = trates
         self._in_flight = dict(speeds)
         return Action(joint_speeds_rad_s=speeds)

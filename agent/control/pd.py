@@ -157,16 +157,61 @@ class PdController:
         angles_deg: Mapping[str, float], rates_deg_s: Mapping[str, float],
         in_flight_rad_s: Mapping[str, float] | None = None,
     ) -> dict[str, float]:
-        """Commands for every joint in ``targets_deg`` that the perception reports (others skipped)."""
+        """Commands for every joint in ``targets_deg`` that the perception reports (others skipped).
+
+        Same arithmetic as :meth:`speed` per joint (inlined: this runs for ~22 joints every cycle).
+        """
         out: dict[str, float] = {}
         rows = self._rows
         fl_map = in_flight_rad_s or {}
-        for name, tgt in targets_deg.items():
-            if name not in rows:
+        margin = self.margin_deg
+        delay = self.delay_s
+        dt = self.cycle_s
+        guard = self.stop_guard_deg
+        use_guard = guard is not None and dt > 0.0
+        rate_get = rates_deg_s.get
+        trate_get = target_rates_deg_s.get
+        fl_get = fl_map.get
+        angle_get = angles_deg.get
+        for name, target in targets_deg.items():
+            row = rows.get(name)
+            if row is None:
                 continue
-            angle = angles_deg.get(name)
+            angle = angle_get(name)
             if angle is None:
                 continue
-            out[name] = self.speed(name, tgt, target_rates_deg_s.get(name, 0.0), angle,
-                                   rates_deg_s.get(name, 0.0), fl_map.get(name))
+            lo, hi, vmax, kp, kd = row
+            # clamp_target_deg
+            t_lo, t_hi = lo + margin, hi - margin
+            if t_lo > t_hi:
+                tgt = 0.5 * (lo + hi)
+            else:
+                tgt = t_lo if target < t_lo else t_hi if target > t_hi else target
+            rate = rate_get(name, 0.0)
+            fl = fl_get(name)
+            pred = angle + (rate if fl is None else fl * RAD) * delay
+            v = (kp * (tgt - pred) + kd * (trate_get(name, 0.0) - rate)) * DEG
+            # limit_speed_rad_s
+            if use_guard:
+                v_hi = (hi - guard - pred) * DEG / dt
+                v_lo = (lo + guard - pred) * DEG / dt
+                if v_lo <= v_hi:
+                    v = v_hi if v > v_hi else v_lo if v < v_lo else v
+            if v > vmax:
+                v = vmax
+            elif v < -vmax:
+                v = -vmax
+            if (angle >= hi and v > 0.0) or (angle <= lo and v < 0.0):
+                v = 0.0
+            out[name] = v
+        return out
+
+    def clamp_targets(self, targets_deg: Mapping[str, float]) -> dict[str, float]:
+        """:meth:`clamp_target` for every entry (KeyError for an unknown joint, like it)."""
+        margin = self.margin_deg
+        joints = self._joints
+        out: dict[str, float] = {}
+        for name, target in targets_deg.items():
+            j = joints[name]
+            out[name] = clamp_target_deg(target, j.min_deg, j.max_deg, margin)
         return out

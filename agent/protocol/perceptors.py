@@ -470,6 +470,67 @@ _HJ_RE = re.compile(_HJ)
 _FRP_RE = re.compile(_FRP)
 _HEAR_RE = re.compile(_HEAR)
 _SEE_RE = re.compile(_SEE)
+# See blocks of landmarks, the ball, lines and players in canonical spelling: read by regex.
+_POL_TEXT = rf"\(pol ({_A}) ({_A}) ({_A})\)"
+_POL_PLAIN = rf"\(pol {_A} {_A} {_A}\)"
+_SEE_OBJ_RE = re.compile(rf" \(({_A}) {_POL_TEXT}\)")
+# one item: (NAME (pol ..)) or (L (pol ..) (pol ..)) [groups 1-7], or a player [groups 8-10]
+_SEE_ITEM_RE = re.compile(
+    rf" \(({_A}) {_POL_TEXT}(?: {_POL_TEXT})?\)"
+    rf"| \(P \(team ({_A})\) \(id ({_A})\)((?: \({_A} {_POL_PLAIN}\))*)\)"
+)
+# names whose one-(pol) form the generic builder treats differently (errors): never fast
+_SEE_SPECIAL = frozenset({"L", "P", "mypos", "ballpos", "myorien"})
+_P_SPECIAL = frozenset({"team", "id"})
+
+
+def _simple_vision(see_text: str) -> Vision | None:
+    """:func:`_build_vision` of a See block of ``(NAME (pol d h v))``, ``(L (pol ..) (pol ..))`` and
+    ``(P (team T) (id N) (PART (pol ..))..)`` items in canonical spelling (same result); None for
+    anything else (the generic builder then decides, errors included)."""
+    end = len(see_text) - 1
+    if not see_text.startswith("(See") or see_text[end] != ")":
+        return None
+    vision = Vision()
+    flags = vision.flags
+    goal_posts = vision.goal_posts
+    others = vision.others
+    lines = vision.lines
+    pos = 4
+    try:
+        for m in _SEE_ITEM_RE.finditer(see_text, 4, end):
+            if m.start() != pos:
+                return None
+            pos = m.end()
+            name, d, h, v, d2, h2, v2, team, unum, parts_text = m.groups()
+            if name is None:
+                parts: dict[str, Polar] = {}
+                for key, pd, ph, pv in _SEE_OBJ_RE.findall(parts_text):
+                    if key in _P_SPECIAL:
+                        return None
+                    parts[key] = Polar(float(pd), float(ph), float(pv))
+                vision.players.append(SeenPlayer(team, _int(unum, "See P id"), parts))
+            elif d2 is not None:
+                if name != "L":
+                    return None
+                lines.append(SeenLine(Polar(float(d), float(h), float(v)), Polar(float(d2), float(h2), float(v2))))
+            elif name in _SEE_SPECIAL:
+                return None
+            else:
+                obj = SeenObject(name, float(d), float(h), float(v))
+                if name == "B":
+                    vision.ball = obj
+                elif name in FLAG_NAMES:
+                    flags[name] = obj
+                elif name in GOAL_POST_NAMES:
+                    goal_posts[name] = obj
+                else:
+                    others[name] = obj
+    except (ValueError, PerceptorError):
+        return None
+    if pos != end:
+        return None
+    return vision
 
 
 def _text_of(frame: bytes | bytearray | memoryview | str) -> str:
@@ -527,6 +588,10 @@ def parse_perception_fast(frame: bytes | bytearray | memoryview | str) -> Percep
     if "(hear" in text:
         p.heard = [_build_heard(atoms.split()) for atoms in _HEAR_RE.findall(text)]
     if see_text is not None:
+        vision = _simple_vision(see_text)
+        if vision is not None:
+            p.vision = vision
+            return p
         see = parse(see_text)[0]
         if type(see) is not list:  # cannot happen: the regex matched a list
             raise PerceptorError("See: not a list")

@@ -16,6 +16,7 @@ import logging
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -37,6 +38,8 @@ log = logging.getLogger(__name__)
 GRAVITY_M_S2 = np.array([0.0, 0.0, -9.81])
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 _FRICTION_TENDON = int(mujoco.mjtConstraint.mjCNSTR_FRICTION_TENDON)
+_PYRAMIDAL = int(mujoco.mjtCone.mjCONE_PYRAMIDAL)
+_BOTTOM_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 _W = mujoco.mjtWarning
 _BAD_WARNINGS = tuple(int(w) for w in (_W.mjWARN_BADQACC, _W.mjWARN_BADQVEL, _W.mjWARN_BADQPOS))
 #: A robot dof faster than this (rad/s or m/s) is a numerical blow-up in the making (motors: <= 8.8 rad/s).
@@ -72,6 +75,9 @@ class _Robot:
     name_index: dict[str, int] = field(default_factory=dict)
     foot_lut: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
     foot_keys: list[tuple[str, int]] = field(default_factory=list)
+    foot_names: tuple[str, ...] = ()
+    foot_bodies: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    foot_index: dict[int, int] = field(default_factory=dict)
     tendon_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
     v_prev: np.ndarray = field(default_factory=lambda: np.zeros(3))
     acc: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -99,6 +105,8 @@ class NaoWorld:
         self._kin_dirty = True
         self._quat_buf = np.zeros(9)
         self._f6 = np.zeros(6)
+        self._pyramid3_model: mujoco.MjModel | None = None
+        self._pyramid3 = False
         self._bad_seen = 0
         self._recoveries = 0
         self.model: mujoco.MjModel
@@ -170,6 +178,9 @@ class NaoWorld:
             r.foot_keys = list(r.foot_geoms.values())
             for k, g in enumerate(r.foot_geoms):
                 r.foot_lut[g] = k
+            r.foot_names = tuple(key for key, _ in r.foot_keys)
+            r.foot_bodies = np.array([body for _, body in r.foot_keys], dtype=np.intp)
+            r.foot_index = {g: k for k, g in enumerate(r.foot_geoms)}
             tids = []
             for s in specs:
                 tid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, f"{r.prefix}{s.perceptor}_motor")
@@ -301,10 +312,24 @@ class NaoWorld:
         self._any_pending = True
 
     def set_joint_velocities(self, rid: int, speeds_rad_s: Mapping[str, float]) -> None:
-        """``set_joint_velocity`` for every (perceptor name, speed) of ``speeds_rad_s``."""
+        """``set_joint_velocity`` for every (perceptor name, speed) of ``speeds_rad_s``, in order.
+
+        An unknown name raises ``KeyError`` after the entries before it were applied.
+        """
         r = self._robot(rid)
-        for name, v in speeds_rad_s.items():
-            self._set_one(r, name, v)
+        index = r.name_index
+        vmax_list = self._vmax_list
+        pending = self._pending
+        for name, speed in speeds_rad_s.items():
+            i = index.get(name)
+            if i is None:
+                raise KeyError(f"robot {r.rid} (type {r.robot_type}) has no joint {name!r}")
+            v = float(speed)
+            if v != v:  # NaN: ignored
+                continue
+            vmax = vmax_list[i]
+            pending[i] = vmax if v > vmax else (-vmax if v < -vmax else v)
+            self._any_pending = True
 
     def joint_velocity_commands(self, rid: int) -> dict[str, float]:
         """The motor target velocities (rad/s) in force for robot ``rid``."""
@@ -457,56 +482,118 @@ class NaoWorld:
 
         Both in the foot's local frame: the centre of pressure (contact points weighted by force
         magnitude, relative to the foot centre) and the summed contact force on the foot. A
-        foot without contact is absent.
+        foot without contact is absent. Uses the body poses as they are in ``data`` (no
+        kinematics pass of its own). Contact forces as ``mj_contactForce`` gives them; the
+        handful of contacts is summed in plain Python floats (cheaper than numpy calls at this size).
         """
         r = self._robot(rid)
-        m, d = self.model, self.data
+        d = self.data
         ncon = d.ncon
         if ncon == 0:
             return {}
         con = d.contact
-        geoms = con.geom[:ncon]
-        lut = r.foot_lut
-        key1 = lut[geoms[:, 0]]
-        key2 = lut[geoms[:, 1]]
-        hit = np.nonzero((key1 >= 0) | (key2 >= 0))[0]
-        if hit.size == 0:
-            return {}
-        f6 = self._f6
-        fc = np.empty((hit.size, 3))
-        for n, k in enumerate(hit.tolist()):
-            mujoco.mj_contactForce(m, d, k, f6)  # contact frame, force on geom2
-            fc[n] = f6[:3]
-        frames = con.frame[hit].reshape(-1, 3, 3)
-        fw = np.einsum("kji,kj->ki", frames, fc)  # world frame
-        on2 = key2[hit] >= 0
-        f_on_foot = np.where(on2[:, None], fw, -fw)
-        keys = np.where(on2, key2[hit], key1[hit])
-        mag = np.sqrt(np.einsum("ki,ki->k", f_on_foot, f_on_foot))
-        pos = con.pos[hit]
-        out = {}
-        for kidx in np.unique(keys).tolist():
-            sel = keys == kidx
-            total = float(mag[sel].sum())
-            if total <= 0.0:
+        foot_of = r.foot_index
+        hits = []  # (contact, foot, +1 if the foot is geom2 (the force acts on it) else -1)
+        for c, (g1, g2) in enumerate(con.geom[:ncon].tolist()):
+            k = foot_of.get(g2)
+            if k is not None:
+                hits.append((c, k, 1.0))
                 continue
-            key, body = r.foot_keys[kidx]
-            rot = d.xmat[body].reshape(3, 3)
-            cw = (pos[sel] * mag[sel, None]).sum(axis=0) / total
-            out[key] = (rot.T @ (cw - d.xpos[body]), rot.T @ f_on_foot[sel].sum(axis=0))
+            k = foot_of.get(g1)
+            if k is not None:
+                hits.append((c, k, -1.0))
+        if not hits:
+            return {}
+        fc = self._contact_forces(con, ncon)
+        frames = con.frame[:ncon].tolist()
+        points = con.pos[:ncon].tolist()
+        nfeet = len(r.foot_keys)
+        acc = [[0.0] * 7 for _ in range(nfeet)]  # per foot: sum position * |f| (3), sum of force (3), sum |f|
+        for c, k, sign in hits:
+            fn, t1, t2 = fc[c]
+            f0, f1, f2, f3, f4, f5, f6, f7, f8 = frames[c]
+            fx = sign * (fn * f0 + t1 * f3 + t2 * f6)  # contact frame rows: normal, tangent 1, tangent 2
+            fy = sign * (fn * f1 + t1 * f4 + t2 * f7)
+            fz = sign * (fn * f2 + t1 * f5 + t2 * f8)
+            mag = math.sqrt(fx * fx + fy * fy + fz * fz)
+            px, py, pz = points[c]
+            a = acc[k]
+            a[0] += px * mag
+            a[1] += py * mag
+            a[2] += pz * mag
+            a[3] += fx
+            a[4] += fy
+            a[5] += fz
+            a[6] += mag
+        out = {}
+        xmat, xpos = d.xmat, d.xpos
+        for k in range(nfeet):
+            a = acc[k]
+            total = a[6]
+            if not total > 0.0:
+                continue
+            key, body = r.foot_keys[k]
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = xmat[body].tolist()
+            bx, by, bz = xpos[body].tolist()
+            cx, cy, cz = a[0] / total - bx, a[1] / total - by, a[2] / total - bz
+            fx, fy, fz = a[3], a[4], a[5]
+            out[key] = (np.array((r00 * cx + r10 * cy + r20 * cz, r01 * cx + r11 * cy + r21 * cz,
+                                  r02 * cx + r12 * cy + r22 * cz)),
+                        np.array((r00 * fx + r10 * fy + r20 * fz, r01 * fx + r11 * fy + r21 * fz,
+                                  r02 * fx + r12 * fy + r22 * fz)))
+        return out
+
+    def _contact_forces(self, con: Any, ncon: int) -> list[tuple[float, float, float]]:
+        """Contact-frame force (normal, tangent 1, tangent 2) on geom2 of each contact, as ``mj_contactForce``.
+
+        When every contact is an active condim-3 contact of a pyramidal cone (this model), their
+        efc rows are consecutive and the pyramid is decoded here (``mju_decodePyramid``);
+        otherwise MuJoCo is asked contact by contact.
+        """
+        m, d = self.model, self.data
+        if self._pyramid3_model is not m:
+            self._pyramid3_model = m
+            self._pyramid3 = m.npair == 0 and bool(np.all(m.geom_condim == 3))
+        adr = con.efc_address
+        first, last = int(adr[0]), int(adr[ncon - 1])
+        if self._pyramid3 and m.opt.cone == _PYRAMIDAL and first >= 0 and last == first + 4 * (ncon - 1):
+            p = d.efc_force[first : first + 4 * ncon].tolist()
+            mu = con.friction[:ncon, :2].tolist()
+            out = []
+            for c in range(ncon):
+                p0, p1, p2, p3 = p[4 * c : 4 * c + 4]
+                mu0, mu1 = mu[c]
+                # normal = sum of the 4 pyramid forces, tangent_i = (p_2i - p_2i+1) * mu_i
+                out.append((0.0 + p0 + p1 + p2 + p3, (p0 - p1) * mu0, (p2 - p3) * mu1))
+            return out
+        f6 = self._f6
+        out = []
+        for k in range(ncon):
+            mujoco.mj_contactForce(m, d, k, f6)  # contact frame, force on geom2 (zero if excluded)
+            out.append((float(f6[0]), float(f6[1]), float(f6[2])))
         return out
 
     def body_poses(self, rid: int) -> dict[str, np.ndarray]:
         """World 4x4 pose of every SimSpark body part (torso, neck, head, rshoulder, ...)."""
         r = self._robot(rid)
+        return dict(zip(r.part_names, self.body_pose_array(rid), strict=True))
+
+    def body_pose_array(self, rid: int) -> np.ndarray:
+        """(n, 4, 4) world poses of robot ``rid``'s body parts in ``body_part_names(rid)`` order (a new array)."""
+        r = self._robot(rid)
         self._ensure_kinematics()
         d = self.data
-        n = len(r.body_ids)
-        t = np.zeros((n, 4, 4))
-        t[:, :3, :3] = d.xmat[r.body_ids].reshape(n, 3, 3)
-        t[:, :3, 3] = d.xpos[r.body_ids]
-        t[:, 3, 3] = 1.0
-        return dict(zip(r.part_names, t, strict=True))
+        ids = r.body_ids
+        n = len(ids)
+        t = np.empty((n, 4, 4))
+        t[:, :3, :3] = d.xmat[ids].reshape(n, 3, 3)
+        t[:, :3, 3] = d.xpos[ids]
+        t[:, 3, :] = _BOTTOM_ROW
+        return t
+
+    def body_part_names(self, rid: int) -> tuple[str, ...]:
+        """SimSpark body part names of robot ``rid``, in the order of :meth:`body_pose_array`."""
+        return self._robot(rid).part_names
 
     def torso_pos_m(self, rid: int) -> np.ndarray:
         """World position of the torso centre, m."""
