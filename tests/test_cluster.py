@@ -193,8 +193,6 @@ def test_training_on_a_dask_local_cluster_logs_every_trial_of_the_local_run(trai
         assert math.isfinite(dask[key]["fitness"])
 
 
-@pytest.mark.xfail(strict=False, reason="trials are not yet reproducible: the same genes on one session now and "
-                   "then give another fitness (e.g. -0.0310 vs -0.0204 for a 1 s trial), see the cluster report")
 def test_training_on_dask_gives_the_local_back_ends_results_for_the_same_seed(trained: tuple[dict, dict]) -> None:
     local, dask = trained
     assert {k: (v["genes"], v["fitness"]) for k, v in dask.items()} == \
