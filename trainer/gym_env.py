@@ -36,10 +36,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from agent.behaviours.walk import WalkBehaviour, smoothstep
+from agent.behaviours.walk import WalkBehaviour, walk_targets
 from agent.control.pd import PdController
 from agent.gait.gait_file import GaitFile, load_gait, starter_gait_path
-from agent.gait.tfs import TfsParams, gait_targets_and_rates_deg
+from agent.gait.tfs import TfsParams
 from agent.protocol.perceptors import Perception, parse_perception
 from agent.robot_types import AGENT_RADIUS_M, joints_for_type
 from agent.world_model import WorldModel
@@ -178,35 +178,9 @@ class TfsWalker:
     def _targets(self, sim_time_s: float) -> tuple[dict[str, float], dict[str, float]]:
         gait = self._gait
         t = sim_time_s - self._t0_s + gait.pd.lead_cycles * gait.cycle_s
-        w = gait.omega_rad_s
-        if gait.ramp_s > 0.0:
-            r, dr_du = smoothstep(t / gait.ramp_s)
-            dr = dr_du / gait.ramp_s
-        else:
-            r, dr = 1.0, 0.0
-        g_t, g_r = gait_targets_and_rates_deg(gait.params, self._phase(sim_time_s), w)
         s_t = self._stand()
-        targets = {n: v for n, v in s_t.items() if n not in _SAGITTAL}
-        rates = dict.fromkeys(targets, 0.0)
-        for n in _SAGITTAL:
-            s = s_t[n]
-            targets[n] = s + r * (g_t[n] - s)
-            rates[n] = r * g_r[n] + dr * (g_t[n] - s)
-        ex = gait.extras
-        if ex.torso_lean_deg != 0.0:
-            for n in ("llj3", "rlj3"):
-                targets[n] += r * ex.torso_lean_deg
-                rates[n] += dr * ex.torso_lean_deg
-        if ex.arm_swing_gain != 0.0:
-            sh = s_t["llj3"]
-            off = sh + r * (gait.params.ch_deg - sh)
-            doff = dr * (gait.params.ch_deg - sh)
-            lean = r * ex.torso_lean_deg
-            dlean = dr * ex.torso_lean_deg
-            for arm, leg in (("laj1", "llj3"), ("raj1", "rlj3")):
-                if arm in targets:
-                    targets[arm] -= ex.arm_swing_gain * (targets[leg] - lean - off)
-                    rates[arm] -= ex.arm_swing_gain * (rates[leg] - dlean - doff)
+        posture = {n: v for n, v in s_t.items() if n not in _SAGITTAL}
+        targets, rates, _ = walk_targets(gait, t, self._phase(sim_time_s), s_t, posture)
         return targets, rates
 
 

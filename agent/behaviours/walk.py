@@ -167,36 +167,47 @@ class WalkBehaviour:
     def _walk_targets(self, sim_time_s: float) -> tuple[dict[str, float], dict[str, float]]:
         gait = self._gait
         t = sim_time_s - self._t0_s + gait.pd.lead_cycles * gait.cycle_s
-        w = gait.omega_rad_s
-        phase = w * t
+        phase = gait.omega_rad_s * t
         self.phase_rad = wrap_phase(phase)
-        if gait.ramp_s > 0.0:
-            r, dr_du = smoothstep(t / gait.ramp_s)
-            dr = dr_du / gait.ramp_s
-        else:
-            r, dr = 1.0, 0.0
-        self.ramp = r
-        g_t, g_r = gait_targets_and_rates_deg(gait.params, phase, w)
         s_t, _ = self._stand_targets(gait)
-        targets = self._posture(gait)
-        rates = dict.fromkeys(targets, 0.0)
-        for n in _SAGITTAL:
-            s = s_t[n]
-            targets[n] = s + r * (g_t[n] - s)
-            rates[n] = r * g_r[n] + dr * (g_t[n] - s)
-        ex = gait.extras
-        if ex.torso_lean_deg != 0.0:
-            for n in ("llj3", "rlj3"):
-                targets[n] += r * ex.torso_lean_deg
-                rates[n] += dr * ex.torso_lean_deg
-        if ex.arm_swing_gain != 0.0:
-            sh = s_t["llj3"]
-            off = sh + r * (gait.params.ch_deg - sh)
-            doff = dr * (gait.params.ch_deg - sh)
-            lean = r * ex.torso_lean_deg
-            dlean = dr * ex.torso_lean_deg
-            for arm, leg in (("laj1", "llj3"), ("raj1", "rlj3")):
-                if arm in targets:
-                    targets[arm] -= ex.arm_swing_gain * (targets[leg] - lean - off)
-                    rates[arm] -= ex.arm_swing_gain * (rates[leg] - dlean - doff)
+        targets, rates, self.ramp = walk_targets(gait, t, phase, s_t, self._posture(gait))
         return targets, rates
+
+
+def walk_targets(gait: GaitFile, t_s: float, phase_rad: float, stand_deg: dict[str, float],
+                 posture_deg: dict[str, float]) -> tuple[dict[str, float], dict[str, float], float]:
+    """Joint targets (deg) and target rates (deg/s) of the walk, ``t_s`` into it (pure).
+
+    The TFS targets at ``phase_rad`` blended in from the stand pose ``stand_deg`` by the start
+    ramp (smoothstep over ``gait.ramp_s``), the other joints at ``posture_deg`` (a fresh dict
+    this function fills), plus the optional extras. Returns (targets, rates, ramp in [0, 1]).
+    """
+    if gait.ramp_s > 0.0:
+        r, dr_du = smoothstep(t_s / gait.ramp_s)
+        dr = dr_du / gait.ramp_s
+    else:
+        r, dr = 1.0, 0.0
+    g_t, g_r = gait_targets_and_rates_deg(gait.params, phase_rad, gait.omega_rad_s)
+    s_t = stand_deg
+    targets = posture_deg
+    rates = dict.fromkeys(targets, 0.0)
+    for n in _SAGITTAL:
+        s = s_t[n]
+        targets[n] = s + r * (g_t[n] - s)
+        rates[n] = r * g_r[n] + dr * (g_t[n] - s)
+    ex = gait.extras
+    if ex.torso_lean_deg != 0.0:
+        for n in ("llj3", "rlj3"):
+            targets[n] += r * ex.torso_lean_deg
+            rates[n] += dr * ex.torso_lean_deg
+    if ex.arm_swing_gain != 0.0:
+        sh = s_t["llj3"]
+        off = sh + r * (gait.params.ch_deg - sh)
+        doff = dr * (gait.params.ch_deg - sh)
+        lean = r * ex.torso_lean_deg
+        dlean = dr * ex.torso_lean_deg
+        for arm, leg in (("laj1", "llj3"), ("raj1", "rlj3")):
+            if arm in targets:
+                targets[arm] -= ex.arm_swing_gain * (targets[leg] - lean - off)
+                rates[arm] -= ex.arm_swing_gain * (rates[leg] - dlean - doff)
+    return targets, rates, r
