@@ -123,14 +123,16 @@ def train(config_path: str | None, generations: int | None, population: int | No
               help="Trials from jittered starts (±5 mm, ±0.5 deg); the first is unjittered.")
 @click.option("--seed", type=int, default=1, show_default=True, help="Seed of the start jitter.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object per trial.")
+@click.option("--record", "record_path", type=click.Path(dir_okay=False),
+              help="Record the first trial's target and measured leg angles (CSV) for tfswalk plot-trajectory.")
 @click.option("--log-level", default="WARNING", show_default=True,
               type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
 def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server: str | None, repeats: int,
-             seed: int, as_json: bool, log_level: str) -> None:
+             seed: int, as_json: bool, record_path: str | None, log_level: str) -> None:
     """Walk one gait: prints distance, speed, deviation and fall time per trial."""
     logging.basicConfig(level=log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
     from agent.gait.gait_file import GaitFileError, gait_to_dict, load_gait
-    from trainer.session import TrialSession
+    from trainer.session import ServerSettingsError, TrialSession
     from trainer.training import jitter_for
     from trainer.trial_spec import trial_by_name
     from trainer.worker import ServerAddress, WorkerSpec
@@ -147,10 +149,17 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
                       server=ServerAddress.parse(address) if address else None,
                       stub_args=("--no-vision-noise",))
     session = TrialSession(spec)
+    if record_path is not None:
+        from agent.recording import TrajectoryRecorder
+
+        session.recorder = TrajectoryRecorder(record_path)
     rows = []
     try:
         for r in range(repeats):
             res = session.evaluate(gait.genes, jitter_for(seed, 0, 0, r, 5.0, 0.5))
+            if session.recorder is not None:
+                session.recorder.close()
+                session.recorder = None
             rows.append(res)
             if as_json:
                 click.echo(json.dumps(res.as_dict()))
@@ -160,9 +169,13 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
                 click.echo(f"trial {r}: distance {res.distance_m:.2f} m in {res.sim_time_s:.2f} s, speed "
                            f"{res.mean_speed_m_s:.3f} m/s, deviation {res.deviation_m:+.2f} m, {fall}, "
                            f"fitness {res.fitness:.2f}{note}")
+    except ServerSettingsError as exc:
+        raise click.ClickException(f"the server is not set up for trials: {exc}") from exc
     except (ConnectionError, TimeoutError) as exc:
         raise click.ClickException(f"trial failed: {exc}") from exc
     finally:
+        if session.recorder is not None:
+            session.recorder.close()
         session.close()
     if repeats > 1 and not as_json:
         import statistics

@@ -98,6 +98,8 @@ class TrialSession:
         self.server_restarts = 0
         self._genes: tuple[float, ...] = tuple(self.template.genes)
         self._outbox: list[str] = []
+        #: optional ``agent.recording.TrajectoryRecorder``: targets vs measured leg angles while walking
+        self.recorder: Any = None
 
     @property
     def is_stub(self) -> bool:
@@ -157,6 +159,8 @@ class TrialSession:
         assert agent is not None and monitor is not None
         if not agent.step(timeout_s=STEP_TIMEOUT_S, before_reply=self._flush):
             raise TimeoutError(f"no perception for {STEP_TIMEOUT_S:g} s: the server looks hung")
+        if self.recorder is not None and self.behaviour.walking:
+            self.recorder.record(agent.world, self.behaviour)
         return monitor.poll(0.0)
 
     def _flush(self) -> None:

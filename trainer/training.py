@@ -14,6 +14,7 @@ YAML the agent loads, with the fitness plot, the best gait's trajectory plot and
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import os
@@ -219,7 +220,8 @@ def final_evaluation(pool: WorkerPool, ga: GeneticAlgorithm, cfg: TrainConfig, t
     """Re-walk the best gait from ``final_repeats`` jittered starts; writes ``best.yaml``."""
     assert ga.best_genes is not None
     genes = tuple(float(g) for g in ga.best_genes)
-    gait = GaitFile.from_genes(list(genes), template)
+    gait = dataclasses.replace(GaitFile.from_genes(list(genes), template),
+                               name=f"ga-best-{cfg.trial}-seed{cfg.seed}-gen{ga.best_generation}")
     save_gait(gait, out / "best.yaml")
     tasks = [EvalTask(i, -1, 0, i, genes, jitter_for(cfg.seed, 10_000, 0, i, cfg.jitter_xy_mm,
                                                       cfg.jitter_heading_deg)) for i in range(cfg.final_repeats)]
