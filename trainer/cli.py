@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import logging
+import signal
 import sys
 from pathlib import Path
 from typing import Any
@@ -26,6 +27,10 @@ def _load_config_file(path: str | None) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise click.BadParameter(f"{path} must hold a mapping of settings", param_hint="--config")
     return data
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
 
 
 def _check_servers(servers: tuple[str, ...]) -> list[str]:
@@ -100,6 +105,7 @@ def train(config_path: str | None, generations: int | None, population: int | No
     if backend == "dask" and cfg.servers:
         raise click.UsageError("--server needs the local back end (Dask workers start their own stubs)")
     target = resume_dir or out_dir
+    signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM like Ctrl-C: the pool stops its workers and stubs
     try:
         summary = run_training(cfg, target, resume=resume_dir is not None, backend=backend,
                                cluster_address=cluster_address)
