@@ -7,9 +7,9 @@ import select
 import socket
 import threading
 from collections.abc import Iterator
-from pathlib import Path
 
 import pytest
+from captures import monitor_frames  # noqa: E402
 
 from agent.protocol.framing import ConnectionClosed, FrameDecoder, encode_frame
 from trainer.monitor_client import (
@@ -21,15 +21,9 @@ from trainer.monitor_client import (
     move_rot_to_heading,
 )
 
-FIXTURES = Path(__file__).parent / "fixtures"
-
 
 def _frames() -> dict[int, str]:
-    out = {}
-    for line in (FIXTURES / "monitor_stream.txt").read_text().splitlines():
-        idx, frame = line.split("\t", 1)
-        out[int(idx)] = frame
-    return out
+    return monitor_frames()
 
 
 FRAMES = _frames()

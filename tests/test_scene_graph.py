@@ -3,24 +3,19 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import pytest
+from captures import monitor_stream  # noqa: E402
 
 from agent.protocol.errors import ProtocolError
 from trainer.scene_graph import PLAY_MODES_073, SceneGraph, SceneGraphError, SceneNode
 
-FIXTURES = Path(__file__).parent / "fixtures"
 # README example: torso SLT after (beam -2 1 0) (forward = +x with 3.3 deg of beam noise)
 BEAM_SLT = "-0.05784 -0.9983 0 0 0.9983 -0.05784 4e-05 0 -4e-05 2e-06 1 0 -2.003 0.9571 0.3829 1"
 
 
 def _stream() -> list[tuple[int, str]]:
-    out = []
-    for line in (FIXTURES / "monitor_stream.txt").read_text().splitlines():
-        idx, frame = line.split("\t", 1)
-        out.append((int(idx), frame))
-    return out
+    return monitor_stream()
 
 
 def _frame(index: int) -> str:

@@ -3,20 +3,17 @@
 from __future__ import annotations
 
 import random
-from pathlib import Path
 
 import pytest
+from captures import monitor_stream  # noqa: E402
 
 from agent.protocol.errors import ProtocolError
 from agent.protocol.sexp import parse
 from trainer.scene_graph import SceneGraph, SceneNode
 
-FIXTURES = Path(__file__).parent / "fixtures"
-
 
 def _stream() -> list[str]:
-    return [line.split("\t", 1)[1] for line in (FIXTURES / "monitor_stream.txt").read_text().splitlines()
-            if "\t" in line]
+    return [frame for _, frame in monitor_stream()]
 
 
 def _state(sg: SceneGraph) -> tuple[object, ...]:

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
+from captures import monitor_frames  # noqa: E402
 
 from agent.protocol.sexp import parse
 from server_stub import static_scene
@@ -18,15 +18,9 @@ from server_stub.scene_graph_writer import (
     body_part_names,
 )
 
-FIXTURES = Path(__file__).parent / "fixtures"
-
 
 def _frames() -> dict[int, str]:
-    out = {}
-    for line in (FIXTURES / "monitor_stream.txt").read_text().splitlines():
-        idx, frame = line.split("\t", 1)
-        out[int(idx)] = frame
-    return out
+    return monitor_frames()
 
 
 FRAMES = _frames()

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import pytest
+from captures import FIXTURES, monitor_stream  # noqa: E402
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -22,8 +22,6 @@ from agent.protocol.sexp import (
     parse_reference,
 )
 
-FIXTURES = Path(__file__).parent / "fixtures"
-
 
 def _agent_frames() -> list[str]:
     lines = (FIXTURES / "agent_perceptors.txt").read_text().splitlines()
@@ -32,11 +30,7 @@ def _agent_frames() -> list[str]:
 
 
 def _monitor_frames() -> list[str]:
-    out = []
-    for ln in (FIXTURES / "monitor_stream.txt").read_text().splitlines():
-        if "\t" in ln:
-            out.append(ln.split("\t", 1)[1])
-    return out
+    return [frame for _, frame in monitor_stream()]
 
 
 def test_fixtures_are_present() -> None:

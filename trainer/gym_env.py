@@ -36,8 +36,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from agent.behaviours.walk import WalkBehaviour, walk_targets
-from agent.control.pd import PdController
+from agent.behaviours.walk import WalkBehaviour, pd_for_gait, walk_targets
 from agent.gait.gait_file import GaitFile, load_gait, starter_gait_path
 from agent.gait.tfs import TfsParams
 from agent.protocol.perceptors import Perception, parse_perception
@@ -95,18 +94,6 @@ def observation_layout(robot_type: int = 0) -> dict[str, slice]:
     return out
 
 
-def _pd_for(gait: GaitFile, robot_type: int) -> PdController:
-    """The PD the walk behaviour builds for ``gait`` (same gains, margin, delay)."""
-    return PdController(
-        robot_type=robot_type,
-        default_gains=(gait.pd.default.kp_per_s, gait.pd.default.kd),
-        gains={g: (v.kp_per_s, v.kd) for g, v in gait.pd.groups.items()},
-        margin_deg=gait.pd.target_margin_deg,
-        cycle_s=gait.cycle_s,
-        delay_s=gait.cycle_s,
-    )
-
-
 class TfsWalker:
     """The walk behaviour's WALK state with genes that may change while walking, phase kept.
 
@@ -121,7 +108,7 @@ class TfsWalker:
         self.robot_type = robot_type
         self._names = tuple(j.perceptor for j in joints_for_type(robot_type))
         self._gait = template
-        self._pd = _pd_for(template, robot_type)
+        self._pd = pd_for_gait(template, robot_type)
         self._t0_s = 0.0
         self._t_switch_s = 0.0
         self._phase_base = 0.0
@@ -139,7 +126,7 @@ class TfsWalker:
     def start(self, gait: GaitFile, sim_time_s: float, world: WorldModel) -> None:
         """PlayOn begins at the perception stamped ``sim_time_s``: ramp in ``gait`` from the stand."""
         self._gait = gait
-        self._pd = _pd_for(gait, self.robot_type)
+        self._pd = pd_for_gait(gait, self.robot_type)
         self._t0_s = self._t_switch_s = float(sim_time_s)
         self._phase_base = gait.omega_rad_s * gait.pd.lead_cycles * gait.cycle_s
         self._in_flight = {}

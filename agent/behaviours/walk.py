@@ -46,7 +46,8 @@ def smoothstep(u: float) -> tuple[float, float]:
     return u * u * (3.0 - 2.0 * u), 6.0 * u * (1.0 - u)
 
 
-def _pd_for(gait: GaitFile, robot_type: int) -> PdController:
+def pd_for_gait(gait: GaitFile, robot_type: int) -> PdController:
+    """The PD controller a gait file asks for (gains per group, target margin, the one-cycle delay)."""
     return PdController(
         robot_type=robot_type,
         default_gains=(gait.pd.default.kp_per_s, gait.pd.default.kd),
@@ -65,7 +66,7 @@ class WalkBehaviour:
         self._joint_names = tuple(j.perceptor for j in joints_for_type(robot_type))
         self._gait = gait
         self._pending = gait
-        self._pd = _pd_for(gait, robot_type)
+        self._pd = pd_for_gait(gait, robot_type)
         self._fall = FallDetector()
         self._in_play = False
         self._t0_s = 0.0
@@ -89,7 +90,7 @@ class WalkBehaviour:
         """Use ``gait`` from the next PlayOn on (the stand pose follows it at once when not walking)."""
         self._pending = gait
         if not self._in_play:
-            self._pd = _pd_for(gait, self.robot_type)
+            self._pd = pd_for_gait(gait, self.robot_type)
 
     def stand_pose_deg(self, gait: GaitFile | None = None) -> dict[str, float]:
         """Joint targets (deg, perceptor names) of the stand this behaviour holds outside PlayOn."""
@@ -104,7 +105,7 @@ class WalkBehaviour:
         elif not play_on and self._in_play:
             self._in_play = False
             self.walking = False
-            self._pd = _pd_for(self._pending, self.robot_type)
+            self._pd = pd_for_gait(self._pending, self.robot_type)
 
         angles = world.joint_angles_deg
         # at the start the rates still compare with the frame before (perhaps another pose)
@@ -135,7 +136,7 @@ class WalkBehaviour:
     def _start(self, world: Any) -> None:
         self._in_play = True
         self._gait = self._pending
-        self._pd = _pd_for(self._gait, self.robot_type)
+        self._pd = pd_for_gait(self._gait, self.robot_type)
         self._t0_s = float(world.sim_time_s)
         self._fall.reset()
         self.fallen = False
