@@ -110,6 +110,8 @@ class AgentSession:
         self.config = config
         self.behaviour = behaviour
         self.world = WorldModel(config.robot_type)
+        #: behaviours that never look at See (``uses_vision = False``) get it parsed only on demand
+        self._parse_vision = bool(getattr(behaviour, "uses_vision", True))
         self.conn: FramedConnection | None = None
         self.parse_errors = 0
         self.stale_dropped = 0
@@ -217,7 +219,7 @@ class AgentSession:
         for stale in frames:
             self.stale_dropped += 1
             try:
-                self.world.update(parse_perception(stale))
+                self.world.update(parse_perception(stale, vision=self._parse_vision))
             except ProtocolError as exc:
                 self.parse_errors += 1
                 _log.warning("skipping a stale frame that does not parse: %s", exc)
@@ -228,7 +230,7 @@ class AgentSession:
         self._last_perception_at = time.monotonic()
         sync = self.config.sync
         try:
-            perception = parse_perception(frame)
+            perception = parse_perception(frame, vision=self._parse_vision)
         except ProtocolError as exc:
             self.parse_errors += 1
             _log.warning("skipping a frame that does not parse (%d so far): %s", self.parse_errors, exc)

@@ -7,7 +7,7 @@ z up), foot forces in the foot frame (N), vision in the head frame.
 
 from __future__ import annotations
 
-from agent.protocol.perceptors import ForceResistance, Heard, Perception, Vision
+from agent.protocol.perceptors import ForceResistance, Heard, Perception, Vision, build_vision_text
 
 __all__ = ["WorldModel"]
 
@@ -24,7 +24,7 @@ class WorldModel:
     __slots__ = (
         "robot_type", "sim_time_s", "cycle", "joint_angles_deg", "joint_rates_deg_s", "gyro_deg_s",
         "accel_m_s2", "foot_forces", "play_mode", "game_time_s", "score_left", "score_right", "unum",
-        "team_side", "vision", "vision_time_s", "heard", "last", "_prev_time_s",
+        "team_side", "_vision", "_vision_text", "vision_time_s", "heard", "last", "_prev_time_s",
     )
 
     def __init__(self, robot_type: int = 0) -> None:
@@ -42,11 +42,24 @@ class WorldModel:
         self.score_right: int | None = None
         self.unum: int | None = None
         self.team_side: str | None = None
-        self.vision: Vision | None = None
+        self._vision: Vision | None = None
+        self._vision_text: str | None = None
         self.vision_time_s: float | None = None
         self.heard: list[Heard] = []
         self.last: Perception | None = None
         self._prev_time_s: float | None = None
+
+    @property
+    def vision(self) -> Vision | None:
+        """The last ``See`` (head frame); a lazily parsed one is built on first read."""
+        if self._vision_text is not None:
+            self._vision = build_vision_text(self._vision_text)
+            self._vision_text = None
+        return self._vision
+
+    @vision.setter
+    def vision(self, value: Vision | None) -> None:
+        self._vision, self._vision_text = value, None
 
     def reset_history(self) -> None:
         """Forget the previous frame: the next update reports zero joint rates (use after a beam/move)."""
@@ -88,7 +101,10 @@ class WorldModel:
             self.accel_m_s2 = perception.accel.accel_m_s2
         self.foot_forces = perception.foot_forces
         if perception.vision is not None:
-            self.vision = perception.vision
+            self._vision, self._vision_text = perception.vision, None
+            self.vision_time_s = t
+        elif perception.vision_text is not None:
+            self._vision_text = perception.vision_text  # built on first read of .vision
             self.vision_time_s = t
         self.heard = perception.heard
         self.last = perception

@@ -64,6 +64,21 @@ def main() -> None:
     print(f"{'agent cycle (parse+update+stand+encode)':<44} {'':>7}    median {cycle_us:8.1f} us "
           "(all 80 captured frames in turn)")
 
+    lazy_us = _median_us(lambda: parse_perception(vision, vision=False), 3000)
+    print(f"{'perception, vision frame, See kept as text':<44} {len(vision):>5} B  median {lazy_us:8.1f} us "
+          "(parse_perception(..., vision=False): what the walk/stand agent does)")
+    world_lazy = WorldModel(0)
+    it2 = iter(range(10**9))
+
+    def one_lazy_cycle() -> str:
+        p = parse_perception(frames[next(it2) % len(frames)], vision=False)
+        world_lazy.update(p)
+        action = stand.act(world_lazy)
+        return hinge_commands(0, action.joint_speeds_rad_s) + SYN
+
+    lazy_cycle_us = _median_us(one_lazy_cycle, 3000)
+    print(f"{'agent cycle, See parsed on demand':<44} {'':>7}    median {lazy_cycle_us:8.1f} us")
+
 
 if __name__ == "__main__":
     main()

@@ -199,3 +199,29 @@ def test_random_bytes_raise_only_protocol_errors(data: bytes) -> None:
         parse_perception(data)
     except ProtocolError:
         pass
+
+
+def test_a_lazily_parsed_see_block_gives_the_same_vision_on_demand() -> None:
+    from agent.protocol.perceptors import parse_perception as parse_p
+
+    frames = [ln for ln in (Path(__file__).parent / "fixtures" / "agent_perceptors.txt").read_text().splitlines()
+              if "(See" in ln]
+    assert frames
+    for frame in frames:
+        eager = parse_p(frame)
+        lazy = parse_p(frame, vision=False)
+        assert lazy.vision is None and lazy.vision_text is not None
+        assert lazy.joint_angles_deg == eager.joint_angles_deg
+        assert repr(lazy.parsed_vision()) == repr(eager.vision)  # repr: the captures hold nan (nan != nan)
+
+
+def test_the_world_model_builds_a_lazy_see_block_when_read() -> None:
+    from agent.protocol.perceptors import parse_perception as parse_p
+    from agent.world_model import WorldModel
+
+    frame = next(ln for ln in (Path(__file__).parent / "fixtures" / "agent_perceptors.txt").read_text().splitlines()
+                 if "(See" in ln)
+    world = WorldModel(0)
+    world.update(parse_p(frame, vision=False))
+    assert repr(world.vision) == repr(parse_p(frame).vision)
+    assert world.vision_time_s == parse_p(frame).sim_time_s

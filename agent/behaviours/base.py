@@ -27,6 +27,11 @@ class Action:
 
 @runtime_checkable
 class Behaviour(Protocol):
-    """Anything with ``act(world) -> Action``; called once per received perception."""
+    """Anything with ``act(world) -> Action``; called once per received perception.
+
+    An optional class attribute ``uses_vision = False`` tells the agent loop that the
+    behaviour never reads ``world.vision``: See blocks are then kept as text and parsed only
+    if something reads them (saves ~130 µs on every third perception).
+    """
 
     def act(self, world: WorldModel) -> Action: ...

@@ -39,6 +39,9 @@ def p_hold_speeds_rad_s(
 class StandBehaviour:
     """Drive every joint towards ``targets_deg`` (default :func:`stand_pose_deg`) with v = k * error."""
 
+    #: it never reads See: the agent loop may parse vision lazily
+    uses_vision = False
+
     def __init__(
         self,
         robot_type: int = 0,

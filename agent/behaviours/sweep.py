@@ -20,6 +20,9 @@ class SweepBehaviour:
     the other joints hold the stand pose. Speeds are clamped by the effector encoder.
     """
 
+    #: it never reads See: the agent loop may parse vision lazily
+    uses_vision = False
+
     def __init__(
         self,
         joint: str,

@@ -61,6 +61,9 @@ def pd_for_gait(gait: GaitFile, robot_type: int) -> PdController:
 class WalkBehaviour:
     """TFS walk as an agent behaviour (``act(world) -> Action``). See the module docstring."""
 
+    #: it never reads See: the agent loop may parse vision lazily
+    uses_vision = False
+
     def __init__(self, gait: GaitFile, robot_type: int = 0) -> None:
         self.robot_type = robot_type
         self._joint_names = tuple(j.perceptor for j in joints_for_type(robot_type))

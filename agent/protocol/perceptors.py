@@ -205,6 +205,8 @@ class Perception:
     ``joint_angles_deg`` is keyed by perceptor name (``hj1``, ``rlj3``, ``llj7``, ...);
     ``foot_forces`` by ``lf``/``rf``/``lf1``/``rf1``; ``unknown`` maps a perceptor name to the
     raw expressions (each the whole expression, name first) of that name.
+    ``vision_text``: the raw ``(See ...)`` text when the frame was parsed with ``vision=False``
+    (then ``vision`` is None until :meth:`parsed_vision` builds it).
     """
 
     sim_time_s: float | None = None
@@ -216,6 +218,14 @@ class Perception:
     vision: Vision | None = None
     heard: list[Heard] = field(default_factory=list)
     unknown: dict[str, list[SExpr]] = field(default_factory=dict)
+    vision_text: str | None = None
+
+    def parsed_vision(self) -> Vision | None:
+        """``vision``, built from ``vision_text`` on first use if the frame was parsed lazily."""
+        if self.vision is None and self.vision_text is not None:
+            self.vision = build_vision_text(self.vision_text)
+            self.vision_text = None
+        return self.vision
 
 
 # --------------------------------------------------------------------------------------------
@@ -543,8 +553,23 @@ def _text_of(frame: bytes | bytearray | memoryview | str) -> str:
         raise ParseError(f"non-ASCII byte 0x{raw[exc.start]:02x}", exc.start) from None
 
 
-def parse_perception_fast(frame: bytes | bytearray | memoryview | str) -> Perception | None:
-    """The fast path alone: a Perception, or None when the frame is not in canonical form."""
+def build_vision_text(see_text: str) -> Vision:
+    """The ``Vision`` of one canonical ``(See ...)`` expression's text."""
+    vision = _simple_vision(see_text)
+    if vision is not None:
+        return vision
+    see = parse(see_text)[0]
+    if type(see) is not list:  # cannot happen for text the See regex matched
+        raise PerceptorError("See: not a list")
+    return _build_vision(see[1:])
+
+
+def parse_perception_fast(frame: bytes | bytearray | memoryview | str, *, vision: bool = True) -> Perception | None:
+    """The fast path alone: a Perception, or None when the frame is not in canonical form.
+
+    ``vision=False`` keeps the See block as text (``Perception.vision_text``) for a reader
+    that needs it rarely or never; ``Perception.parsed_vision()`` builds it on demand.
+    """
     text = _text_of(frame)
     if not text or not text.isprintable():
         return None
@@ -588,14 +613,10 @@ def parse_perception_fast(frame: bytes | bytearray | memoryview | str) -> Percep
     if "(hear" in text:
         p.heard = [_build_heard(atoms.split()) for atoms in _HEAR_RE.findall(text)]
     if see_text is not None:
-        vision = _simple_vision(see_text)
-        if vision is not None:
-            p.vision = vision
-            return p
-        see = parse(see_text)[0]
-        if type(see) is not list:  # cannot happen: the regex matched a list
-            raise PerceptorError("See: not a list")
-        p.vision = _build_vision(see[1:])
+        if vision:
+            p.vision = build_vision_text(see_text)
+        else:
+            p.vision_text = see_text
     return p
 
 
@@ -604,9 +625,13 @@ def parse_perception_generic(frame: bytes | bytearray | memoryview | str) -> Per
     return _perception_from_exprs(parse(frame))
 
 
-def parse_perception(frame: bytes | bytearray | memoryview | str) -> Perception:
-    """Parse one agent-port frame. Raises :class:`ParseError` / :class:`PerceptorError` on bad input."""
-    p = parse_perception_fast(frame)
+def parse_perception(frame: bytes | bytearray | memoryview | str, *, vision: bool = True) -> Perception:
+    """Parse one agent-port frame. Raises :class:`ParseError` / :class:`PerceptorError` on bad input.
+
+    ``vision=False``: a canonical See block is kept as text and built only on demand
+    (``Perception.parsed_vision()``); frames off the fast path are parsed whole.
+    """
+    p = parse_perception_fast(frame, vision=vision)
     if p is not None:
         return p
     return parse_perception_generic(frame)
