@@ -79,6 +79,23 @@ class TrainConfig:
         unknown = sorted(set(data) - known)
         if unknown:
             raise ValueError(f"unknown training settings: {', '.join(unknown)} (known: {', '.join(sorted(known))})")
+        defaults = cls()
+        for key, value in data.items():
+            want = getattr(defaults, key)
+            if value is None and (want is None or key in ("trial_duration_s", "workers", "template")):
+                continue
+            if isinstance(want, bool) or isinstance(value, bool):
+                ok = isinstance(value, bool) and isinstance(want, bool)
+            elif isinstance(want, int) and key not in ("trial_duration_s",):
+                ok = isinstance(value, int)
+            elif isinstance(want, float) or key == "trial_duration_s":
+                ok = isinstance(value, (int, float))
+            elif isinstance(want, list):
+                ok = isinstance(value, list) and all(isinstance(v, str) for v in value)
+            else:
+                ok = isinstance(value, str) or (want is None and isinstance(value, int))
+            if not ok:
+                raise ValueError(f"setting {key!r} must be like {want!r}, got {value!r}")
         return cls(**data)
 
     def ga_config(self) -> GAConfig:
