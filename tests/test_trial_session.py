@@ -100,3 +100,38 @@ def test_the_stand_reset_command_carries_every_value_at_full_precision() -> None
     cmd = stand_reset_command("s", 1, "Left", -21.0, -21.000000123, 135.0, {"llj3": 10.1234567891}, 50,
                               (14.0, -9.0, 0.042))
     assert "(pos -21.0 -21.000000123)" in cmd and "(llj3 10.1234567891)" in cmd and "(settle 50)" in cmd
+
+
+def _served_stub(*args: str):
+    from server_stub.launcher import StubProcess
+
+    return StubProcess.start(extra_args=("--no-vision-noise", *args))
+
+
+def test_the_real_server_path_places_checks_and_walks_on_a_server_given_by_address() -> None:
+    from trainer.worker import ServerAddress
+
+    with _served_stub() as stub:  # used as if it were an rcssserver3d: move + settle, no extensions
+        spec = WorkerSpec(trial=PAPER_TRIAL.with_duration(1.0), gait_template=gait_to_dict(STARTER),
+                          server=ServerAddress(stub.host, stub.agent_port, stub.monitor_port))
+        s = TrialSession(spec)
+        try:
+            r = s.evaluate(STARTER.genes)
+        finally:
+            s.close()
+    assert not r.fell and r.distance_m > 0.05
+
+
+def test_a_server_in_real_time_mode_is_refused_with_the_setting_to_change() -> None:
+    from trainer.session import ServerSettingsError
+    from trainer.worker import ServerAddress
+
+    with _served_stub("--realtime") as stub:
+        spec = WorkerSpec(trial=PAPER_TRIAL.with_duration(1.0), gait_template=gait_to_dict(STARTER),
+                          server=ServerAddress(stub.host, stub.agent_port, stub.monitor_port))
+        s = TrialSession(spec)
+        try:
+            with pytest.raises(ServerSettingsError, match="enableRealTimeMode"):
+                s.evaluate(STARTER.genes)
+        finally:
+            s.close()
