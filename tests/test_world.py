@@ -296,3 +296,25 @@ def test_a_blown_up_robot_is_restored_with_zero_velocity_and_the_others_are_unto
     assert w.torso_pos_m(good)[2] == pytest.approx(0.3818, abs=0.002)
     _settle(w, 20)
     assert w.recoveries == 1 and w.body_poses(bad)["torso"][2, 2] > 0.99
+
+
+def test_stand_reset_gives_the_same_state_after_a_blow_up_as_on_a_fresh_world() -> None:
+    import mujoco
+
+    def settled(world: NaoWorld, rid: int) -> bytes:
+        world.stand_reset(rid, {"llj3": 10.0, "rlj3": 10.0, "llj4": -20.0, "rlj4": -20.0, "llj5": 10.0,
+                                "rlj5": 10.0, "raj1": -90.0, "laj1": -90.0}, (-21.0, -21.0), -45.0, settle_cycles=10)
+        for _ in range(20):
+            world.step_cycle()
+        return world.data.qpos.tobytes()
+
+    fresh = NaoWorld()
+    a = settled(fresh, fresh.add_robot(0, (0.0, 0.0, 0.4)))
+    used = NaoWorld()
+    rid = used.add_robot(0, (0.0, 0.0, 0.4))
+    used.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number += 1  # as after a recovered blow-up
+    used.step_cycle()  # the world notices and recovers once
+    before = used.recoveries
+    b = settled(used, rid)
+    assert used.recoveries == before  # the reset does not look like a new blow-up
+    assert a == b

@@ -638,6 +638,7 @@ class NaoWorld:
         m, d = self.model, self.data
         if len(self._robots) == 1:
             mujoco.mj_resetData(m, d)
+            self._bad_seen = 0  # mj_resetData zeroes MuJoCo's warning counters too
             d.qvel[self._clock_dadr] = 1.0
         else:
             d.qacc_warmstart[:] = 0.0
