@@ -89,3 +89,19 @@ def test_a_worker_killed_mid_run_loses_no_evaluation() -> None:
         assert pool.stats.worker_restarts >= 1
     assert sorted(results) == list(range(8))
     assert all("error" not in r for r in results.values())
+
+
+def test_genes_walked_before_from_the_same_start_are_not_walked_again(uninterrupted: Path) -> None:
+    rows = [json.loads(line) for line in (uninterrupted / "evaluations.jsonl").read_text().splitlines() if line]
+    first: dict[tuple[float, ...], dict] = {}
+    repeats = 0
+    for r in rows:
+        key = tuple(r["genes"])
+        if key in first:
+            assert r["worker"] == "repeat" and r["wall_time_s"] == 0.0
+            assert r["fitness"] == first[key]["fitness"]  # the stub's trials are deterministic
+            repeats += 1
+        else:
+            assert r["worker"] != "repeat"
+            first[key] = r
+    assert repeats >= 2  # the 2 elites of every later generation at least

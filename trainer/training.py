@@ -155,15 +155,36 @@ def _record(task: EvalTask, payload: dict[str, Any]) -> EvaluationRecord:
                                        payload.get("worker_pid"))
 
 
-def evaluate_generation(pool: WorkerPool, population: np.ndarray, generation: int, cfg: TrainConfig,
+TrialKey = tuple[tuple[float, ...], tuple[float, float, float]]
+
+
+def evaluate_generation(pool: Any, population: np.ndarray, generation: int, cfg: TrainConfig,
                         results: ResultsDir, progress: ProgressBar | None,
-                        reuse: dict[tuple[int, int], EvaluationRecord] | None = None) -> np.ndarray:
-    """Mean fitness per individual over ``cfg.repeats`` trials (NaN for an individual whose trials all failed)."""
-    tasks: list[EvalTask] = []
+                        reuse: dict[tuple[int, int], EvaluationRecord] | None = None,
+                        known: dict[TrialKey, EvaluationRecord] | None = None) -> np.ndarray:
+    """Mean fitness per individual over ``cfg.repeats`` trials (NaN for an individual whose trials all failed).
+
+    ``known`` (only for deterministic servers, i.e. the stub): results of trials already walked,
+    by (genes, start jitter). A trial of the same genes from the same start gives the
+    identical result on the stub, so it is not walked again: its line in
+    ``evaluations.jsonl`` is a copy marked ``worker: "repeat"`` with wall time 0. Within a
+    generation identical (genes, start) pairs are walked once. A converged GA population
+    repeats most of its genes (elites, children of identical parents): in the 20 s paper run
+    79 % of the simulated time went to such repeats.
+    """
     per_ind: dict[int, list[float]] = {i: [] for i in range(len(population))}
     reuse = reuse or {}
-    tid = 0
+    pending: dict[TrialKey, list[tuple[int, int]]] = {}
+    tasks: list[EvalTask] = []
+
+    def log(rec: EvaluationRecord) -> None:
+        results.log_evaluation(rec)
+        per_ind[rec.individual].append(rec.fitness)
+        if progress:
+            progress.update(best=rec.fitness)
+
     for i, genes in enumerate(population):
+        g = tuple(float(x) for x in genes)
         for r in range(cfg.repeats):
             if (i, r) in reuse:
                 per_ind[i].append(reuse[(i, r)].fitness)
@@ -171,14 +192,24 @@ def evaluate_generation(pool: WorkerPool, population: np.ndarray, generation: in
                     progress.update(best=reuse[(i, r)].fitness)
                 continue
             j = jitter_for(cfg.seed, generation, i, r, cfg.jitter_xy_mm, cfg.jitter_heading_deg)
-            tasks.append(EvalTask(tid, generation, i, r, tuple(float(g) for g in genes), j))
-            tid += 1
+            key = (g, j)
+            if known is not None and key in known:
+                log(dataclasses.replace(known[key], generation=generation, individual=i, repeat=r, wall_time_s=0.0,
+                                        worker="repeat"))
+                continue
+            if known is not None and key in pending:
+                pending[key].append((i, r))
+                continue
+            pending[key] = [(i, r)]
+            tasks.append(EvalTask(len(tasks), generation, i, r, g, j))
     for task, payload in pool.evaluate(tasks):
         rec = _record(task, payload)
-        results.log_evaluation(rec)
-        per_ind[task.individual].append(rec.fitness)
-        if progress:
-            progress.update(best=rec.fitness)
+        log(rec)
+        key = (task.genes, task.jitter)
+        if known is not None and rec.end_reason != "error":
+            known[key] = rec
+        for i, r in pending.get(key, [])[1:]:
+            log(dataclasses.replace(rec, individual=i, repeat=r, wall_time_s=0.0, worker="repeat"))
     out = np.empty(len(population))
     for i, fits in per_ind.items():
         finite = [f for f in fits if math.isfinite(f)]
@@ -212,13 +243,22 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
     progress.update(done=ga.generation * cfg.population * cfg.repeats, advance=0)
     from trainer.cluster import make_pool  # cluster back end hook (issue 6): 'local' WorkerPool or 'dask' DaskPool
 
+    # Trials on stubs are deterministic: a repeated (genes, start) is not walked again.
+    known: dict[TrialKey, EvaluationRecord] | None = None
+    if not cfg.servers:
+        known = {}
+        for rec in results.evaluations():
+            if rec.end_reason != "error" and rec.generation >= 0:
+                j = jitter_for(cfg.seed, rec.generation, rec.individual, rec.repeat, cfg.jitter_xy_mm,
+                               cfg.jitter_heading_deg)
+                known.setdefault((tuple(rec.genes), j), rec)
     with results, make_pool(backend, specs, cluster_address, task_timeout_s) as pool:
         while not ga.done:
             population = ga.ask()
             gen = ga.generation
             reuse = results.reusable_evaluations(gen, population) if resume else {}
             t_gen = time.perf_counter()
-            fitness = evaluate_generation(pool, population, gen, cfg, results, progress, reuse)
+            fitness = evaluate_generation(pool, population, gen, cfg, results, progress, reuse, known)
             stats = ga.tell(fitness)
             results.write_checkpoint(ga, {"wall_time_s": time.perf_counter() - t_start})
             recs = [r for r in results.evaluations() if r.generation == gen]
