@@ -1,12 +1,12 @@
 format: tfswalk-gait/1
-name: paper-ga-20s-trials-seed1
+name: ga-best-paper-seed1-gen21
 params:
-  ch_deg: 18.16799936726685
-  ck_deg: -41.0714060912814
-  a_deg: 17.83152729976439
-  b_deg: -12.587156353059015
-  c_deg: -33.9790067831529
-  omega: 0.39312607930088816
+  ch_deg: 10.24259690117492
+  ck_deg: -15.659351369200209
+  a_deg: 14.819510956881016
+  b_deg: -15.3380098689262
+  c_deg: -18.974819073509835
+  omega: 0.1915956222021769
 time_base:
   omega_unit: rad_per_cycle
   cycle_s: 0.02

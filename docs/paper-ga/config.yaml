@@ -5,7 +5,7 @@ config:
     population: 100
     seed: 1
     trial: paper
-    trial_duration_s: 20.0
+    trial_duration_s: null
     repeats: 1
     jitter_xy_mm: 5.0
     jitter_heading_deg: 0.5
