@@ -40,7 +40,9 @@ from agent.robot_types import AGENT_RADIUS_M
 from server_stub.agent_port import AgentConnection, AgentListener, BeamRequest, InitRequest
 from server_stub.config import CYCLE_S, MONITOR_EVERY_CYCLES, VISION_EVERY_PERCEPTIONS, StubConfig
 from server_stub.game_state import BALL_RADIUS_M, FIELD_LENGTH_M, FIELD_WIDTH_M, GameState, Referee, RobotView
+from server_stub.monitor_port import MonitorPort
 from server_stub.perception import format_gs, format_hear, template_for_type
+from server_stub.vision import VisionSensor
 
 if TYPE_CHECKING:
     from server_stub.physics.world import NaoWorld
@@ -100,43 +102,6 @@ def init_position(side: str, slot: int) -> tuple[float, float, float]:
     return (x if side == "left" else -x, y, AGENT_RADIUS_M)
 
 
-def _optional_class(module: str, name: str) -> Any:
-    """``module.name`` if that module exists yet (other parts of the stub land separately), else None."""
-    import importlib
-
-    try:
-        mod = importlib.import_module(module)
-    except ModuleNotFoundError as exc:
-        if exc.name != module:
-            raise
-        log.warning("%s not available: running without it", module)
-        return None
-    return getattr(mod, name)
-
-
-class _PlaceholderMonitor:
-    """Holds the monitor port open (accepting and closing) while ``server_stub.monitor_port`` is missing."""
-
-    def __init__(self, host: str, port: int) -> None:
-        self._listener = AgentListener(host, port)
-        self.port = self._listener.port
-        self.listening_socket = self._listener.sock
-
-    def poll_accept(self) -> None:
-        for sock, peer in self._listener.accept_all():
-            log.warning("monitor %s connected but the monitor port is not implemented: closed", peer)
-            sock.close()
-
-    def read_trainer_commands(self) -> None:
-        return None
-
-    def send_updates(self) -> None:
-        return None
-
-    def close(self) -> None:
-        self._listener.close()
-
-
 class StubServer:
     """rcssserver3d 0.7.3 stand-in: agent port, monitor port, game state, the cycle loop.
 
@@ -170,8 +135,7 @@ class StubServer:
         self._init_slots = {"left": 0, "right": 0}
         self._bound = threading.Event()
         if vision is _DEFAULT:
-            vision_cls = _optional_class("server_stub.vision", "VisionSensor")
-            vision = vision_cls(world, self.rng, noise=config.vision_noise) if vision_cls else None
+            vision = VisionSensor(world, self.rng, noise=config.vision_noise)
         #: object with ``see(server, rec) -> str`` (None: no See perceptor)
         self.vision: Any = vision
         #: wall-clock seconds spent in world.step_cycle (for the benchmark)
@@ -209,11 +173,7 @@ class StubServer:
         cfg = self.config
         listener = AgentListener(cfg.host, cfg.agent_port)
         try:
-            monitor_cls = _optional_class("server_stub.monitor_port", "MonitorPort")
-            if monitor_cls is not None:
-                self.monitor = monitor_cls(self, cfg.host, cfg.monitor_port, cfg.max_frame_bytes)
-            else:
-                self.monitor = _PlaceholderMonitor(cfg.host, cfg.monitor_port)
+            self.monitor = MonitorPort(self, cfg.host, cfg.monitor_port, cfg.max_frame_bytes)
         except BaseException:
             listener.close()
             raise

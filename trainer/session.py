@@ -38,7 +38,14 @@ from typing import Any
 from agent.behaviours.walk import WalkBehaviour
 from agent.gait.gait_file import GaitFile, gait_from_dict
 from agent.loop import AgentConfig, AgentSession
-from trainer.fitness import PaperTrialJudge, TrackSample, TrialResult, is_fallen, run_challenge_score
+from trainer.fitness import (
+    PaperTrialJudge,
+    TrackSample,
+    TrialResult,
+    feet_off_ground_fraction,
+    is_fallen,
+    run_challenge_score,
+)
 from trainer.monitor_client import (
     MonitorClient,
     MonitorSnapshot,
@@ -255,18 +262,14 @@ class TrialSession:
         self._monitor.pop_snapshots()  # type: ignore[union-attr]  # frames of earlier trials are no samples
         self._send(*pre, time_command(0.0), play_mode_command("PlayOn"), ball_command(trial.ball_park_m, (0, 0, 0)))
         self._run_until(lambda: world.play_mode == "PlayOn", max_cycles=20, what="PlayOn")
-        t0 = float(world.sim_time_s or 0.0)
-        if trial.name == "run":
-            result = self._walk_run_challenge(t0)
-        else:
-            result = self._walk_paper(t0)
+        result = self._walk_run_challenge() if trial.name == "run" else self._walk_paper()
         self._send(play_mode_command("BeforeKickOff"))
         # the walk behaviour resets (and takes the next gait) when it sees the mode leave PlayOn
         self._run_until(lambda: world.play_mode != "PlayOn", max_cycles=20, what="the end of PlayOn")
         self.trials_run += 1
         return dataclasses.replace(result, wall_time_s=time.perf_counter() - t_wall)
 
-    def _walk_paper(self, t0: float) -> TrialResult:
+    def _walk_paper(self) -> TrialResult:
         trial = self.spec.trial
         judge = PaperTrialJudge(start_xy=self._settled_xy, start_heading_deg=self._settled_heading_deg,
                                 duration_s=trial.duration_s, wall_margin_m=trial.wall_margin_m)
@@ -294,25 +297,23 @@ class TrialSession:
                 if pose is not None:
                     yield float(snap.game_time_s), pose
 
-    def _walk_run_challenge(self, t0: float) -> TrialResult:
+    def _walk_run_challenge(self) -> TrialResult:
         trial = self.spec.trial
         world = self._agent.world  # type: ignore[union-attr]
         track: list[TrackSample] = []
-        feet_off = 0
-        cycles = 0
+        feet: list[tuple[float | None, float | None]] = []  # FRP force norms (lf, rf), one per sample
         fell = False
         for t, p in self._walk_samples(trial.duration_s):
-            cycles += 1
             forces = world.foot_forces
-            if all(math.dist((0, 0, 0), f.force_n) < 0.01 for k, f in forces.items() if k in ("lf", "rf")):
-                feet_off += 1
+            feet.append(tuple(math.hypot(*forces[k].force_n) if k in forces else None  # type: ignore[misc]
+                              for k in ("lf", "rf")))
             track.append(TrackSample(t, float(p.pos_m[0]), float(p.pos_m[1]), float(p.pos_m[2]), float(p.up_z)))
             if is_fallen(p.up_z, p.pos_m[2]):
                 fell = True
                 break
             if t >= trial.duration_s or (trial.finish_x_m is not None and p.pos_m[0] >= trial.finish_x_m):
                 break
-        score = run_challenge_score(track, feet_off / max(1, cycles))
+        score = run_challenge_score(track, feet_off_ground_fraction(feet))
         last = track[-1] if track else TrackSample(0.0, *self._settled_xy, 0.0, 1.0)
         distance = last.x_m - self._settled_xy[0]
         return TrialResult(

@@ -161,8 +161,10 @@ TrialKey = tuple[tuple[float, ...], tuple[float, float, float]]
 def evaluate_generation(pool: Any, population: np.ndarray, generation: int, cfg: TrainConfig,
                         results: ResultsDir, progress: ProgressBar | None,
                         reuse: dict[tuple[int, int], EvaluationRecord] | None = None,
-                        known: dict[TrialKey, EvaluationRecord] | None = None) -> np.ndarray:
-    """Mean fitness per individual over ``cfg.repeats`` trials (NaN for an individual whose trials all failed).
+                        known: dict[TrialKey, EvaluationRecord] | None = None
+                        ) -> tuple[np.ndarray, list[EvaluationRecord]]:
+    """Mean fitness per individual over ``cfg.repeats`` trials (NaN for an individual whose trials all failed),
+    and the generation's evaluation records (logged ones included).
 
     ``known`` (only for deterministic servers, i.e. the stub): results of trials already walked,
     by (genes, start jitter). A trial of the same genes from the same start gives the
@@ -173,12 +175,14 @@ def evaluate_generation(pool: Any, population: np.ndarray, generation: int, cfg:
     79 % of the simulated time went to such repeats.
     """
     per_ind: dict[int, list[float]] = {i: [] for i in range(len(population))}
+    records: list[EvaluationRecord] = []
     reuse = reuse or {}
     pending: dict[TrialKey, list[tuple[int, int]]] = {}
     tasks: list[EvalTask] = []
 
     def log(rec: EvaluationRecord) -> None:
         results.log_evaluation(rec)
+        records.append(rec)
         per_ind[rec.individual].append(rec.fitness)
         if progress:
             progress.update(best=rec.fitness)
@@ -187,6 +191,7 @@ def evaluate_generation(pool: Any, population: np.ndarray, generation: int, cfg:
         g = tuple(float(x) for x in genes)
         for r in range(cfg.repeats):
             if (i, r) in reuse:
+                records.append(reuse[(i, r)])
                 per_ind[i].append(reuse[(i, r)].fitness)
                 if progress:
                     progress.update(best=reuse[(i, r)].fitness)
@@ -214,7 +219,7 @@ def evaluate_generation(pool: Any, population: np.ndarray, generation: int, cfg:
     for i, fits in per_ind.items():
         finite = [f for f in fits if math.isfinite(f)]
         out[i] = float(np.mean(finite)) if finite else float("nan")
-    return out
+    return out, records
 
 
 def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: bool = False,
@@ -256,12 +261,13 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
         while not ga.done:
             population = ga.ask()
             gen = ga.generation
+            # after a resume, the generation in progress may already have logged trials
             reuse = results.reusable_evaluations(gen, population) if resume else {}
+            resume = False
             t_gen = time.perf_counter()
-            fitness = evaluate_generation(pool, population, gen, cfg, results, progress, reuse, known)
+            fitness, recs = evaluate_generation(pool, population, gen, cfg, results, progress, reuse, known)
             stats = ga.tell(fitness)
             results.write_checkpoint(ga, {"wall_time_s": time.perf_counter() - t_start})
-            recs = [r for r in results.evaluations() if r.generation == gen]
             summary = summarize_generation(recs, gen)
             stream.write(("\n" if progress.is_tty else "") + format_generation_line(summary, cfg.generations)
                          + f"  {time.perf_counter() - t_gen:.1f} s\n")
