@@ -164,7 +164,9 @@ class TfsWalker:
 
     def _targets(self, sim_time_s: float) -> tuple[dict[str, float], dict[str, float]]:
         gait = self._gait
-        t = sim_time_s - self._t0_s + gait.pd.lead_cycles * gait.cycle_s
+        # whole cycles since the start: the server's absolute clock (e.g. 1234.56 - 1200.00)
+        # would leave float residues that depend on when the trial started
+        t = (round((sim_time_s - self._t0_s) / gait.cycle_s) + gait.pd.lead_cycles) * gait.cycle_s
         s_t = self._stand()
         posture = {n: v for n, v in s_t.items() if n not in _SAGITTAL}
         targets, rates, _ = walk_targets(gait, t, self._phase(sim_time_s), s_t, posture)

@@ -170,7 +170,9 @@ class WalkBehaviour:
 
     def _walk_targets(self, sim_time_s: float) -> tuple[dict[str, float], dict[str, float]]:
         gait = self._gait
-        t = sim_time_s - self._t0_s + gait.pd.lead_cycles * gait.cycle_s
+        # whole cycles since the start: the server's absolute clock (e.g. 1234.56 - 1200.00)
+        # would leave float residues that depend on when the trial started
+        t = (round((sim_time_s - self._t0_s) / gait.cycle_s) + gait.pd.lead_cycles) * gait.cycle_s
         phase = gait.omega_rad_s * t
         self.phase_rad = wrap_phase(phase)
         s_t, _ = self._stand_targets(gait)
