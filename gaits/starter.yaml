@@ -1,15 +1,15 @@
-# tfswalk starter gait (see docs/tfs-gait.md for every key). Picked by hand from a small random
-# search on the MuJoCo stub (NaoWorld, 5 ms substeps, one-cycle delay emulated) for robustness:
-# about 5.6 m in 20 s (0.28 m/s) without falling from five starts jittered by 5 mm.
+# tfswalk starter gait (see docs/tfs-gait.md for every key). Rounded from a gait of a small GA
+# (60 x 12, 10 s trials) on the MuJoCo stub (NaoWorld, 2 ms substeps, one-cycle delay emulated):
+# about 9.1 m in 20 s (0.45 m/s) without a fall from five starts jittered by 5 mm and 0.5 deg.
 format: tfswalk-gait/1
 name: starter
 params:            # the six TFS genes, paper order (ch, ck, A, B, C, omega)
-  ch_deg: 20.0     # hip offset, deg (+ = thigh forward)
-  ck_deg: -38.0    # knee offset, deg (flexion negative)
-  a_deg: 13.0      # hip amplitude of the forward portion, deg (>= 0)
-  b_deg: -9.0      # hip amplitude of the backward portion, deg (<= 0)
-  c_deg: -18.0     # knee flexion of the swing half, deg (<= 0)
-  omega: 0.28      # rad per cycle (time_base below)
+  ch_deg: 18.0     # hip offset, deg (+ = thigh forward)
+  ck_deg: -43.5    # knee offset, deg (flexion negative)
+  a_deg: 13.3      # hip amplitude of the forward portion, deg (>= 0)
+  b_deg: -10.4     # hip amplitude of the backward portion, deg (<= 0)
+  c_deg: -19.0     # knee flexion of the swing half, deg (<= 0)
+  omega: 0.48      # rad per cycle (time_base below)
 time_base:
   omega_unit: rad_per_cycle
   cycle_s: 0.02

@@ -16,6 +16,7 @@ from types import FrameType
 import click
 
 from server_stub.config import CYCLE_S, StubConfig
+from server_stub.physics.model import DEFAULT_TIMESTEP_S
 
 __all__ = ["main", "stub"]
 
@@ -32,7 +33,7 @@ _LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
               help="Sync mode (wait for (syn) from every agent, run as fast as possible) or real time (50 Hz).")
 @click.option("--free-run/--no-free-run", default=False, show_default=True,
               help="In sync mode, step even while no robot exists (the real server does).")
-@click.option("--timestep", "substep_s", type=float, default=0.005, show_default=True,
+@click.option("--timestep", "substep_s", type=float, default=DEFAULT_TIMESTEP_S, show_default=True,
               help=f"MuJoCo step in s; must divide the {CYCLE_S} s cycle.")
 @click.option("--seed", type=int, default=None, help="Seed for vision and beam noise.")
 @click.option("--vision-noise/--no-vision-noise", default=True, show_default=True)

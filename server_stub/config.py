@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass, replace
 
 from agent.protocol.framing import DEFAULT_MAX_FRAME_BYTES
+from server_stub.physics.model import DEFAULT_TIMESTEP_S
 
 __all__ = ["CYCLE_S", "MONITOR_EVERY_CYCLES", "VISION_EVERY_PERCEPTIONS", "StubConfig"]
 
@@ -42,7 +43,7 @@ class StubConfig:
     monitor_port: int = 3200
     sync: bool = True
     realtime: bool = False
-    substep_s: float = 0.005
+    substep_s: float = DEFAULT_TIMESTEP_S
     seed: int | None = None
     vision_noise: bool = True
     beam_noise: bool = False

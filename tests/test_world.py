@@ -293,7 +293,7 @@ def test_a_blown_up_robot_is_restored_with_zero_velocity_and_the_others_are_unto
     assert w.recoveries == 1
     assert np.all(np.isfinite(w.data.qpos)) and np.all(np.isfinite(w.data.qvel))
     np.testing.assert_allclose(w.torso_pos_m(bad), before, atol=1e-3)
-    assert w.torso_pos_m(good)[2] == pytest.approx(0.3818, abs=0.002)
+    assert w.torso_pos_m(good)[2] == pytest.approx(0.3845, abs=0.002)
     _settle(w, 20)
     assert w.recoveries == 1 and w.body_poses(bad)["torso"][2, 2] > 0.99
 

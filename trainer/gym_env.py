@@ -43,6 +43,7 @@ from agent.protocol.perceptors import Perception, parse_perception
 from agent.robot_types import AGENT_RADIUS_M, joints_for_type
 from agent.world_model import WorldModel
 from server_stub.perception import format_gs, template_for_type
+from server_stub.physics.model import DEFAULT_TIMESTEP_S
 from server_stub.physics.world import NaoWorld
 from trainer.fitness import DEVIATION_WEIGHT, STANDARD_ARENA, clearance_m, is_fallen, to_trial_frame
 from trainer.trial_spec import PAPER_TRIAL, TrialSpec
@@ -209,7 +210,7 @@ class NaoWalkEnv(gym.Env[np.ndarray, np.ndarray]):
         gait: GaitFile | None = None,
         start_jitter_m: float = 0.005,
         start_jitter_deg: float = 0.5,
-        substep_s: float = 0.005,
+        substep_s: float = DEFAULT_TIMESTEP_S,
         render_mode: str | None = None,
     ) -> None:
         if action_mode not in ACTION_MODES:

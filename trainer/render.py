@@ -28,6 +28,7 @@ import numpy as np
 from agent.behaviours.walk import WalkBehaviour
 from agent.gait.gait_file import GaitFile
 from agent.robot_types import TYPE_GEOMETRY
+from server_stub.physics.model import DEFAULT_TIMESTEP_S
 from trainer.fitness import FALL_TORSO_Z_MIN_M, FALL_UP_Z_MIN, to_trial_frame
 from trainer.trial_spec import TrialSpec
 
@@ -116,7 +117,8 @@ class TrialSimulation:
     public for the renderer.
     """
 
-    def __init__(self, gait: GaitFile, trial: TrialSpec, robot_type: int = 0, substep_s: float = 0.005) -> None:
+    def __init__(self, gait: GaitFile, trial: TrialSpec, robot_type: int = 0,
+                 substep_s: float = DEFAULT_TIMESTEP_S) -> None:
         from server_stub.physics.world import NaoWorld
 
         self.gait = gait

@@ -39,6 +39,7 @@ GRAVITY_M_S2 = np.array([0.0, 0.0, -9.81])
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 _FRICTION_TENDON = int(mujoco.mjtConstraint.mjCNSTR_FRICTION_TENDON)
 _PYRAMIDAL = int(mujoco.mjtCone.mjCONE_PYRAMIDAL)
+_ELLIPTIC = int(mujoco.mjtCone.mjCONE_ELLIPTIC)
 _BOTTOM_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 _W = mujoco.mjtWarning
 _BAD_WARNINGS = tuple(int(w) for w in (_W.mjWARN_BADQACC, _W.mjWARN_BADQVEL, _W.mjWARN_BADQPOS))
@@ -546,9 +547,10 @@ class NaoWorld:
     def _contact_forces(self, con: Any, ncon: int) -> list[tuple[float, float, float]]:
         """Contact-frame force (normal, tangent 1, tangent 2) on geom2 of each contact, as ``mj_contactForce``.
 
-        When every contact is an active condim-3 contact of a pyramidal cone (this model), their
-        efc rows are consecutive and the pyramid is decoded here (``mju_decodePyramid``);
-        otherwise MuJoCo is asked contact by contact.
+        When every contact is an active condim-3 contact (this model), their efc rows are
+        consecutive and read here: an elliptic cone's rows are the contact-frame forces, a
+        pyramidal cone's are decoded (``mju_decodePyramid``); otherwise MuJoCo is asked contact
+        by contact.
         """
         m, d = self.model, self.data
         if self._pyramid3_model is not m:
@@ -556,6 +558,10 @@ class NaoWorld:
             self._pyramid3 = m.npair == 0 and bool(np.all(m.geom_condim == 3))
         adr = con.efc_address
         first, last = int(adr[0]), int(adr[ncon - 1])
+        if self._pyramid3 and m.opt.cone == _ELLIPTIC and first >= 0 and last == first + 3 * (ncon - 1):
+            # elliptic condim-3 rows are the contact-frame forces themselves: (normal, t1, t2)
+            e = d.efc_force[first : first + 3 * ncon].tolist()
+            return [(0.0 + e[3 * c], 0.0 + e[3 * c + 1], 0.0 + e[3 * c + 2]) for c in range(ncon)]
         if self._pyramid3 and m.opt.cone == _PYRAMIDAL and first >= 0 and last == first + 4 * (ncon - 1):
             p = d.efc_force[first : first + 4 * ncon].tolist()
             mu = con.friction[:ncon, :2].tolist()
