@@ -6,6 +6,7 @@ import dataclasses
 import math
 
 import pytest
+import yaml
 
 from agent.behaviours.walk import WalkBehaviour
 from agent.fall_detection import FallDetector, tilt_deg
@@ -110,13 +111,17 @@ def test_first_step_targets_change_smoothly_during_the_ramp() -> None:
     w.play_mode = "PlayOn"
     p = g.params
     steady_bound = p.omega * max(p.a_deg, -p.b_deg, -p.c_deg)  # largest per-cycle change when walking
+    h, k = g.stand_hip_knee_deg
+    span = max(abs(p.ch_deg - h) + max(p.a_deg, -p.b_deg), abs(p.ck_deg - k) - p.c_deg)  # stand -> gait
+    # the first 5 cycles (targets lead by 2): u <= 0.14, smoothstep slope 6u(1-u) <= 0.73 per s, r <= 0.06
+    early_bound = 0.73 * 0.02 * span + 0.06 * steady_bound + 0.05
     prev = None
     for i in range(60):
         beh.act(w)
         cur = dict(beh.last_targets_deg)
         if prev is not None:
-            for k in ("llj3", "llj4", "rlj3", "rlj4"):
-                assert abs(cur[k] - prev[k]) < (0.5 if i < 5 else 1.2 * steady_bound)
+            for j in ("llj3", "llj4", "rlj3", "rlj4"):
+                assert abs(cur[j] - prev[j]) < (early_bound if i < 5 else 1.2 * steady_bound)
         prev = cur
         w.step({})
 
@@ -251,3 +256,49 @@ def test_free_fall_impacts_and_fast_spins_are_ignored() -> None:
     d.update((0.0, 0.0, 0.0))
     d.update(ON_SIDE)
     assert d.update(ON_SIDE)
+
+
+def _heading_world(gyro_z_deg_s: float) -> FakeWorld:
+    w = FakeWorld()
+    w.play_mode = "PlayOn"
+    w.gyro_deg_s = (0.0, 0.0, gyro_z_deg_s)
+    return w
+
+
+def test_the_walk_integrates_the_gyro_into_its_heading_since_play_on() -> None:
+    w, beh = _heading_world(10.0), WalkBehaviour(_gait())
+    _run(w, beh, 51)  # 50 intervals of 0.02 s at 10 deg/s
+    assert beh.heading_deg == pytest.approx(10.0, abs=1e-6)
+
+
+def test_heading_correction_is_off_by_default_and_makes_the_left_stride_longer_when_turned_left() -> None:
+    from agent.behaviours.walk import heading_correction, walk_targets
+    from agent.gait.gait_file import Extras
+
+    g = _gait()
+    assert heading_correction(g, 20.0) == 0.0
+    on = dataclasses.replace(g, extras=Extras(heading_gain_per_deg=0.01, heading_max_fraction=0.3))
+    assert heading_correction(on, 20.0) == pytest.approx(0.2)
+    assert heading_correction(on, -50.0) == pytest.approx(-0.3)  # clipped
+    stand = WalkBehaviour(on).stand_pose_deg()
+    posture = {n: v for n, v in stand.items() if n not in ("llj3", "llj4", "llj5", "rlj3", "rlj4", "rlj5")}
+    ch = on.params.ch_deg
+    for phase in (0.3, 1.5, 2.5, 4.0, 5.5):
+        base, _, _ = walk_targets(on, 2.0, phase, stand, dict(posture))
+        turned, _, _ = walk_targets(on, 2.0, phase, stand, dict(posture), 0.2)
+        for hip, ankle, u in (("llj3", "llj5", 0.2), ("rlj3", "rlj5", -0.2)):
+            assert turned[hip] - ch == pytest.approx((1 + u) * (base[hip] - ch))
+            # the sole stays parallel: hip + knee + ankle unchanged
+            assert turned[hip] + turned[ankle] == pytest.approx(base[hip] + base[ankle])
+
+
+def test_a_heading_correction_gait_round_trips_through_yaml_and_refuses_a_bad_limit() -> None:
+    from agent.gait.gait_file import Extras, GaitFileError, gait_to_dict, loads_gait
+
+    on = dataclasses.replace(_gait(), extras=Extras(heading_gain_per_deg=0.015, heading_max_fraction=0.25))
+    back = loads_gait(yaml.safe_dump(gait_to_dict(on)))
+    assert back.extras == on.extras
+    bad = gait_to_dict(on)
+    bad["extras"]["heading_max_fraction"] = 1.5
+    with pytest.raises(GaitFileError, match="heading_max_fraction"):
+        loads_gait(yaml.safe_dump(bad))

@@ -78,6 +78,9 @@ class WalkBehaviour:
         self.fallen = False
         self.phase_rad = 0.0
         self.ramp = 0.0
+        #: heading change since PlayOn integrated from GYR z, deg (counter-clockwise +)
+        self.heading_deg = 0.0
+        self._last_gyro_t_s: float | None = None
         self.last_targets_deg: dict[str, float] = {}
         self.last_target_rates_deg_s: dict[str, float] = {}
         self._posture_cache: tuple[GaitFile, dict[str, float]] | None = None
@@ -125,6 +128,7 @@ class WalkBehaviour:
             return Action(joint_speeds_rad_s=speeds)
 
         if self._in_play:
+            self._integrate_heading(world)
             targets, trates = self._walk_targets(world.sim_time_s)
         else:
             targets, trates = self._stand_targets(self._pending)
@@ -146,11 +150,20 @@ class WalkBehaviour:
         self.walking = True
         self.phase_rad = 0.0
         self.ramp = 0.0
+        self.heading_deg = 0.0
+        self._last_gyro_t_s = None
         # forget the previous trial entirely: a trainer may have replaced the robot's state
         # (move, or the stub's state restore), so neither the last rates nor the command
         # believed in flight describe the robot any more
         self._in_flight = {}
         world.reset_history()
+
+    def _integrate_heading(self, world: Any) -> None:
+        """Add GYR z (deg/s, torso frame: z up while walking) times the time since the last perception."""
+        t = float(world.sim_time_s)
+        if self._last_gyro_t_s is not None and t > self._last_gyro_t_s:
+            self.heading_deg += float(world.gyro_deg_s[2]) * (t - self._last_gyro_t_s)
+        self._last_gyro_t_s = t
 
     def _posture(self, gait: GaitFile) -> dict[str, float]:
         """Targets of the joints the gait does not drive (a fresh dict)."""
@@ -176,17 +189,30 @@ class WalkBehaviour:
         phase = gait.omega_rad_s * t
         self.phase_rad = wrap_phase(phase)
         s_t, _ = self._stand_targets(gait)
-        targets, rates, self.ramp = walk_targets(gait, t, phase, s_t, self._posture(gait))
+        targets, rates, self.ramp = walk_targets(gait, t, phase, s_t, self._posture(gait),
+                                                 heading_correction(gait, self.heading_deg))
         return targets, rates
 
 
+def heading_correction(gait: GaitFile, heading_deg: float) -> float:
+    """Stride asymmetry u for a heading change ``heading_deg`` since the start (0 when the extra is off)."""
+    ex = gait.extras
+    if ex.heading_gain_per_deg == 0.0:
+        return 0.0
+    lim = ex.heading_max_fraction
+    return max(-lim, min(lim, ex.heading_gain_per_deg * heading_deg))
+
+
 def walk_targets(gait: GaitFile, t_s: float, phase_rad: float, stand_deg: dict[str, float],
-                 posture_deg: dict[str, float]) -> tuple[dict[str, float], dict[str, float], float]:
+                 posture_deg: dict[str, float], stride_asymmetry: float = 0.0,
+                 ) -> tuple[dict[str, float], dict[str, float], float]:
     """Joint targets (deg) and target rates (deg/s) of the walk, ``t_s`` into it (pure).
 
     The TFS targets at ``phase_rad`` blended in from the stand pose ``stand_deg`` by the start
     ramp (smoothstep over ``gait.ramp_s``), the other joints at ``posture_deg`` (a fresh dict
-    this function fills), plus the optional extras. Returns (targets, rates, ramp in [0, 1]).
+    this function fills), plus the optional extras. ``stride_asymmetry`` u scales the left hip
+    pitch's swing about ``ch`` by 1 + u and the right one's by 1 - u (ankles follow, soles stay
+    parallel; see ``Extras.heading_gain_per_deg``). Returns (targets, rates, ramp in [0, 1]).
     """
     if gait.ramp_s > 0.0:
         r, dr_du = smoothstep(t_s / gait.ramp_s)
@@ -194,6 +220,14 @@ def walk_targets(gait: GaitFile, t_s: float, phase_rad: float, stand_deg: dict[s
     else:
         r, dr = 1.0, 0.0
     g_t, g_r = gait_targets_and_rates_deg(gait.params, phase_rad, gait.omega_rad_s)
+    if stride_asymmetry != 0.0:
+        ch = gait.params.ch_deg
+        for hip, ankle, u in (("llj3", "llj5", stride_asymmetry), ("rlj3", "rlj5", -stride_asymmetry)):
+            dh, dhr = u * (g_t[hip] - ch), u * g_r[hip]
+            g_t[hip] += dh
+            g_r[hip] += dhr
+            g_t[ankle] -= dh
+            g_r[ankle] -= dhr
     s_t = stand_deg
     targets = posture_deg
     rates = dict.fromkeys(targets, 0.0)

@@ -23,7 +23,7 @@ Format (every key documented in ``docs/tfs-gait.md``)::
       groups: {knee: {kp_per_s: 20.0, kd: 0.0}}
       lead_cycles: 2                # see agent/control/pd.py
       target_margin_deg: 1.0
-    extras: {arm_swing_gain: 0.0, torso_lean_deg: 0.0}   # optional, off by default
+    extras: {arm_swing_gain: 0.0, torso_lean_deg: 0.0, heading_gain_per_deg: 0.0}   # optional, off
     allow_out_of_bounds: false
 
 Floats are written with ``repr`` so a saved gait reloads bit for bit (walking is chaotic).
@@ -93,10 +93,19 @@ class Extras:
     ``aj1 = posture - gain * (lj3_same_side - ch)`` (deg). ``torso_lean_deg``: added to both hip
     pitches only (lj5 unchanged), so with the torso leaning forward by that angle the soles stay
     parallel to the ground (lj3 + lj4 + lj5 = lean).
+
+    ``heading_gain_per_deg`` (an extension beyond the paper): closed-loop heading hold from the
+    gyro. The walk integrates GYR z (deg/s) into the heading change since PlayOn, psi (deg,
+    counter-clockwise positive), and makes the strides unequal: each hip pitch's swing about
+    ``ch`` is scaled by ``1 + u`` on the left and ``1 - u`` on the right, with
+    ``u = clip(heading_gain_per_deg * psi, +-heading_max_fraction)``; the ankle follows so the
+    sole stays parallel. 0 (the default) is the paper's open-loop gait.
     """
 
     arm_swing_gain: float = 0.0
     torso_lean_deg: float = 0.0
+    heading_gain_per_deg: float = 0.0
+    heading_max_fraction: float = 0.3
 
 
 @dataclass(frozen=True, slots=True)
@@ -325,6 +334,9 @@ def gait_from_dict(data: Any, where: str = "<dict>") -> GaitFile:
         names = {f.name for f in dataclasses.fields(Extras)}
         _check_keys(em, names, where, "extras.")
         extras = Extras(**{k: _number(v, where, f"extras.{k}") for k, v in em.items()})
+        if not 0.0 <= extras.heading_max_fraction <= 1.0:
+            raise GaitFileError(f"{where}: extras.heading_max_fraction must be in [0, 1], "
+                                f"got {extras.heading_max_fraction}")
 
     allow = d.get("allow_out_of_bounds", False)
     if not isinstance(allow, bool):
