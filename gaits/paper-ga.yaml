@@ -1,12 +1,12 @@
 format: tfswalk-gait/1
-name: ga-best-paper-seed1-gen21
+name: ga-best-paper-seed1-gen19-2ms-model
 params:
-  ch_deg: 10.24259690117492
-  ck_deg: -15.659351369200209
-  a_deg: 14.819510956881016
-  b_deg: -15.3380098689262
-  c_deg: -18.974819073509835
-  omega: 0.1915956222021769
+  ch_deg: 23.048933870846604
+  ck_deg: -42.168201900995264
+  a_deg: 17.28069383210894
+  b_deg: -2.3847224068939425
+  c_deg: -25.12581720519576
+  omega: 0.6057179359916799
 time_base:
   omega_unit: rad_per_cycle
   cycle_s: 0.02

@@ -269,6 +269,8 @@ def test_the_walk_integrates_the_gyro_into_its_heading_since_play_on() -> None:
     w, beh = _heading_world(10.0), WalkBehaviour(_gait())
     _run(w, beh, 51)  # 50 intervals of 0.02 s at 10 deg/s
     assert beh.heading_deg == pytest.approx(10.0, abs=1e-6)
+    # the integral of a heading growing linearly to 10 deg over 1 s (rectangle rule: 10.2 * 0.5)
+    assert beh.heading_integral_deg_s == pytest.approx(5.1, abs=1e-6)
 
 
 def test_heading_correction_is_off_by_default_and_makes_the_left_stride_longer_when_turned_left() -> None:
@@ -280,6 +282,8 @@ def test_heading_correction_is_off_by_default_and_makes_the_left_stride_longer_w
     on = dataclasses.replace(g, extras=Extras(heading_gain_per_deg=0.01, heading_max_fraction=0.3))
     assert heading_correction(on, 20.0) == pytest.approx(0.2)
     assert heading_correction(on, -50.0) == pytest.approx(-0.3)  # clipped
+    pi = dataclasses.replace(g, extras=Extras(heading_gain_per_deg=0.01, heading_integral_gain_per_deg_s=0.002))
+    assert heading_correction(pi, 5.0, 20.0) == pytest.approx(0.05 + 0.04)
     stand = WalkBehaviour(on).stand_pose_deg()
     posture = {n: v for n, v in stand.items() if n not in ("llj3", "llj4", "llj5", "rlj3", "rlj4", "rlj5")}
     ch = on.params.ch_deg

@@ -80,6 +80,8 @@ class WalkBehaviour:
         self.ramp = 0.0
         #: heading change since PlayOn integrated from GYR z, deg (counter-clockwise +)
         self.heading_deg = 0.0
+        #: time integral of heading_deg since PlayOn, deg*s
+        self.heading_integral_deg_s = 0.0
         self._last_gyro_t_s: float | None = None
         self.last_targets_deg: dict[str, float] = {}
         self.last_target_rates_deg_s: dict[str, float] = {}
@@ -151,6 +153,7 @@ class WalkBehaviour:
         self.phase_rad = 0.0
         self.ramp = 0.0
         self.heading_deg = 0.0
+        self.heading_integral_deg_s = 0.0
         self._last_gyro_t_s = None
         # forget the previous trial entirely: a trainer may have replaced the robot's state
         # (move, or the stub's state restore), so neither the last rates nor the command
@@ -162,7 +165,9 @@ class WalkBehaviour:
         """Add GYR z (deg/s, torso frame: z up while walking) times the time since the last perception."""
         t = float(world.sim_time_s)
         if self._last_gyro_t_s is not None and t > self._last_gyro_t_s:
-            self.heading_deg += float(world.gyro_deg_s[2]) * (t - self._last_gyro_t_s)
+            dt = t - self._last_gyro_t_s
+            self.heading_deg += float(world.gyro_deg_s[2]) * dt
+            self.heading_integral_deg_s += self.heading_deg * dt
         self._last_gyro_t_s = t
 
     def _posture(self, gait: GaitFile) -> dict[str, float]:
@@ -190,17 +195,20 @@ class WalkBehaviour:
         self.phase_rad = wrap_phase(phase)
         s_t, _ = self._stand_targets(gait)
         targets, rates, self.ramp = walk_targets(gait, t, phase, s_t, self._posture(gait),
-                                                 heading_correction(gait, self.heading_deg))
+                                                 heading_correction(gait, self.heading_deg,
+                                                                    self.heading_integral_deg_s))
         return targets, rates
 
 
-def heading_correction(gait: GaitFile, heading_deg: float) -> float:
-    """Stride asymmetry u for a heading change ``heading_deg`` since the start (0 when the extra is off)."""
+def heading_correction(gait: GaitFile, heading_deg: float, heading_integral_deg_s: float = 0.0) -> float:
+    """Stride asymmetry u for a heading change ``heading_deg`` since the start and its time integral
+    (0 when the extra is off; see ``Extras.heading_gain_per_deg``)."""
     ex = gait.extras
-    if ex.heading_gain_per_deg == 0.0:
+    if ex.heading_gain_per_deg == 0.0 and ex.heading_integral_gain_per_deg_s == 0.0:
         return 0.0
     lim = ex.heading_max_fraction
-    return max(-lim, min(lim, ex.heading_gain_per_deg * heading_deg))
+    u = ex.heading_gain_per_deg * heading_deg + ex.heading_integral_gain_per_deg_s * heading_integral_deg_s
+    return max(-lim, min(lim, u))
 
 
 def walk_targets(gait: GaitFile, t_s: float, phase_rad: float, stand_deg: dict[str, float],

@@ -98,13 +98,16 @@ class Extras:
     gyro. The walk integrates GYR z (deg/s) into the heading change since PlayOn, psi (deg,
     counter-clockwise positive), and makes the strides unequal: each hip pitch's swing about
     ``ch`` is scaled by ``1 + u`` on the left and ``1 - u`` on the right, with
-    ``u = clip(heading_gain_per_deg * psi, +-heading_max_fraction)``; the ankle follows so the
-    sole stays parallel. 0 (the default) is the paper's open-loop gait.
+    ``u = clip(heading_gain_per_deg * psi + heading_integral_gain_per_deg_s * I, +-heading_max_fraction)``
+    with I the time integral of psi (deg*s: proportional to the sideways offset a heading error
+    has walked up, so the integral term steers back towards the start line); the ankle follows
+    so the sole stays parallel. 0 (the default) is the paper's open-loop gait.
     """
 
     arm_swing_gain: float = 0.0
     torso_lean_deg: float = 0.0
     heading_gain_per_deg: float = 0.0
+    heading_integral_gain_per_deg_s: float = 0.0
     heading_max_fraction: float = 0.3
 
 

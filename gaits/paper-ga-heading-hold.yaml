@@ -1,12 +1,12 @@
 format: tfswalk-gait/1
-name: paper-ga-20s-trials-seed1
+name: ga-best-paper-seed1-with-gyro-heading-hold
 params:
-  ch_deg: 18.16799936726685
-  ck_deg: -41.0714060912814
-  a_deg: 17.83152729976439
-  b_deg: -12.587156353059015
-  c_deg: -33.9790067831529
-  omega: 0.39312607930088816
+  ch_deg: 23.048933870846604
+  ck_deg: -42.168201900995264
+  a_deg: 17.28069383210894
+  b_deg: -2.3847224068939425
+  c_deg: -25.12581720519576
+  omega: 0.6057179359916799
 time_base:
   omega_unit: rad_per_cycle
   cycle_s: 0.02
@@ -26,4 +26,7 @@ pd:
 extras:
   arm_swing_gain: 0.0
   torso_lean_deg: 0.0
+  heading_gain_per_deg: 0.01
+  heading_integral_gain_per_deg_s: 0.002
+  heading_max_fraction: 0.3
 allow_out_of_bounds: false
