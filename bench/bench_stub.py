@@ -37,7 +37,7 @@ def bench_physics(cycles: int) -> float:
     from server_stub.physics.world import NaoWorld
 
     w = NaoWorld()
-    rid = w.add_robot(0, (0.0, 0.0, 0.4), -90.0)
+    rid = w.add_robot(0, (-5.0, 0.0, 0.4), -90.0)  # off the ball at the centre spot
     for _ in range(50):
         w.step_cycle()
     t0 = time.perf_counter()

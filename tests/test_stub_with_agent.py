@@ -56,6 +56,7 @@ def test_the_starter_gait_walks_more_than_1_m_in_20_s_without_falling(stub: Stub
             monitor.poll(0.0)
         start = next(iter(monitor.latest.agents.values())).pos_m
         monitor.set_play_mode("PlayOn")
+        monitor.set_ball(pos=(0.0, 8.0, 0.042))  # off the path: the gait reaches the centre spot in ~11 s
         for _ in range(1000):  # 20 s
             agent.step(timeout_s=10)
             monitor.poll(0.0)
