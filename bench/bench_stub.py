@@ -4,7 +4,8 @@ Prints simulated seconds per wall second for
 1. ``NaoWorld.step_cycle`` alone (one robot, sinusoidal leg speeds set every cycle),
 2. the whole stub (``python -m server_stub`` subprocess) with one agent in another process,
 3. two stubs side by side, each with its own agent process,
-and the protocol overhead = 1 - physics_time / cycle_time. Run:
+and the protocol overhead = 1 - physics_time / cycle_time, both from separate runs and from
+the physics time the server itself measures in one run (``StubServer.physics_wall_s``). Run:
 ``/tmp/venv/bin/python bench/bench_stub.py [--cycles N]``.
 """
 
@@ -77,6 +78,31 @@ def bench_servers(n: int, cycles: int) -> list[float]:
             s.stop()
 
 
+def bench_in_process_server(cycles: int) -> tuple[float, float]:
+    """The whole server in this process (its own thread) with an agent process: wall seconds per
+    cycle and the physics' share of it, both measured inside the same server run."""
+    from server_stub.config import StubConfig
+    from server_stub.launcher import InProcessStub
+
+    stub = InProcessStub(StubConfig(agent_port=0, monitor_port=0, vision_noise=False))
+    try:
+        ctx = mp.get_context("spawn")
+        with ctx.Pool(1) as pool:
+            res = pool.apply_async(run_agent, (stub.agent_port, cycles, 50))
+            srv = stub.server
+            while srv.cycle < 50 + 4:  # handshake and warm-up
+                time.sleep(0.001)
+            c0, p0, t0 = srv.cycle, srv.physics_wall_s, time.perf_counter()
+            while srv.cycle < c0 + cycles - 10 and not res.ready():
+                time.sleep(0.001)
+            c1, p1, t1 = srv.cycle, srv.physics_wall_s, time.perf_counter()
+            res.get(timeout=120)
+    finally:
+        stub.stop()
+    n = c1 - c0
+    return (t1 - t0) / n, (p1 - p0) / (t1 - t0)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--cycles", type=int, default=3000)
@@ -93,6 +119,9 @@ def main() -> None:
         print(f"{f'two stubs side by side: stub {i + 1}':32s}{t * 1e6:10.0f}{CYCLE_S / t:16.1f}")
     print(f"{'two stubs together':32s}{'':10s}{two_total:16.1f}")
     print(f"protocol overhead 1 - physics/cycle: {1 - phys / one:.0%}")
+    cyc, share = bench_in_process_server(args.cycles)
+    print(f"the same measured inside one server run (in-process stub, agent process): {cyc * 1e6:.0f} us/cycle, "
+          f"{CYCLE_S / cyc:.1f} sim s / wall s, physics {share:.0%} of the cycle, overhead {1 - share:.0%}")
     print(f"two stubs / one stub: {two_total / (CYCLE_S / one):.2f}x")
 
 
