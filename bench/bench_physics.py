@@ -6,7 +6,7 @@ Prints, for each substep given:
   one-cycle action delay): the same timing plus the walked distance, speed and whether it fell;
 * optionally two worlds in two processes side by side (``--two-proc``).
 
-Usage: ``python bench/bench_physics.py [--substeps 0.005,0.01] [--seconds 20] [--two-proc]``.
+Usage: ``python bench/bench_physics.py [--substeps 0.002,0.005] [--seconds 20] [--two-proc]``.
 """
 
 from __future__ import annotations
@@ -119,7 +119,7 @@ def _proc(args: tuple[float, float]) -> dict[str, float]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--substeps", default="0.005,0.01", help="comma-separated substeps (s)")
+    ap.add_argument("--substeps", default="0.002,0.005", help="comma-separated substeps (s)")
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--two-proc", action="store_true", help="also run two worlds in two processes at once")
     args = ap.parse_args()
