@@ -90,11 +90,12 @@ def bench_in_process_server(cycles: int) -> tuple[float, float]:
         with ctx.Pool(1) as pool:
             res = pool.apply_async(run_agent, (stub.agent_port, cycles, 50))
             srv = stub.server
+            poll_s = 0.005  # the server runs in this process: poll its counters rarely (GIL)
             while srv.cycle < 50 + 4:  # handshake and warm-up
-                time.sleep(0.001)
+                time.sleep(poll_s)
             c0, p0, t0 = srv.cycle, srv.physics_wall_s, time.perf_counter()
             while srv.cycle < c0 + cycles - 10 and not res.ready():
-                time.sleep(0.001)
+                time.sleep(poll_s)
             c1, p1, t1 = srv.cycle, srv.physics_wall_s, time.perf_counter()
             res.get(timeout=120)
     finally:

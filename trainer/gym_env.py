@@ -36,7 +36,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from agent.behaviours.walk import WalkBehaviour, pd_for_gait, walk_targets
+from agent.behaviours.walk import WalkBehaviour, pd_for_gait, walk_clock_s, walk_targets
 from agent.gait.gait_file import GaitFile, load_gait, starter_gait_path
 from agent.gait.tfs import TfsParams
 from agent.protocol.perceptors import Perception, parse_perception
@@ -102,7 +102,8 @@ class TfsWalker:
     ``phase_base + omega·(t - t_switch)`` with ``phase_base = omega·lead`` at the start, which is
     WalkBehaviour's ``omega·(t - t0 + lead)`` while the genes stay the same. A change of genes
     (:meth:`set_params`) keeps the current phase, so only the shape changes, not the step timing.
-    No fall freeze: the environment ends the episode at a fall.
+    No fall freeze: the environment ends the episode at a fall. The optional gyro heading hold
+    (``extras.heading_*``) is not applied: the policy steers.
     """
 
     def __init__(self, template: GaitFile, robot_type: int = 0) -> None:
@@ -165,9 +166,7 @@ class TfsWalker:
 
     def _targets(self, sim_time_s: float) -> tuple[dict[str, float], dict[str, float]]:
         gait = self._gait
-        # whole cycles since the start: the server's absolute clock (e.g. 1234.56 - 1200.00)
-        # would leave float residues that depend on when the trial started
-        t = (round((sim_time_s - self._t0_s) / gait.cycle_s) + gait.pd.lead_cycles) * gait.cycle_s
+        t = walk_clock_s(gait, sim_time_s - self._t0_s)
         s_t = self._stand()
         posture = {n: v for n, v in s_t.items() if n not in _SAGITTAL}
         targets, rates, _ = walk_targets(gait, t, self._phase(sim_time_s), s_t, posture)

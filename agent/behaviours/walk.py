@@ -188,9 +188,7 @@ class WalkBehaviour:
 
     def _walk_targets(self, sim_time_s: float) -> tuple[dict[str, float], dict[str, float]]:
         gait = self._gait
-        # whole cycles since the start: the server's absolute clock (e.g. 1234.56 - 1200.00)
-        # would leave float residues that depend on when the trial started
-        t = (round((sim_time_s - self._t0_s) / gait.cycle_s) + gait.pd.lead_cycles) * gait.cycle_s
+        t = walk_clock_s(gait, sim_time_s - self._t0_s)
         phase = gait.omega_rad_s * t
         self.phase_rad = wrap_phase(phase)
         s_t, _ = self._stand_targets(gait)
@@ -200,12 +198,20 @@ class WalkBehaviour:
         return targets, rates
 
 
+def walk_clock_s(gait: GaitFile, elapsed_s: float) -> float:
+    """Gait time (s) of the targets answering a perception ``elapsed_s`` after the walk began.
+
+    Whole cycles since the start plus the ``pd.lead_cycles`` lead: the difference of the
+    server's absolute clock (e.g. 1234.56 - 1200.00) would leave float residues that depend on
+    when the trial started.
+    """
+    return (round(elapsed_s / gait.cycle_s) + gait.pd.lead_cycles) * gait.cycle_s
+
+
 def heading_correction(gait: GaitFile, heading_deg: float, heading_integral_deg_s: float = 0.0) -> float:
     """Stride asymmetry u for a heading change ``heading_deg`` since the start and its time integral
     (0 when the extra is off; see ``Extras.heading_gain_per_deg``)."""
     ex = gait.extras
-    if ex.heading_gain_per_deg == 0.0 and ex.heading_integral_gain_per_deg_s == 0.0:
-        return 0.0
     lim = ex.heading_max_fraction
     u = ex.heading_gain_per_deg * heading_deg + ex.heading_integral_gain_per_deg_s * heading_integral_deg_s
     return max(-lim, min(lim, u))

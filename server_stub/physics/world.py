@@ -106,8 +106,8 @@ class NaoWorld:
         self._kin_dirty = True
         self._quat_buf = np.zeros(9)
         self._f6 = np.zeros(6)
-        self._pyramid3_model: mujoco.MjModel | None = None
-        self._pyramid3 = False
+        self._condim3_model: mujoco.MjModel | None = None
+        self._condim3 = False
         self._bad_seen = 0
         self._recoveries = 0
         self.model: mujoco.MjModel
@@ -553,16 +553,16 @@ class NaoWorld:
         by contact.
         """
         m, d = self.model, self.data
-        if self._pyramid3_model is not m:
-            self._pyramid3_model = m
-            self._pyramid3 = m.npair == 0 and bool(np.all(m.geom_condim == 3))
+        if self._condim3_model is not m:
+            self._condim3_model = m
+            self._condim3 = m.npair == 0 and bool(np.all(m.geom_condim == 3))
         adr = con.efc_address
         first, last = int(adr[0]), int(adr[ncon - 1])
-        if self._pyramid3 and m.opt.cone == _ELLIPTIC and first >= 0 and last == first + 3 * (ncon - 1):
+        if self._condim3 and m.opt.cone == _ELLIPTIC and first >= 0 and last == first + 3 * (ncon - 1):
             # elliptic condim-3 rows are the contact-frame forces themselves: (normal, t1, t2)
             e = d.efc_force[first : first + 3 * ncon].tolist()
             return [(0.0 + e[3 * c], 0.0 + e[3 * c + 1], 0.0 + e[3 * c + 2]) for c in range(ncon)]
-        if self._pyramid3 and m.opt.cone == _PYRAMIDAL and first >= 0 and last == first + 4 * (ncon - 1):
+        if self._condim3 and m.opt.cone == _PYRAMIDAL and first >= 0 and last == first + 4 * (ncon - 1):
             p = d.efc_force[first : first + 4 * ncon].tolist()
             mu = con.friction[:ncon, :2].tolist()
             out = []
