@@ -76,9 +76,10 @@ ALL_BITS = (1 << 31) - 1
 #: Robots use bits 1..30: at most 30 robots at once.
 MAX_ROBOT_SLOTS = 30
 
-#: Default physics substep, s (10 per 0.02 s cycle). Coarser substeps are faster but change what
-#: walks: the GA finds slower gaits at 2.5-5 ms and none that stand at 10 ms (models README).
-DEFAULT_TIMESTEP_S = 0.002
+#: Default physics substep, s (4 per 0.02 s cycle). With the solver converged, a small GA finds
+#: equally fast gaits at 2, 4 and 5 ms, and a gait walks within 3 % of its speed on each; 10 ms
+#: is 10-17 % slower (models README, Faithfulness). 5 ms costs 2.5x less than 2 ms.
+DEFAULT_TIMESTEP_S = 0.005
 
 
 @dataclass(frozen=True, slots=True)
