@@ -96,6 +96,29 @@ def test_the_run_challenge_trial_scores_speed_from_the_start_line() -> None:
     assert r.distance_m > 0.3
 
 
+def test_the_run_challenge_counts_feet_off_the_ground_over_every_perception_of_the_run(monkeypatch) -> None:
+    """One FRP sample per agent cycle up to the last judged frame, however monitor frames interleave."""
+    import trainer.session as session_module
+
+    counted: list[int] = []
+    real = session_module.feet_off_ground_fraction
+
+    def spy(feet):  # type: ignore[no-untyped-def]
+        feet = list(feet)
+        counted.append(len(feet))
+        return real(feet)
+
+    monkeypatch.setattr(session_module, "feet_off_ground_fraction", spy)
+    s = TrialSession(_spec(2.0, RUN_TRIAL))
+    try:
+        first = s.evaluate(STARTER.genes)
+        second = s.evaluate(STARTER.genes)
+    finally:
+        s.close()
+    assert first.fitness == second.fitness
+    assert counted == [round(first.sim_time_s / 0.02)] * 2
+
+
 def test_the_stand_reset_command_carries_every_value_at_full_precision() -> None:
     cmd = stand_reset_command("s", 1, "Left", -21.0, -21.000000123, 135.0, {"llj3": 10.1234567891}, 50,
                               (14.0, -9.0, 0.042))

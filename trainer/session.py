@@ -278,18 +278,22 @@ class TrialSession:
                 break
         return judge.result()
 
-    def _walk_samples(self, duration_s: float) -> Iterator[tuple[float, Any]]:
+    def _walk_samples(self, duration_s: float,
+                      on_cycle: Callable[[], None] | None = None) -> Iterator[tuple[float, Any]]:
         """(game time, torso pose) of every monitor frame of the walk, in stream order.
 
         The trial clock is the game time of the monitor frames (set to 0 with PlayOn), not
         the agent's: which perception a monitor frame arrives with depends on the operating
         system's scheduling, the frames' own content does not — so the judged trial is the
         same whatever the timing. Stops after ``duration_s`` plus a margin of cycles.
+        ``on_cycle`` runs after every agent cycle (for per-perception samples).
         """
         assert self._monitor is not None
         max_cycles = int(duration_s / CYCLE_S) + 100
         for _ in range(max_cycles):
             self._cycle()
+            if on_cycle is not None:
+                on_cycle()
             for snap in self._monitor.pop_snapshots():
                 if snap.play_mode != "PlayOn":
                     continue
@@ -301,18 +305,32 @@ class TrialSession:
         trial = self.spec.trial
         world = self._agent.world  # type: ignore[union-attr]
         track: list[TrackSample] = []
-        feet: list[tuple[float | None, float | None]] = []  # FRP force norms (lf, rf), one per sample
+        # FRP force norms (lf, rf) of every perception of the walk, keyed by its game time: the
+        # agent's own cycles, so the count does not depend on how monitor frames interleave
+        feet_by_time: dict[float, tuple[float | None, float | None]] = {}
+
+        def sample_feet() -> None:
+            if world.play_mode == "PlayOn" and world.game_time_s is not None:
+                forces = world.foot_forces
+                feet_by_time[round(world.game_time_s, 3)] = tuple(  # type: ignore[assignment]
+                    math.hypot(*forces[k].force_n) if k in forces else None for k in ("lf", "rf"))
+
+        sample_feet()  # the first PlayOn perception (the one that ended the wait for PlayOn)
         fell = False
-        for t, p in self._walk_samples(trial.duration_s):
-            forces = world.foot_forces
-            feet.append(tuple(math.hypot(*forces[k].force_n) if k in forces else None  # type: ignore[misc]
-                              for k in ("lf", "rf")))
+        for t, p in self._walk_samples(trial.duration_s, on_cycle=sample_feet):
             track.append(TrackSample(t, float(p.pos_m[0]), float(p.pos_m[1]), float(p.pos_m[2]), float(p.up_z)))
             if is_fallen(p.up_z, p.pos_m[2]):
                 fell = True
                 break
             if t >= trial.duration_s or (trial.finish_x_m is not None and p.pos_m[0] >= trial.finish_x_m):
                 break
+        end_s = track[-1].t_s if track else 0.0
+        for _ in range(4):  # the perceptions up to the last judged frame lag it by a cycle or two
+            if max(feet_by_time, default=end_s) >= end_s - 1e-6:
+                break
+            self._cycle()
+            sample_feet()
+        feet = [f for gt, f in sorted(feet_by_time.items()) if 0.0 < gt <= end_s + 1e-6]
         score = run_challenge_score(track, feet_off_ground_fraction(feet))
         last = track[-1] if track else TrackSample(0.0, *self._settled_xy, 0.0, 1.0)
         distance = last.x_m - self._settled_xy[0]
