@@ -76,10 +76,11 @@ ALL_BITS = (1 << 31) - 1
 #: Robots use bits 1..30: at most 30 robots at once.
 MAX_ROBOT_SLOTS = 30
 
-#: Default physics substep, s (4 per 0.02 s cycle). With the solver converged, a small GA finds
-#: equally fast gaits at 2, 4 and 5 ms, and a gait walks within 3 % of its speed on each; 10 ms
-#: is 10-17 % slower (models README, Faithfulness). 5 ms costs 2.5x less than 2 ms.
-DEFAULT_TIMESTEP_S = 0.005
+#: Default physics substep, s (10 per 0.02 s cycle). With the solver converged a small GA finds
+#: equally fast gaits at 2 and 5 ms, but the gaits it tunes at 5 ms fall at 2 ms (15 of 15 starts),
+#: while those tuned at 2 ms walk at 5 ms: 5 ms admits gaits that live on its own numerics, so the
+#: default stays at the finer step (models README, Faithfulness).
+DEFAULT_TIMESTEP_S = 0.002
 
 
 @dataclass(frozen=True, slots=True)
