@@ -1,12 +1,12 @@
 format: tfswalk-gait/1
 name: ga-best-paper-seed1-with-gyro-heading-hold
 params:
-  ch_deg: 23.048933870846604
-  ck_deg: -42.168201900995264
-  a_deg: 17.28069383210894
-  b_deg: -2.3847224068939425
-  c_deg: -25.12581720519576
-  omega: 0.6057179359916799
+  ch_deg: 9.064663473156585
+  ck_deg: -33.12083524207942
+  a_deg: 21.55238057574667
+  b_deg: -1.6568227467119243
+  c_deg: -38.1466052936215
+  omega: 0.7897162848236081
 time_base:
   omega_unit: rad_per_cycle
   cycle_s: 0.02

@@ -1,12 +1,12 @@
 format: tfswalk-gait/1
-name: ga-best-paper-seed1-gen19-2ms-model
+name: ga-best-paper-seed1-gen27-2ms-model
 params:
-  ch_deg: 23.048933870846604
-  ck_deg: -42.168201900995264
-  a_deg: 17.28069383210894
-  b_deg: -2.3847224068939425
-  c_deg: -25.12581720519576
-  omega: 0.6057179359916799
+  ch_deg: 9.064663473156585
+  ck_deg: -33.12083524207942
+  a_deg: 21.55238057574667
+  b_deg: -1.6568227467119243
+  c_deg: -38.1466052936215
+  omega: 0.7897162848236081
 time_base:
   omega_unit: rad_per_cycle
   cycle_s: 0.02
@@ -26,4 +26,7 @@ pd:
 extras:
   arm_swing_gain: 0.0
   torso_lean_deg: 0.0
+  heading_gain_per_deg: 0.0
+  heading_integral_gain_per_deg_s: 0.0
+  heading_max_fraction: 0.3
 allow_out_of_bounds: false

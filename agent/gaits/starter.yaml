@@ -1,6 +1,7 @@
 # tfswalk starter gait (see docs/tfs-gait.md for every key). Rounded from a gait of a small GA
 # (60 x 12, 10 s trials) on the MuJoCo stub (NaoWorld, 2 ms substeps, one-cycle delay emulated):
-# about 9.1 m in 20 s (0.45 m/s) without a fall from five starts jittered by 5 mm and 0.5 deg.
+# about 9.1 m in 20 s (0.45 m/s) without a fall from five starts jittered by 5 mm and 0.5 deg
+# (with the solver converged, as now: 9.15 m, 0.46 m/s, from the same five starts, no fall).
 format: tfswalk-gait/1
 name: starter
 params:            # the six TFS genes, paper order (ch, ck, A, B, C, omega)

@@ -332,7 +332,7 @@ def robot_tendons_xml(placement: RobotPlacement, indent: str = "    ", timestep_
 
 
 #: Newton iteration cap per substep. High enough that the solver converges (it needs at most
-#: 17 at the substep after new motor commands, 3 on average over a walk): a cap of 8 stopped 21 % of
+#: up to 20 at the substep after new motor commands, 1.3-3.4 on average over a walk): a cap of 8 stopped 21 % of
 #: a walking robot's substeps short (accelerations off by up to 26 %) and was no faster.
 SOLVER_ITERATIONS = 50
 
