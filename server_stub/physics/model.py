@@ -331,9 +331,9 @@ def robot_tendons_xml(placement: RobotPlacement, indent: str = "    ", timestep_
     return "\n".join(lines)
 
 
-#: Newton iteration cap per substep. High enough that the solver converges (it needs at most
-#: up to 20 at the substep after new motor commands, 1.3-3.4 on average over a walk): a cap of 8 stopped 21 % of
-#: a walking robot's substeps short (accelerations off by up to 26 %) and was no faster.
+#: Newton iteration cap per substep, high enough that the solver converges: it needs up to 20
+#: iterations at the substep after new motor commands, 1.3-3.4 on average over a walk. A cap of 8
+#: stopped 21 % of a walking robot's substeps short (accelerations off by up to 26 %), no faster.
 SOLVER_ITERATIONS = 50
 
 
