@@ -312,8 +312,8 @@ class TrialSession:
         def sample_feet() -> None:
             if world.play_mode == "PlayOn" and world.game_time_s is not None:
                 forces = world.foot_forces
-                feet_by_time[round(world.game_time_s, 3)] = tuple(  # type: ignore[assignment]
-                    math.hypot(*forces[k].force_n) if k in forces else None for k in ("lf", "rf"))
+                lf, rf = (math.hypot(*forces[k].force_n) if k in forces else None for k in ("lf", "rf"))
+                feet_by_time[round(world.game_time_s, 3)] = (lf, rf)
 
         sample_feet()  # the first PlayOn perception (the one that ended the wait for PlayOn)
         fell = False

@@ -82,6 +82,11 @@ MAX_ROBOT_SLOTS = 30
 #: default stays at the finer step (models README, Faithfulness).
 DEFAULT_TIMESTEP_S = 0.002
 
+#: Newton iteration cap per substep, high enough that the solver converges: it needs up to 20
+#: iterations at the substep after new motor commands, 1.3-3.4 on average over a walk. A cap of 8
+#: stopped 21 % of a walking robot's substeps short (accelerations off by up to 26 %), no faster.
+SOLVER_ITERATIONS = 50
+
 
 @dataclass(frozen=True, slots=True)
 class Part:
@@ -329,12 +334,6 @@ def robot_tendons_xml(placement: RobotPlacement, indent: str = "    ", timestep_
             f'<joint joint="{CLOCK_NAME}" coef="-1"/></fixed>'
         )
     return "\n".join(lines)
-
-
-#: Newton iteration cap per substep, high enough that the solver converges: it needs up to 20
-#: iterations at the substep after new motor commands, 1.3-3.4 on average over a walk. A cap of 8
-#: stopped 21 % of a walking robot's substeps short (accelerations off by up to 26 %), no faster.
-SOLVER_ITERATIONS = 50
 
 
 def _header(model_name: str, timestep_s: float) -> str:
