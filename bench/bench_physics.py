@@ -113,6 +113,46 @@ def bench_one(substep_s: float, seconds: float) -> dict[str, float]:
     return res
 
 
+def warm_start_ab(substep_s: float, seconds: float, gain: float = 20.0) -> dict[str, float]:
+    """The solver warm-start prediction on and off, timed on the very same states.
+
+    Walks the stepping gait with the prediction on; every cycle is run twice from the same saved state
+    (on, then off, the order alternating), so both see identical physics and the same machine phase.
+    Returns mean us per cycle for each and their ratio, plus the largest relative difference of the
+    joint velocities the two reach (the solver's tolerance).
+    """
+    w = NaoWorld(substep_s=substep_s)
+    rid = w.add_robot(0, (-5.0, 0.0, 0.385), yaw_deg=-90.0)
+    cycles = int(round(seconds / w.cycle_s))
+    t_on = t_off = 0.0
+    worst = 0.0
+    for k in range(cycles):
+        ang = w.joint_angles_deg(rid)
+        tgt = stepping_targets_deg(k * w.cycle_s) if k >= 50 else crouch_targets_deg()
+        cmd = {n: gain * math.radians(tgt[n] - ang[n]) for n in tgt}
+        state = w.save_state()
+        qvel = {}
+        for flag in ((True, False) if k % 2 == 0 else (False, True)):
+            w.restore_state(state)
+            w.predict_warm_start = flag
+            w.set_joint_velocities(rid, cmd)
+            t0 = time.perf_counter()
+            w.step_cycle()
+            dt = time.perf_counter() - t0
+            if flag:
+                t_on += dt
+            else:
+                t_off += dt
+            qvel[flag] = w.data.qvel.copy()
+        worst = max(worst, float(np.max(np.abs(qvel[True] - qvel[False])) / max(np.max(np.abs(qvel[False])), 1e-9)))
+        if not (k % 2):  # continue from the predicted run
+            w.restore_state(state)
+            w.predict_warm_start = True
+            w.set_joint_velocities(rid, cmd)
+            w.step_cycle()
+    return {"on_us": t_on / cycles * 1e6, "off_us": t_off / cycles * 1e6, "ratio": t_off / t_on, "worst_rel": worst}
+
+
 def _proc(args: tuple[float, float]) -> dict[str, float]:
     return bench_one(*args)
 
@@ -131,6 +171,11 @@ def main() -> None:
             f"{r['walk_us_per_cycle']:.0f} us/cycle, {r['walk_sim_s_per_wall_s']:.0f} sim s/wall s, "
             f"distance {r['distance_m']:.2f} m, speed {r['speed_m_s']:.3f} m/s, drift {r['drift_m']:.2f} m, "
             f"fell at {r['fell_at_s']:.2f} s, torso z {r['torso_z_m']:.3f} m"
+        )
+        ab = warm_start_ab(sub, min(args.seconds, 10.0))
+        print(
+            f"  solver warm start from the new commands, same states: {ab['on_us']:.0f} us/cycle on, "
+            f"{ab['off_us']:.0f} off ({ab['ratio']:.2f}x); joint velocities agree to {ab['worst_rel']:.1e} (relative)"
         )
         if args.two_proc:
             with mp.get_context("spawn").Pool(2) as pool:

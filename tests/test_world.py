@@ -170,6 +170,16 @@ def test_two_robots_share_a_world_and_collide_with_each_other_not_themselves() -
     assert w.robot_ids == (a, b)
 
 
+def test_a_full_game_of_22_robots_fits_in_one_world_and_stands() -> None:
+    w = NaoWorld()
+    rids = [w.add_robot(0, (-10.0 + (i % 11) * 2.0, -6.0 + (i // 11) * 12.0, 0.385)) for i in range(22)]
+    _settle(w, 25)
+    assert len(w.robot_ids) == 22
+    heights = [float(w.torso_pos_m(r)[2]) for r in rids]
+    assert min(heights) == pytest.approx(0.3829, abs=0.003)
+    assert max(heights) == pytest.approx(0.3829, abs=0.003)
+
+
 def test_no_self_collision_when_a_knee_folds_fully() -> None:
     w = NaoWorld()
     rid = w.add_robot(0, (0.0, -5.0, 5.0))
@@ -227,6 +237,32 @@ def test_save_and_restore_replay_the_identical_trajectory() -> None:
     assert w.sim_time_s == t0
     second = _trajectory(w, rid, 40)
     np.testing.assert_array_equal(first, second)
+
+
+def _one_cycle(w: NaoWorld, rid: int, state: bytes, speeds: dict[str, float], predict: bool, tol: float) -> np.ndarray:
+    w.restore_state(state)
+    w.predict_warm_start = predict
+    w.model.opt.tolerance = tol
+    w.model.opt.iterations = 50 if tol >= 1e-8 else 1000
+    w.set_joint_velocities(rid, speeds)
+    w.step_cycle()
+    return w.data.qvel.copy()
+
+
+def test_the_warm_start_from_new_commands_reaches_the_converged_solution() -> None:
+    # It only changes where the solver starts: each cycle, with the prediction on, ends where a
+    # solve to a 1e-15 tolerance ends (within the default tolerance's reach).
+    w = NaoWorld()
+    rid = w.add_robot(0, (0.0, -5.0, 0.385))
+    worst = 0.0
+    for k in range(60):
+        state = w.save_state()
+        speeds = {"rlj3": 3.0 * math.sin(0.4 * k), "llj3": -3.0 * math.sin(0.4 * k),
+                  "rlj4": -2.0 * math.cos(0.4 * k), "llj4": 2.0 * math.cos(0.4 * k), "raj1": 1.0}
+        converged = _one_cycle(w, rid, state, speeds, predict=False, tol=1e-15)
+        predicted = _one_cycle(w, rid, state, speeds, predict=True, tol=1e-8)
+        worst = max(worst, float(np.max(np.abs(predicted - converged)) / np.max(np.abs(converged))))
+    assert worst < 1e-3
 
 
 def test_restore_state_rejects_foreign_or_broken_states() -> None:

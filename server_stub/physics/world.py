@@ -88,15 +88,20 @@ class NaoWorld:
     """MuJoCo world with the rcssserver3d field, the ball and any number of NAOs (types 0-4).
 
     ``substep_s``: MuJoCo time step; ``cycle_s`` must be a whole multiple of it.
+    ``predict_warm_start``: warm-start the solver from the new motor commands after a change (same
+    physics to the solver's tolerance, fewer iterations; off only to measure it, see ``step_cycle``).
     """
 
-    def __init__(self, substep_s: float = DEFAULT_TIMESTEP_S, cycle_s: float = 0.02) -> None:
+    def __init__(
+        self, substep_s: float = DEFAULT_TIMESTEP_S, cycle_s: float = 0.02, predict_warm_start: bool = True
+    ) -> None:
         n = cycle_s / substep_s
         if substep_s <= 0 or abs(n - round(n)) > 1e-9 or round(n) < 1:
             raise ValueError(f"cycle_s ({cycle_s}) must be a positive whole multiple of substep_s ({substep_s})")
         self.substep_s = float(substep_s)
         self.cycle_s = float(cycle_s)
         self._nsub = int(round(n))
+        self.predict_warm_start = predict_warm_start
         self._robots: dict[int, _Robot] = {}
         self._next_rid = 0
         self._cycle = 0
@@ -205,6 +210,8 @@ class NaoWorld:
                 cmd.append(np.zeros(n))
                 pend.append(np.full(n, np.nan))
         self._hinge_qadr = np.concatenate(qadr) if qadr else np.zeros(0, dtype=np.intp)
+        hinge_dofs = [r.dof_adrs[6:] for r in self._robots.values()]
+        self._hinge_dadr = np.concatenate(hinge_dofs) if hinge_dofs else np.zeros(0, dtype=np.intp)
         self._wrap_idx = np.array(wrap, dtype=np.intp)
         self._lo, self._hi, self._vmax = np.array(lo), np.array(hi), np.array(vmax)
         self._vmax_list: list[float] = [float(x) for x in vmax]
@@ -357,8 +364,11 @@ class NaoWorld:
     def step_cycle(self) -> None:
         """Advance one cycle: resolve commands, sample the accelerometer, run the substeps."""
         m, d = self.model, self.data
+        commands_changed = False
         if self._any_pending:
-            self._cmd = resolve_commands(self._pending, self._cmd, d.qpos[self._hinge_qadr], self._lo, self._hi)
+            cmd = resolve_commands(self._pending, self._cmd, d.qpos[self._hinge_qadr], self._lo, self._hi)
+            commands_changed = not np.array_equal(cmd, self._cmd)
+            self._cmd = cmd
             self._pending.fill(np.nan)
             self._any_pending = False
             m.wrap_prm[self._wrap_idx] = -self._cmd
@@ -373,11 +383,34 @@ class NaoWorld:
             r.acc = buf.reshape(3, 3).T @ a_world
             r.v_prev = v
         qpos0, qvel0, warm0, time0 = d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), d.time
-        mujoco.mj_step(m, d, self._nsub)
+        if commands_changed and self.predict_warm_start:
+            self._step_after_command_change(warm0)
+        else:
+            mujoco.mj_step(m, d, self._nsub)
         if self._unstable():
             self._recover(qpos0, qvel0, warm0, time0)
         self._cycle += 1
         self._kin_dirty = True
+
+    def _step_after_command_change(self, steady_qacc: np.ndarray) -> None:
+        """Run the cycle's substeps after new motor velocities, warm-starting the solver where it helps.
+
+        MuJoCo starts Newton from the last substep's accelerations. After a command change that start
+        is far off: the motor rows move each joint to its new velocity within the first substep, and
+        from the second substep on the accelerations are steady again. So the first substep starts
+        from the steady accelerations with each hinge's set to reach its commanded velocity
+        ``(v - qdot) / h`` (what an unsaturated motor does), and the second from the steady ones.
+        The solver converges to the same solution (to its tolerance) in fewer Newton iterations: for the
+        bench's stepping robot 7.1 -> 3.8 in the first substep and 6.5 -> 1.5 in the second, 10 % less
+        physics time per cycle (``bench/bench_physics.py`` times both on the same states).
+        """
+        m, d = self.model, self.data
+        dadr = self._hinge_dadr
+        d.qacc_warmstart[dadr] = (self._cmd - d.qvel[dadr]) / m.opt.timestep
+        mujoco.mj_step(m, d, 1)
+        if self._nsub > 1:
+            d.qacc_warmstart[:] = steady_qacc
+            mujoco.mj_step(m, d, self._nsub - 1)
 
     @property
     def recoveries(self) -> int:
@@ -748,11 +781,15 @@ def _fix_mean_inertia(m: mujoco.MjModel) -> None:
     """Set ``stat.meaninertia`` from the dofs other than the motor clock.
 
     The solver scales its tolerance by the mean inertia; the clock's huge armature would make
-    it ~1e4 times too loose (Newton stopping after 0 iterations).
+    it ~1e4 times too loose (Newton stopping after 0 iterations). Only the mass matrix is computed:
+    at the compile pose every robot stands at the origin, and a full forward pass would collide them
+    all with each other (19k contacts and an arena overflow at 22 robots).
     """
     clock = m.jnt_dofadr[_jid(m, CLOCK_NAME)]
     d = mujoco.MjData(m)
-    mujoco.mj_forward(m, d)
+    mujoco.mj_kinematics(m, d)
+    mujoco.mj_comPos(m, d)
+    mujoco.mj_makeM(m, d)
     full = np.zeros((m.nv, m.nv))
     mujoco.mj_fullM(m, d, full)
     diag = np.delete(np.diag(full), clock)
