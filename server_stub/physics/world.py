@@ -27,6 +27,7 @@ from server_stub.physics.model import (
     CLOCK_NAME,
     DEFAULT_TIMESTEP_S,
     MAX_ROBOT_SLOTS,
+    MOTOR_FMAX_NM,
     RobotPlacement,
     build_scene,
     robot_parts,
@@ -212,6 +213,8 @@ class NaoWorld:
         self._hinge_qadr = np.concatenate(qadr) if qadr else np.zeros(0, dtype=np.intp)
         hinge_dofs = [r.dof_adrs[6:] for r in self._robots.values()]
         self._hinge_dadr = np.concatenate(hinge_dofs) if hinge_dofs else np.zeros(0, dtype=np.intp)
+        #: index of each hinge's diagonal entry in the sparse mass matrix ``data.M`` (last of its row)
+        self._hinge_mdiag = (m.M_rowadr + m.M_rownnz - 1)[self._hinge_dadr]
         self._wrap_idx = np.array(wrap, dtype=np.intp)
         self._lo, self._hi, self._vmax = np.array(lo), np.array(hi), np.array(vmax)
         self._vmax_list: list[float] = [float(x) for x in vmax]
@@ -398,15 +401,18 @@ class NaoWorld:
         MuJoCo starts Newton from the last substep's accelerations. After a command change that start
         is far off: the motor rows move each joint to its new velocity within the first substep, and
         from the second substep on the accelerations are steady again. So the first substep starts
-        from the steady accelerations with each hinge's set to reach its commanded velocity
-        ``(v - qdot) / h`` (what an unsaturated motor does), and the second from the steady ones.
-        The solver converges to the same solution (to its tolerance) in fewer Newton iterations: for the
-        bench's stepping robot 7.1 -> 3.8 in the first substep and 6.5 -> 1.5 in the second, 10 % less
-        physics time per cycle (``bench/bench_physics.py`` times both on the same states).
+        from the steady accelerations with each hinge's set to what its motor does, reach the commanded
+        velocity, ``(v - qdot) / h``, but at most what FMax gives the joint's own inertia,
+        ``10 N*m / M_jj``; the second substep starts from the steady accelerations. The solver
+        converges to the same solution (to its tolerance) in fewer Newton iterations per substep: 3.8
+        -> 2.9 for the paper-run gait, 2.3 -> 1.5 for the bench's stepping robot
+        (``bench/bench_physics.py`` times both on the same states).
         """
         m, d = self.model, self.data
         dadr = self._hinge_dadr
-        d.qacc_warmstart[dadr] = (self._cmd - d.qvel[dadr]) / m.opt.timestep
+        reach = (self._cmd - d.qvel[dadr]) / m.opt.timestep
+        limit = MOTOR_FMAX_NM / d.M[self._hinge_mdiag]
+        d.qacc_warmstart[dadr] = np.clip(reach, -limit, limit)
         mujoco.mj_step(m, d, 1)
         if self._nsub > 1:
             d.qacc_warmstart[:] = steady_qacc
