@@ -28,8 +28,8 @@ from agent.gait.gait_file import load_gait
 from agent.loop import AgentConfig, AgentSession
 from server_stub.config import CYCLE_S
 from server_stub.launcher import StubProcess
-from trainer.monitor_client import MonitorClient
 from trainer.fitness import to_trial_frame
+from trainer.monitor_client import MonitorClient
 from trainer.session import PLACE_Z_M
 from trainer.trial_spec import PAPER_TRIAL
 
@@ -46,6 +46,7 @@ class WalkRun:
     s_per_cycle: float
     distance_m: float
     fell: bool
+    think_us: float = 0.0  # the agent's median think time per cycle (parse, behaviour, encode)
 
 
 def bench_physics(cycles: int) -> tuple[float, float, WalkRun]:
@@ -71,8 +72,8 @@ def bench_physics(cycles: int) -> tuple[float, float, WalkRun]:
         last = next(it)
     physics_s = 0.0
     t0 = time.perf_counter()
-    for last in it:
-        pass
+    for state in it:
+        last = state
     total_s = time.perf_counter() - t0
     assert last is not None
     return physics_s / cycles, total_s / cycles, WalkRun(physics_s / cycles, last.distance_m, last.fallen)
@@ -106,7 +107,7 @@ def run_walker(agent_port: int, monitor_port: int, cycles: int) -> WalkRun:
             monitor.poll(0.05)
         end = next(iter(monitor.latest.agents.values())).pos_m
         distance, _ = to_trial_frame(end[:2], start[:2], PAPER_TRIAL.heading_deg)
-        return WalkRun(wall / cycles, distance, walk.fallen)
+        return WalkRun(wall / cycles, distance, walk.fallen, session.think_stats().median_us)
     finally:
         session.close()
         monitor.close()
@@ -149,7 +150,8 @@ def bench_in_process_server(cycles: int) -> tuple[float, float, WalkRun]:
 
 
 def _walk_note(run: WalkRun) -> str:
-    return f"walked {run.distance_m:5.1f} m{', FELL' if run.fell else ''}"
+    think = f", agent thinks {run.think_us:.0f} us/cycle" if run.think_us else ""
+    return f"walked {run.distance_m:5.1f} m{', FELL' if run.fell else ''}{think}"
 
 
 def main() -> None:
