@@ -80,8 +80,9 @@ def bench_physics(cycles: int) -> tuple[float, float, WalkRun]:
 
 
 def run_walker(agent_port: int, monitor_port: int, cycles: int) -> WalkRun:
-    """Agent process: join, beam to the trial start, settle, switch to PlayOn through the monitor
-    port, then walk ``cycles`` lockstep cycles; returns wall s per walking cycle."""
+    """Agent process, as a trainer's worker: join, move to the trial start, settle, switch to PlayOn
+    through the monitor port, then walk ``cycles`` lockstep cycles reading the monitor stream;
+    returns wall s per walking cycle."""
     x, y = PAPER_TRIAL.start_xy_m
     walk = WalkBehaviour(load_gait(GAIT))
     session = AgentSession(AgentConfig(port=agent_port, team="Bench"), walk)
@@ -101,6 +102,7 @@ def run_walker(agent_port: int, monitor_port: int, cycles: int) -> WalkRun:
         t0 = time.perf_counter()
         for _ in range(cycles):
             session.step(timeout_s=30)
+            monitor.poll(0.0)  # read the stream as a trainer does (and keep the server's buffer drained)
         wall = time.perf_counter() - t0
         for _ in range(4):  # the monitor stream runs a few cycles behind
             session.step(timeout_s=30)

@@ -10,8 +10,10 @@ Trainer commands are read by :meth:`MonitorPort.read_trainer_commands` (the serv
 the start of monitor cycles, before physics). A malformed frame is ignored; an oversize length
 prefix or a broken connection closes that monitor only (with a log line).
 
-Sending blocks until the kernel accepted the frame: a monitor that stops reading slows the
-server down instead of losing frames (trainers count frames).
+Sending blocks until the kernel accepted the frame: a monitor that reads slowly slows the
+server down instead of losing frames (trainers count frames). One that accepts nothing for
+``MONITOR_SEND_TIMEOUT_S`` of wall time (it stopped reading, or hangs) is dropped with a log
+line, so that it cannot stall the simulation for everyone else.
 """
 
 from __future__ import annotations
@@ -32,6 +34,9 @@ from server_stub.trainer_commands import TrainerCommands
 __all__ = ["MonitorPort", "scene_agents"]
 
 log = logging.getLogger(__name__)
+
+#: Wall seconds a monitor may leave a frame unaccepted (its socket buffer full) before it is dropped.
+MONITOR_SEND_TIMEOUT_S = 10.0
 
 _RSG_HEADER = "(RSG 0 1)"
 _RDS_HEADER = "(RDS 0 1)"
@@ -64,8 +69,10 @@ class MonitorPort:
     """Listening socket plus the connected monitors of one :class:`server_stub.server.StubServer`."""
 
     def __init__(self, server: Any, host: str = "127.0.0.1", port: int = 3200,
-                 max_frame_bytes: int = DEFAULT_MAX_FRAME_BYTES) -> None:
+                 max_frame_bytes: int = DEFAULT_MAX_FRAME_BYTES,
+                 send_timeout_s: float = MONITOR_SEND_TIMEOUT_S) -> None:
         self._server = server
+        self._send_timeout_s = send_timeout_s
         self._max_frame_bytes = max_frame_bytes
         self._monitors: list[_Monitor] = []
         self._writer = SceneGraphWriter()
@@ -109,6 +116,7 @@ class MonitorPort:
                 log.warning("monitor accept failed: %s", exc)
                 break
             conn = FramedConnection(sock, self._max_frame_bytes)
+            sock.settimeout(self._send_timeout_s)  # bounds sendall only: reads select first
             mon = _Monitor(conn, f"{addr[0]}:{addr[1]}")
             first = not self._monitors
             if self._sync_structure() and not first:
@@ -223,6 +231,9 @@ class MonitorPort:
     def _send(self, mon: _Monitor, data: bytes) -> bool:
         try:
             mon.conn.socket.sendall(data)
+        except TimeoutError:
+            self._drop(mon, f"accepted no data for {self._send_timeout_s:g} s (not reading?): dropped")
+            return False
         except OSError as exc:
             self._drop(mon, f"send failed: {exc}")
             return False

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import socket
 import struct
+import threading
 import time
 from collections.abc import Iterator
 
@@ -164,3 +165,43 @@ def test_a_monitor_that_disconnects_is_dropped(port) -> None:
             break
     assert mp.monitor_count == 0
     mp.send_updates()  # nothing to send, no error
+
+
+def test_a_monitor_that_stops_reading_is_dropped_after_the_send_timeout_and_the_others_keep_their_stream() -> None:
+    server = _Server()
+    mp = MonitorPort(server, "127.0.0.1", 0, send_timeout_s=0.3)
+    stalled = socket.create_connection(("127.0.0.1", mp.port), timeout=5)
+    stalled.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)  # fills quickly; never read
+    live = None
+    try:
+        for _ in _polls():
+            if mp.poll_accept():
+                break
+        live = _connect(mp)
+        live.recv_frame(5)
+
+        def stream() -> None:
+            for _ in range(20_000):  # far more than the kernel buffers hold
+                mp.send_updates()
+                live.recv_available()
+                if mp.monitor_count == 1:
+                    break
+
+        sender = threading.Thread(target=stream, daemon=True)
+        t0 = time.monotonic()
+        sender.start()
+        sender.join(10.0)
+        assert not sender.is_alive(), "the server blocked on a monitor that does not read"
+        assert mp.monitor_count == 1  # the stalled one is gone ...
+        assert time.monotonic() - t0 < 5.0  # ... after about the timeout
+        server.world.ball_pos_m = np.array([1.0, 2.0, 0.042])
+        mp.send_updates()
+        frame = live.recv_frame(5)
+        while b"RDS" not in frame or b"SLT" not in frame:
+            frame = live.recv_frame(5)
+        assert _header(frame) == "RDS 0 1"  # ... and the live one still gets its updates
+    finally:
+        stalled.close()
+        if live is not None:
+            live.close()
+        mp.close()
