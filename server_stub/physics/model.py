@@ -11,10 +11,11 @@ parallel to the torso frame and sits at the part's centre, so a part's MuJoCo bo
 its SimSpark transform.
 
 Motor emulation (see ``motor.py``): every hinge gets a fixed tendon ``<prefix><joint>_motor``
-coupling the hinge with the shared ``motor_clock`` hinge. The clock turns at 1 rad/s; the
-tendon coefficient on the clock is ``-v`` (set at run time), so the tendon velocity is
+coupling the hinge with its robot's ``<prefix>motor_clock`` hinge. The clock turns at 1 rad/s;
+the tendon coefficient on the clock is ``-v`` (set at run time), so the tendon velocity is
 ``qdot - v`` and the tendon's ``frictionloss = 10`` holds it at zero with at most 10 N*m, like
-ODE's angular motor row with ``FMax = 10``.
+ODE's angular motor row with ``FMax = 10``. One clock per robot: robots that do not touch are
+separate constraint islands, which MuJoCo solves one by one (a shared clock would join them all).
 
 Run ``python -m server_stub.physics.model --write`` to regenerate the committed files in
 ``server_stub/models/nao/``.
@@ -33,7 +34,7 @@ from agent.robot_types import TYPE_GEOMETRY, JointSpec, joints_for_type
 #: Directory of the committed MJCF files.
 MODEL_DIR = Path(__file__).resolve().parent.parent / "models" / "nao"
 
-#: Name of the shared clock joint/body that drives every motor tendon.
+#: Name of a robot's clock joint/body (after the robot's prefix) that drives its motor tendons.
 CLOCK_NAME = "motor_clock"
 #: Armature of the clock hinge (kg*m^2): large, so motor reaction torques do not slow it.
 CLOCK_ARMATURE = 1e6
@@ -331,7 +332,7 @@ def robot_tendons_xml(placement: RobotPlacement, indent: str = "    ", timestep_
             f'{indent}<fixed name="{placement.prefix}{j.perceptor}_motor" frictionloss="{_f(MOTOR_FMAX_NM)}" '
             f'solreffriction="{_v(motor_solref(timestep_s))}" solimpfriction="{_v(MOTOR_SOLIMP)}">'
             f'<joint joint="{placement.prefix}{j.perceptor}" coef="1"/>'
-            f'<joint joint="{CLOCK_NAME}" coef="-1"/></fixed>'
+            f'<joint joint="{clock_name(placement.prefix)}" coef="-1"/></fixed>'
         )
     return "\n".join(lines)
 
@@ -352,17 +353,23 @@ def _header(model_name: str, timestep_s: float) -> str:
     )
 
 
-def _clock_xml(indent: str = "    ") -> str:
+def clock_name(prefix: str) -> str:
+    """Name of the motor clock body and hinge of the robot with ``prefix``."""
+    return f"{prefix}{CLOCK_NAME}"
+
+
+def _clock_xml(prefix: str, indent: str = "    ") -> str:
+    name = clock_name(prefix)
     return (
-        f'{indent}<body name="{CLOCK_NAME}" pos="0 0 -2">\n'
-        f'{indent}  <joint name="{CLOCK_NAME}" type="hinge" axis="0 0 1" armature="{_f(CLOCK_ARMATURE)}"/>\n'
+        f'{indent}<body name="{name}" pos="0 0 -2">\n'
+        f'{indent}  <joint name="{name}" type="hinge" axis="0 0 1" armature="{_f(CLOCK_ARMATURE)}"/>\n'
         f'{indent}  <inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>\n'
         f"{indent}</body>"
     )
 
 
 def build_robot_mjcf(robot_type: int, prefix: str = "", timestep_s: float = DEFAULT_TIMESTEP_S) -> str:
-    """A complete MJCF document with one robot (torso at 0.385 m... per type) and the motor clock.
+    """A complete MJCF document with one robot (torso at 0.385 m... per type) and its motor clock.
 
     The robot stands with its soles at z = 0 (no floor in this file; see ``build_scene``).
     """
@@ -371,7 +378,7 @@ def build_robot_mjcf(robot_type: int, prefix: str = "", timestep_s: float = DEFA
     return (
         _header(f"nao_type{robot_type}", timestep_s)
         + "  <worldbody>\n"
-        + _clock_xml()
+        + _clock_xml(prefix)
         + "\n"
         + robot_body_xml(pl, "  ", timestep_s)
         + "\n  </worldbody>\n  <tendon>\n"
@@ -441,8 +448,8 @@ def ball_xml(pos_m: Sequence[float] = (0.0, 0.0, BALL_RADIUS_M)) -> str:
 
 
 def build_scene(robots: Sequence[RobotPlacement] = (), timestep_s: float = DEFAULT_TIMESTEP_S) -> str:
-    """A complete MJCF world: field, walls, goals, ball, motor clock and ``robots``."""
-    body = [_clock_xml(), field_xml(), ball_xml()]
+    """A complete MJCF world: the robots' motor clocks, field, walls, goals, ball and ``robots``."""
+    body = [*(_clock_xml(r.prefix) for r in robots), field_xml(), ball_xml()]
     body += [robot_body_xml(r, "  ", timestep_s) for r in robots]
     tendons = [robot_tendons_xml(r, timestep_s=timestep_s) for r in robots]
     out = _header("rcssserver3d_field", timestep_s) + "  <worldbody>\n" + "\n".join(body) + "\n  </worldbody>\n"

@@ -30,6 +30,7 @@ from server_stub.physics.model import (
     MOTOR_FMAX_NM,
     RobotPlacement,
     build_scene,
+    clock_name,
     robot_parts,
 )
 from server_stub.physics.motor import resolve_commands
@@ -156,8 +157,9 @@ class NaoWorld:
         m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)  # recovered per robot in step_cycle
         self.model, self.data = m, d
         self._bad_seen = 0
-        self._clock_qadr = int(m.jnt_qposadr[_jid(m, CLOCK_NAME)])
-        self._clock_dadr = int(m.jnt_dofadr[_jid(m, CLOCK_NAME)])
+        clocks = [_jid(m, clock_name(r.prefix)) for r in self._robots.values()]
+        self._clock_qadr = np.array([m.jnt_qposadr[j] for j in clocks], dtype=np.intp)
+        self._clock_dadr = np.array([m.jnt_dofadr[j] for j in clocks], dtype=np.intp)
         ball_j = _jid(m, "ball")
         self._ball_qadr = int(m.jnt_qposadr[ball_j])
         self._ball_dadr = int(m.jnt_dofadr[ball_j])
@@ -192,7 +194,7 @@ class NaoWorld:
             for s in specs:
                 tid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, f"{r.prefix}{s.perceptor}_motor")
                 adr, num = int(m.tendon_adr[tid]), int(m.tendon_num[tid])
-                w = [a for a in range(adr, adr + num) if m.wrap_objid[a] == _jid(m, CLOCK_NAME)]
+                w = [a for a in range(adr, adr + num) if m.wrap_objid[a] == _jid(m, clock_name(r.prefix))]
                 wrap.append(w[0])
                 tids.append(tid)
             r.tendon_ids = np.array(tids, dtype=np.intp)
@@ -784,21 +786,20 @@ class NaoWorld:
 
 
 def _fix_mean_inertia(m: mujoco.MjModel) -> None:
-    """Set ``stat.meaninertia`` from the dofs other than the motor clock.
+    """Set ``stat.meaninertia`` from the dofs other than the motor clocks.
 
-    The solver scales its tolerance by the mean inertia; the clock's huge armature would make
+    The solver scales its tolerance by the mean inertia; the clocks' huge armature would make
     it ~1e4 times too loose (Newton stopping after 0 iterations). Only the mass matrix is computed:
     at the compile pose every robot stands at the origin, and a full forward pass would collide them
     all with each other (19k contacts and an arena overflow at 22 robots).
     """
-    clock = m.jnt_dofadr[_jid(m, CLOCK_NAME)]
+    clocks = [m.jnt_dofadr[j] for j in range(m.njnt)
+              if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j).endswith(CLOCK_NAME)]
     d = mujoco.MjData(m)
     mujoco.mj_kinematics(m, d)
     mujoco.mj_comPos(m, d)
     mujoco.mj_makeM(m, d)
-    full = np.zeros((m.nv, m.nv))
-    mujoco.mj_fullM(m, d, full)
-    diag = np.delete(np.diag(full), clock)
+    diag = np.delete(d.M[m.M_rowadr + m.M_rownnz - 1], clocks)  # the diagonal ends each sparse row
     m.stat.meaninertia = float(diag.mean()) if diag.size else 1.0
 
 

@@ -6,8 +6,8 @@
   </option>
   <visual><global offwidth="1280" offheight="960"/></visual>
   <worldbody>
-    <body name="motor_clock" pos="0 0 -2">
-      <joint name="motor_clock" type="hinge" axis="0 0 1" armature="1000000"/>
+    <body name="r0_motor_clock" pos="0 0 -2">
+      <joint name="r0_motor_clock" type="hinge" axis="0 0 1" armature="1000000"/>
       <inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
     </body>
     <light name="light0" pos="-10 10 10" dir="1 -1 -1" directional="true" diffuse="0.8 0.8 0.8"/>
@@ -148,27 +148,27 @@
   </body>
   </worldbody>
   <tendon>
-    <fixed name="r0_hj1_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_hj1" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_hj2_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_hj2" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_raj1_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_raj1" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_raj2_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_raj2" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_raj3_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_raj3" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_raj4_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_raj4" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_laj1_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_laj1" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_laj2_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_laj2" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_laj3_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_laj3" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_laj4_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_laj4" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_rlj1_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_rlj1" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_rlj2_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_rlj2" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_rlj3_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_rlj3" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_rlj4_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_rlj4" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_rlj5_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_rlj5" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_rlj6_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_rlj6" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_llj1_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_llj1" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_llj2_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_llj2" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_llj3_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_llj3" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_llj4_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_llj4" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_llj5_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_llj5" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_llj6_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_llj6" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_hj1_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_hj1" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_hj2_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_hj2" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_raj1_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_raj1" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_raj2_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_raj2" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_raj3_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_raj3" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_raj4_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_raj4" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_laj1_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_laj1" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_laj2_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_laj2" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_laj3_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_laj3" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_laj4_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_laj4" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_rlj1_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_rlj1" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_rlj2_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_rlj2" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_rlj3_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_rlj3" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_rlj4_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_rlj4" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_rlj5_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_rlj5" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_rlj6_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_rlj6" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_llj1_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_llj1" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_llj2_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_llj2" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_llj3_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_llj3" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_llj4_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_llj4" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_llj5_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_llj5" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_llj6_motor" frictionloss="10" solreffriction="0.004 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_llj6" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
   </tendon>
 </mujoco>
