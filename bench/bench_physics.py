@@ -6,7 +6,9 @@ Prints, for each substep given:
   one-cycle action delay): the same timing plus the walked distance, speed and whether it fell;
 * optionally two worlds in two processes side by side (``--two-proc``).
 
-Usage: ``python bench/bench_physics.py [--substeps 0.002,0.005] [--seconds 20] [--two-proc]``.
+* a world of ``--robots`` NAOs (default 22, a full game) all stepping: ms per cycle.
+
+Usage: ``python bench/bench_physics.py [--substeps 0.002,0.005] [--seconds 20] [--two-proc] [--robots 22]``.
 """
 
 from __future__ import annotations
@@ -153,6 +155,30 @@ def warm_start_ab(substep_s: float, seconds: float, gain: float = 20.0) -> dict[
     return {"on_us": t_on / cycles * 1e6, "off_us": t_off / cycles * 1e6, "ratio": t_off / t_on, "worst_rel": worst}
 
 
+def bench_many(n_robots: int, seconds: float, substep_s: float, gain: float = 20.0) -> dict[str, float]:
+    """``n_robots`` NAOs in one world (columns at x = -13 and 0, rows 2 m apart in y), all stepping
+    the gait, facing +x: us per cycle, simulated s per wall s and how many are still upright."""
+    w = NaoWorld(substep_s=substep_s)
+    rids = [w.add_robot(0, (-13.0 + 13.0 * (i // 11), -10.0 + 2.0 * (i % 11), 0.385), yaw_deg=-90.0)
+            for i in range(n_robots)]
+    cycles = int(round(seconds / w.cycle_s))
+    queued: list[dict[str, float] | None] = [None] * n_robots  # the server's one-cycle action delay
+    t0 = time.perf_counter()
+    for k in range(cycles):
+        for i, rid in enumerate(rids):
+            if queued[i] is not None:
+                w.set_joint_velocities(rid, queued[i])  # type: ignore[arg-type]
+        w.step_cycle()
+        for i, rid in enumerate(rids):
+            ang = w.joint_angles_deg(rid)
+            tgt = stepping_targets_deg((k - 50) * w.cycle_s) if k >= 50 else crouch_targets_deg()
+            queued[i] = {n: gain * math.radians(tgt[n] - ang[n]) for n in tgt}
+    dt = time.perf_counter() - t0
+    upright = sum(1 for rid in rids if w.torso_pos_m(rid)[2] > 0.25)
+    return {"us_per_cycle": dt / cycles * 1e6, "sim_s_per_wall_s": seconds / dt, "upright": upright,
+            "islands": int(w.data.nisland)}
+
+
 def _proc(args: tuple[float, float]) -> dict[str, float]:
     return bench_one(*args)
 
@@ -162,6 +188,7 @@ def main() -> None:
     ap.add_argument("--substeps", default="0.002,0.005", help="comma-separated substeps (s)")
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--two-proc", action="store_true", help="also run two worlds in two processes at once")
+    ap.add_argument("--robots", type=int, default=22, help="robots in the many-robot world (0 = skip it)")
     args = ap.parse_args()
     for sub in (float(s) for s in args.substeps.split(",")):
         r = bench_one(sub, args.seconds)
@@ -187,7 +214,13 @@ def main() -> None:
                 + ", ".join(f"{x['walk_sim_s_per_wall_s']:.0f}" for x in rs)
                 + f" sim s/wall s (sum {sum(x['walk_sim_s_per_wall_s'] for x in rs):.0f})"
             )
-    np.set_printoptions(precision=3)
+        if args.robots:
+            many = bench_many(args.robots, min(args.seconds, 4.0), sub)
+            print(
+                f"  {args.robots} robots stepping in one world: {many['us_per_cycle'] / 1e3:.1f} ms/cycle, "
+                f"{many['sim_s_per_wall_s']:.2f} sim s/wall s (real time needs 1), {many['upright']} upright, "
+                f"{many['islands']} solver islands"
+            )
 
 
 if __name__ == "__main__":
