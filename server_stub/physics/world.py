@@ -76,11 +76,7 @@ class _Robot:
     torso_body: int = 0
     foot_geoms: dict[int, tuple[str, int]] = field(default_factory=dict)
     name_index: dict[str, int] = field(default_factory=dict)
-    foot_lut: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
     foot_keys: list[tuple[str, int]] = field(default_factory=list)
-    foot_names: tuple[str, ...] = ()
-    foot_bodies: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
-    foot_index: dict[int, int] = field(default_factory=dict)
     tendon_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
     v_prev: np.ndarray = field(default_factory=lambda: np.zeros(3))
     acc: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -111,6 +107,9 @@ class NaoWorld:
         self._pending = np.zeros(0)
         self._any_pending = False
         self._kin_dirty = True
+        #: per-state results for all robots at once (see ``_drop_derived``)
+        self._feet_cache: dict[int, dict[str, tuple[np.ndarray, np.ndarray]]] | None = None
+        self._pose_cache: dict[int, np.ndarray] | None = None
         self._quat_buf = np.zeros(9)
         self._f6 = np.zeros(6)
         self._condim3_model: mujoco.MjModel | None = None
@@ -164,6 +163,7 @@ class NaoWorld:
         self._ball_qadr = int(m.jnt_qposadr[ball_j])
         self._ball_dadr = int(m.jnt_dofadr[ball_j])
         qadr, wrap, lo, hi, vmax, cmd, pend = [], [], [], [], [], [], []
+        foot_owner: dict[int, tuple[int, int]] = {}  # foot geom -> (robot id, foot index)
         start = 0
         for r in self._robots.values():
             specs = joints_for_type(r.robot_type)
@@ -183,13 +183,9 @@ class NaoWorld:
                 g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, r.prefix + part)
                 if g >= 0:
                     r.foot_geoms[g] = (key, int(m.geom_bodyid[g]))
-            r.foot_lut = np.full(m.ngeom, -1, dtype=np.intp)
             r.foot_keys = list(r.foot_geoms.values())
             for k, g in enumerate(r.foot_geoms):
-                r.foot_lut[g] = k
-            r.foot_names = tuple(key for key, _ in r.foot_keys)
-            r.foot_bodies = np.array([body for _, body in r.foot_keys], dtype=np.intp)
-            r.foot_index = {g: k for k, g in enumerate(r.foot_geoms)}
+                foot_owner[g] = (r.rid, k)
             tids = []
             for s in specs:
                 tid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, f"{r.prefix}{s.perceptor}_motor")
@@ -212,6 +208,7 @@ class NaoWorld:
             else:
                 cmd.append(np.zeros(n))
                 pend.append(np.full(n, np.nan))
+        self._foot_owner = foot_owner
         self._hinge_qadr = np.concatenate(qadr) if qadr else np.zeros(0, dtype=np.intp)
         hinge_dofs = [r.dof_adrs[6:] for r in self._robots.values()]
         self._hinge_dadr = np.concatenate(hinge_dofs) if hinge_dofs else np.zeros(0, dtype=np.intp)
@@ -229,6 +226,7 @@ class NaoWorld:
         self.model.wrap_prm[self._wrap_idx] = -self._cmd
         mujoco.mj_forward(self.model, self.data)
         self._kin_dirty = False
+        self._drop_derived()
 
     # ------------------------------------------------------------------ robots
     def add_robot(self, robot_type: int, pos_m: Sequence[float] = (0.0, 0.0, 0.4), yaw_deg: float = 0.0) -> int:
@@ -263,6 +261,7 @@ class NaoWorld:
         d.qpos[r.root_qadr : r.root_qadr + 3] = pos
         d.qpos[r.root_qadr + 3 : r.root_qadr + 7] = quat
         mujoco.mj_forward(self.model, d)
+        self._drop_derived()
         return rid
 
     def remove_robot(self, rid: int) -> None:
@@ -396,6 +395,7 @@ class NaoWorld:
             self._recover(qpos0, qvel0, warm0, time0)
         self._cycle += 1
         self._kin_dirty = True
+        self._drop_derived()
 
     def _step_after_command_change(self, steady_qacc: np.ndarray) -> None:
         """Run the cycle's substeps after new motor velocities, warm-starting the solver where it helps.
@@ -514,6 +514,11 @@ class NaoWorld:
         """
         return self._robot(rid).acc.copy()
 
+    def _drop_derived(self) -> None:
+        """The state changed: forget the foot forces and body poses computed for the old one."""
+        self._feet_cache = None
+        self._pose_cache = None
+
     def _ensure_kinematics(self) -> None:
         if self._kin_dirty:
             mujoco.mj_kinematics(self.model, self.data)
@@ -524,34 +529,49 @@ class NaoWorld:
 
         Both in the foot's local frame: the centre of pressure (contact points weighted by force
         magnitude, relative to the foot centre) and the summed contact force on the foot. A
-        foot without contact is absent. Uses the body poses as they are in ``data`` (no
-        kinematics pass of its own). Contact forces as ``mj_contactForce`` gives them; the
-        handful of contacts is summed in plain Python floats (cheaper than numpy calls at this size).
+        foot without contact is absent. Contact forces as ``mj_contactForce`` gives them. All
+        robots' feet are summed in one pass over the contacts the first time any is asked for
+        after a state change (cost linear in robots, not quadratic, for a full game).
         """
         r = self._robot(rid)
+        cache = self._feet_cache
+        if cache is None:
+            cache = self._feet_cache = self._all_foot_forces()
+        return {key: (centre.copy(), force.copy()) for key, (centre, force) in cache.get(r.rid, {}).items()}
+
+    def _all_foot_forces(self) -> dict[int, dict[str, tuple[np.ndarray, np.ndarray]]]:
+        """``foot_forces`` of every robot with a foot in contact, keyed by robot id (at current kinematics).
+
+        The handful of contacts per robot is summed in plain Python floats (cheaper than numpy calls
+        at this size).
+        """
         d = self.data
         ncon = d.ncon
         if ncon == 0:
             return {}
+        self._ensure_kinematics()
         con = d.contact
-        foot_of = r.foot_index
-        hits = []  # (contact, foot, +1 if the foot is geom2 (the force acts on it) else -1)
+        owner = self._foot_owner
+        hits = []  # (contact, robot, foot, +1 if the foot is geom2 (the force acts on it) else -1)
         for c, (g1, g2) in enumerate(con.geom[:ncon].tolist()):
-            k = foot_of.get(g2)
-            if k is not None:
-                hits.append((c, k, 1.0))
+            o = owner.get(g2)
+            if o is not None:
+                hits.append((c, o[0], o[1], 1.0))
                 continue
-            k = foot_of.get(g1)
-            if k is not None:
-                hits.append((c, k, -1.0))
+            o = owner.get(g1)
+            if o is not None:
+                hits.append((c, o[0], o[1], -1.0))
         if not hits:
             return {}
         fc = self._contact_forces(con, ncon)
         frames = con.frame[:ncon].tolist()
         points = con.pos[:ncon].tolist()
-        nfeet = len(r.foot_keys)
-        acc = [[0.0] * 7 for _ in range(nfeet)]  # per foot: sum position * |f| (3), sum of force (3), sum |f|
-        for c, k, sign in hits:
+        # per robot, per foot: sum of position * |f| (3), sum of force (3), sum of |f|
+        sums: dict[int, list[list[float]]] = {}
+        for c, rid, k, sign in hits:
+            acc = sums.get(rid)
+            if acc is None:
+                acc = sums[rid] = [[0.0] * 7 for _ in self._robots[rid].foot_keys]
             fn, t1, t2 = fc[c]
             f0, f1, f2, f3, f4, f5, f6, f7, f8 = frames[c]
             fx = sign * (fn * f0 + t1 * f3 + t2 * f6)  # contact frame rows: normal, tangent 1, tangent 2
@@ -567,10 +587,14 @@ class NaoWorld:
             a[4] += fy
             a[5] += fz
             a[6] += mag
+        return {rid: self._feet_in_foot_frames(self._robots[rid], acc) for rid, acc in sums.items()}
+
+    def _feet_in_foot_frames(self, r: _Robot, acc: list[list[float]]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Per-foot world sums (see ``_all_foot_forces``) -> (centre, force) in each foot's frame."""
+        d = self.data
         out = {}
         xmat, xpos = d.xmat, d.xpos
-        for k in range(nfeet):
-            a = acc[k]
+        for k, a in enumerate(acc):
             total = a[6]
             if not total > 0.0:
                 continue
@@ -626,17 +650,35 @@ class NaoWorld:
         return dict(zip(r.part_names, self.body_pose_array(rid), strict=True))
 
     def body_pose_array(self, rid: int) -> np.ndarray:
-        """(n, 4, 4) world poses of robot ``rid``'s body parts in ``body_part_names(rid)`` order (a new array)."""
+        """(n, 4, 4) world poses of robot ``rid``'s body parts in ``body_part_names(rid)`` order (a new array).
+
+        Computed for all robots at once on the first call after a state change (vision asks for
+        every robot from every viewer: linear in robots, not quadratic).
+        """
         r = self._robot(rid)
+        cache = self._pose_cache
+        if cache is None:
+            cache = self._pose_cache = self._all_body_poses()
+        return cache[r.rid].copy()
+
+    def _all_body_poses(self) -> dict[int, np.ndarray]:
         self._ensure_kinematics()
         d = self.data
-        ids = r.body_ids
+        robots = list(self._robots.values())
+        if not robots:
+            return {}
+        ids = np.concatenate([r.body_ids for r in robots])
         n = len(ids)
         t = np.empty((n, 4, 4))
         t[:, :3, :3] = d.xmat[ids].reshape(n, 3, 3)
         t[:, :3, 3] = d.xpos[ids]
         t[:, 3, :] = _BOTTOM_ROW
-        return t
+        out = {}
+        start = 0
+        for r in robots:
+            out[r.rid] = t[start : start + len(r.body_ids)]
+            start += len(r.body_ids)
+        return out
 
     def body_part_names(self, rid: int) -> tuple[str, ...]:
         """SimSpark body part names of robot ``rid``, in the order of :meth:`body_pose_array`."""
@@ -666,6 +708,7 @@ class NaoWorld:
             d.qpos[r.root_qadr + 3 : r.root_qadr + 7] = yaw_quat_wxyz(float(yaw_deg))
         d.qvel[r.dof_adrs] = 0.0
         self._kin_dirty = True
+        self._drop_derived()
 
     def stand_reset(self, rid: int, joint_angles_deg: Mapping[str, float], pos_xy_m: Sequence[float],
                     yaw_deg: float, settle_cycles: int = 50,
@@ -714,6 +757,7 @@ class NaoWorld:
         r.acc = np.array([0.0, 0.0, 9.81])
         mujoco.mj_forward(m, d)
         self._kin_dirty = False
+        self._drop_derived()
         for _ in range(max(0, int(settle_cycles))):
             self.step_cycle()
 
@@ -736,6 +780,7 @@ class NaoWorld:
             d.qvel[self._ball_dadr : self._ball_dadr + 3] = [float(x) for x in vel_m_s]
             d.qvel[self._ball_dadr + 3 : self._ball_dadr + 6] = 0.0
         self._kin_dirty = True
+        self._drop_derived()
 
     # ------------------------------------------------------------------ state
     def _layout(self) -> np.ndarray:
@@ -783,6 +828,7 @@ class NaoWorld:
         m.wrap_prm[self._wrap_idx] = -self._cmd
         mujoco.mj_forward(m, d)
         self._kin_dirty = False
+        self._drop_derived()
 
 
 def _fix_mean_inertia(m: mujoco.MjModel) -> None:

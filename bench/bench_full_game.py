@@ -1,0 +1,104 @@
+"""A full game on the stub: 22 agents (11 per team) in sync mode, wall time per cycle.
+
+The stub runs as a subprocess (``python -m server_stub``, sync mode, vision noise off); this
+process holds 22 minimal agents that answer every perception with ``(syn)`` (after their
+``init``), so the robots stand in their init positions. Prints, once every agent has its
+number: ms per cycle for the whole server (22 perceptions with vision every 3rd cycle, the
+physics of 22 robots, the monitor stream to one reading monitor) and how that compares with
+real time (20 ms per cycle). Run: ``python bench/bench_full_game.py [--cycles 500] [--agents 22]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import select
+import socket
+import time
+
+from agent.protocol.framing import FramedConnection
+from server_stub.config import CYCLE_S
+from server_stub.launcher import StubProcess
+from trainer.monitor_client import MonitorClient
+
+GS_NUMBER = re.compile(rb"\(unum \d+\)")
+
+
+class MinimalAgent:
+    """Scene, then ``init`` after the first perception, then ``(syn)`` for every perception."""
+
+    def __init__(self, port: int, team: str) -> None:
+        self.conn = FramedConnection(socket.create_connection(("127.0.0.1", port), timeout=30))
+        self.team = team
+        self.inited = False
+        self.numbered = False
+        self.perceptions = 0
+        self.conn.send("(scene rsg/agent/nao/nao.rsg)")
+
+    def fileno(self) -> int:
+        return self.conn.socket.fileno()
+
+    def answer(self) -> None:
+        for frame in self.conn.recv_available():
+            self.perceptions += 1
+            if GS_NUMBER.search(frame):
+                self.numbered = True
+            if not self.inited:
+                self.inited = True
+                self.conn.send(f"(init (unum 0)(teamname {self.team}))(syn)")
+            else:
+                self.conn.send("(syn)")
+
+
+def run(cycles: int, n_agents: int) -> None:
+    with StubProcess.start(extra_args=["--no-vision-noise", "--log-level", "WARNING"], startup_timeout_s=60) as stub:
+        agents: list[MinimalAgent] = []
+        monitor = MonitorClient(stub.host, stub.monitor_port)
+        t_join = time.perf_counter()
+        for k in range(n_agents):  # one at a time, each answering, as agents should join (reference §15)
+            agents.append(MinimalAgent(stub.agent_port, "Alpha" if k % 2 == 0 else "Beta"))
+            while not agents[-1].numbered:
+                ready, _, _ = select.select(agents, [], [], 30)
+                if not ready:
+                    raise TimeoutError("no perception for 30 s while joining")
+                for a in ready:
+                    a.answer()
+                monitor.poll(0.0)
+        join_s = time.perf_counter() - t_join
+        start = [a.perceptions for a in agents]
+        t0 = time.perf_counter()
+        while min(a.perceptions - s for a, s in zip(agents, start, strict=True)) < cycles:
+            ready, _, _ = select.select(agents, [], [], 30)
+            if not ready:
+                raise TimeoutError("no perception for 30 s")
+            for a in ready:
+                a.answer()
+            monitor.poll(0.0)
+        wall = time.perf_counter() - t0
+        done = min(a.perceptions - s for a, s in zip(agents, start, strict=True))
+        monitor.poll(0.1)
+        robots = len(monitor.latest.agents) if monitor.latest is not None else 0
+        for a in agents:
+            a.conn.close()
+        monitor.close()
+    per_cycle = wall / done
+    print(f"{n_agents} agents joined in {join_s:.1f} s; {robots} robots in the monitor stream")
+    pace = "faster" if per_cycle < CYCLE_S else "slower"
+    print(f"whole server, {n_agents} standing robots, sync mode: {per_cycle * 1e3:.1f} ms per cycle, "
+          f"{CYCLE_S / per_cycle:.2f} sim s per wall s ({pace} than real time)")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--cycles", type=int, default=500)
+    ap.add_argument("--agents", type=int, default=22, help="1..22 (two teams of at most 11)")
+    args = ap.parse_args()
+    if not 1 <= args.agents <= 22:
+        ap.error("--agents must be within 1..22")
+    if args.cycles < 10:
+        ap.error("--cycles must be at least 10")
+    run(args.cycles, args.agents)
+
+
+if __name__ == "__main__":
+    main()
