@@ -226,6 +226,8 @@ class VisionSensor:
         self.noise = noise
         self._calibration: dict[int, np.ndarray] = {}
         self._rows: dict[tuple[str, ...], tuple[list[str], np.ndarray, int]] = {}
+        self._players_key: tuple[Any, ...] | None = None
+        self._players_value: tuple[list[tuple[str, int, list[str]]], np.ndarray | None] | None = None
 
     def calibration_m(self, agent_id: int) -> np.ndarray:
         """The agent's calibration error (head frame, m); zero when noise is off."""
@@ -245,18 +247,31 @@ class VisionSensor:
         if not hasattr(world, "body_pose_array"):
             return self._see_from_dicts(server, rec)
         own = world.body_pose_array(rec.robot_id)
+        players, positions = self._players(server, world)
+        head = own[self._part_rows(world, rec.robot_id)[2]]
+        return _see(head, world.ball_pos_m, players, positions,
+                    self.calibration_m(rec.agent_id), self._rng if self.noise else None)
+
+    def _players(self, server: Any, world: Any) -> tuple[list[tuple[str, int, list[str]]], np.ndarray | None]:
+        """(team, unum, seen part names) of every player and their parts' world positions, in order.
+
+        The same for every viewer of one cycle: kept for the cycle (keyed by the server's cycle and
+        structure version), so a full game costs one pass per cycle instead of one per viewer.
+        """
+        key = (getattr(server, "cycle", None), getattr(server, "structure_version", None), len(server.agents))
+        if key[0] is not None and self._players_key == key and self._players_value is not None:
+            return self._players_value
         players: list[tuple[str, int, list[str]]] = []
         positions = []
         for other in server.agents:
             if other.robot_id is None or other.killed or other.unum is None or not other.team_name:
                 continue
-            poses = own if other.robot_id == rec.robot_id else world.body_pose_array(other.robot_id)
             parts, rows, _ = self._part_rows(world, other.robot_id)
             players.append((other.team_name, int(other.unum), parts))
-            positions.append(poses[rows, :3, 3])
-        head = own[self._part_rows(world, rec.robot_id)[2]]
-        return _see(head, world.ball_pos_m, players, np.concatenate(positions) if positions else None,
-                    self.calibration_m(rec.agent_id), self._rng if self.noise else None)
+            positions.append(world.body_pose_array(other.robot_id)[rows, :3, 3])
+        value = (players, np.concatenate(positions) if positions else None)
+        self._players_key, self._players_value = key, value
+        return value
 
     def _part_rows(self, world: Any, rid: int) -> tuple[list[str], np.ndarray, int]:
         """(seen parts present on the robot, their rows in ``body_pose_array``, the head's row)."""
