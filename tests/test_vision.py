@@ -165,3 +165,39 @@ def test_sensor_returns_nothing_for_an_agent_without_robot_and_skips_uninitialis
     see = sensor.see(_Server([viewer, ghost]), viewer)
     assert "(P " not in see and "(B (pol" in see
     assert set(_objects(see)) <= set(LANDMARKS_M) | {"B"}
+
+
+class _CycleServer:
+    def __init__(self, recs: list[_Rec]) -> None:
+        self.agents = recs
+        self.cycle = 0
+        self.structure_version = 0
+
+
+def _player_heads(see: str) -> dict[tuple[str, int], float]:
+    """(team, id) -> distance of that player's head in a See text."""
+    out = {}
+    for item in parse(see)[0][1:]:
+        if item[0] == "P":
+            team, unum = item[1][1], int(item[2][1])
+            heads = [x for x in item[3:] if x[0] == "head"]  # a viewer sees its own arms, not its head
+            if heads:
+                out[(team, unum)] = float(heads[0][1][1])
+    return out
+
+
+def test_two_robots_see_each_other_in_one_cycle_and_a_move_shows_in_the_next() -> None:
+    from server_stub.physics.world import NaoWorld
+
+    world = NaoWorld()
+    a = world.add_robot(0, (-1.0, 0.0, 0.385), yaw_deg=-90.0)  # faces +x, towards b
+    b = world.add_robot(0, (1.0, 0.0, 0.385), yaw_deg=90.0)  # faces -x, towards a
+    ra, rb = _Rec(0, a, "Alpha", 1), _Rec(1, b, "Beta", 2)
+    server = _CycleServer([ra, rb])
+    sensor = VisionSensor(world, np.random.default_rng(0), noise=False)
+    seen_by_a, seen_by_b = _player_heads(sensor.see(server, ra)), _player_heads(sensor.see(server, rb))
+    assert seen_by_a[("Beta", 2)] == pytest.approx(2.0, abs=0.05)
+    assert seen_by_b[("Alpha", 1)] == pytest.approx(2.0, abs=0.05)
+    world.place_robot(b, (2.0, 0.0, 0.385))
+    server.cycle += 1  # the server's next perception cycle
+    assert _player_heads(sensor.see(server, ra))[("Beta", 2)] == pytest.approx(3.0, abs=0.05)
