@@ -5,7 +5,9 @@ process holds 22 minimal agents that answer every perception with ``(syn)`` (aft
 ``init``), so the robots stand in their init positions. Prints, once every agent has its
 number: ms per cycle for the whole server (22 perceptions with vision every 3rd cycle, the
 physics of 22 robots, the monitor stream to one reading monitor) and how that compares with
-real time (20 ms per cycle). Run: ``python bench/bench_full_game.py [--cycles 500] [--agents 22]``.
+real time (20 ms per cycle); with ``--realtime`` the stub paces itself at 50 Hz and the figure is
+the cycles per wall second it keeps. Run:
+``python bench/bench_full_game.py [--cycles 500] [--agents 22] [--realtime]``.
 """
 
 from __future__ import annotations
@@ -50,8 +52,10 @@ class MinimalAgent:
                 self.conn.send("(syn)")
 
 
-def run(cycles: int, n_agents: int) -> None:
-    with StubProcess.start(extra_args=["--no-vision-noise", "--log-level", "WARNING"], startup_timeout_s=60) as stub:
+def run(cycles: int, n_agents: int, realtime: bool = False) -> None:
+    mode = ["--realtime"] if realtime else []
+    with StubProcess.start(extra_args=["--no-vision-noise", "--log-level", "WARNING", *mode],
+                           startup_timeout_s=60) as stub:
         agents: list[MinimalAgent] = []
         monitor = MonitorClient(stub.host, stub.monitor_port)
         t_join = time.perf_counter()
@@ -83,6 +87,10 @@ def run(cycles: int, n_agents: int) -> None:
         monitor.close()
     per_cycle = wall / done
     print(f"{n_agents} agents joined in {join_s:.1f} s; {robots} robots in the monitor stream")
+    if realtime:
+        print(f"whole server, {n_agents} standing robots, real-time mode: {1.0 / per_cycle:.1f} cycles per wall s "
+              f"(real time: {1.0 / CYCLE_S:.0f})")
+        return
     pace = "faster" if per_cycle < CYCLE_S else "slower"
     print(f"whole server, {n_agents} standing robots, sync mode: {per_cycle * 1e3:.1f} ms per cycle, "
           f"{CYCLE_S / per_cycle:.2f} sim s per wall s ({pace} than real time)")
@@ -92,12 +100,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--cycles", type=int, default=500)
     ap.add_argument("--agents", type=int, default=22, help="1..22 (two teams of at most 11)")
+    ap.add_argument("--realtime", action="store_true", help="run the stub in real-time mode: does it keep 50 Hz?")
     args = ap.parse_args()
     if not 1 <= args.agents <= 22:
         ap.error("--agents must be within 1..22")
     if args.cycles < 10:
         ap.error("--cycles must be at least 10")
-    run(args.cycles, args.agents)
+    run(args.cycles, args.agents, args.realtime)
 
 
 if __name__ == "__main__":
