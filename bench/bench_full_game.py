@@ -67,6 +67,16 @@ class MinimalAgent:
                 self.conn.send(SYN)
 
 
+def _serve(agents: list[MinimalAgent], monitor: MonitorClient, when: str) -> None:
+    """Answer every agent with a perception waiting (at most 30 s for one), then read the monitor."""
+    ready, _, _ = select.select(agents, [], [], 30)
+    if not ready:
+        raise TimeoutError(f"no perception for 30 s {when}")
+    for a in ready:
+        a.answer()
+    monitor.poll(0.0)
+
+
 def run(cycles: int, n_agents: int, realtime: bool = False, walk: bool = False) -> None:
     mode = ["--realtime"] if realtime else []
     with StubProcess.start(extra_args=["--no-vision-noise", "--log-level", "WARNING", *mode],
@@ -78,29 +88,16 @@ def run(cycles: int, n_agents: int, realtime: bool = False, walk: bool = False) 
             behaviour = WalkBehaviour(load_gait(GAIT)) if walk else None
             agents.append(MinimalAgent(stub.agent_port, "Alpha" if k % 2 == 0 else "Beta", behaviour))
             while not agents[-1].numbered:
-                ready, _, _ = select.select(agents, [], [], 30)
-                if not ready:
-                    raise TimeoutError("no perception for 30 s while joining")
-                for a in ready:
-                    a.answer()
-                monitor.poll(0.0)
+                _serve(agents, monitor, "while joining")
         join_s = time.perf_counter() - t_join
         if walk:
             monitor.set_play_mode("PlayOn")
             for _ in range(SETTLE_CYCLES):  # the walks start and ramp up before timing
-                ready, _, _ = select.select(agents, [], [], 30)
-                for a in ready:
-                    a.answer()
-                monitor.poll(0.0)
+                _serve(agents, monitor, "while the walks start")
         start = [a.perceptions for a in agents]
         t0 = time.perf_counter()
         while min(a.perceptions - s for a, s in zip(agents, start, strict=True)) < cycles:
-            ready, _, _ = select.select(agents, [], [], 30)
-            if not ready:
-                raise TimeoutError("no perception for 30 s")
-            for a in ready:
-                a.answer()
-            monitor.poll(0.0)
+            _serve(agents, monitor, "while timing")
         wall = time.perf_counter() - t0
         done = min(a.perceptions - s for a, s in zip(agents, start, strict=True))
         monitor.poll(0.1)

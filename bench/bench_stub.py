@@ -49,9 +49,9 @@ class WalkRun:
     think_us: float = 0.0  # the agent's median think time per cycle (parse, behaviour, encode)
 
 
-def bench_physics(cycles: int) -> tuple[float, float, WalkRun]:
-    """The walk in one process (``TrialSimulation``): wall s per cycle of ``step_cycle`` alone and of
-    the whole in-process cycle (physics + behaviour), over the walking cycles."""
+def bench_physics(cycles: int) -> tuple[WalkRun, float]:
+    """The walk in one process (``TrialSimulation``): the run with wall s per cycle of ``step_cycle``
+    alone, and wall s per whole in-process cycle (physics + behaviour), over the walking cycles."""
     from trainer.render import TrialSimulation
 
     sim = TrialSimulation(load_gait(GAIT), PAPER_TRIAL)
@@ -76,7 +76,7 @@ def bench_physics(cycles: int) -> tuple[float, float, WalkRun]:
         last = state
     total_s = time.perf_counter() - t0
     assert last is not None
-    return physics_s / cycles, total_s / cycles, WalkRun(physics_s / cycles, last.distance_m, last.fallen)
+    return WalkRun(physics_s / cycles, last.distance_m, last.fallen), total_s / cycles
 
 
 def run_walker(agent_port: int, monitor_port: int, cycles: int) -> WalkRun:
@@ -162,7 +162,8 @@ def main() -> None:
     args = ap.parse_args()
     if not 100 <= args.cycles <= MAX_CYCLES:
         ap.error(f"--cycles must be within 100..{MAX_CYCLES} (a longer walk from the trial start meets the wall)")
-    phys, in_proc, phys_run = bench_physics(args.cycles)
+    phys_run, in_proc = bench_physics(args.cycles)
+    phys = phys_run.s_per_cycle
     one = bench_servers(1, args.cycles)[0]
     two = bench_servers(2, args.cycles)
     two_total = sum(CYCLE_S / r.s_per_cycle for r in two)

@@ -24,7 +24,6 @@ import numpy as np
 from agent.robot_types import TYPE_GEOMETRY, joints_for_type
 from server_stub.physics.model import (
     BALL_RADIUS_M,
-    CLOCK_NAME,
     DEFAULT_TIMESTEP_S,
     MAX_ROBOT_SLOTS,
     MOTOR_FMAX_NM,
@@ -133,7 +132,8 @@ class NaoWorld:
         xml = build_scene(self._placements(), self.substep_s)
         m = mujoco.MjModel.from_xml_string(xml)
         m.opt.timestep = self.substep_s
-        _fix_mean_inertia(m)
+        clocks = [_jid(m, clock_name(r.prefix)) for r in self._robots.values()]
+        _fix_mean_inertia(m, [int(m.jnt_dofadr[j]) for j in clocks])
         d = mujoco.MjData(m)
         old_cmd = {}
         if old is not None:
@@ -156,7 +156,6 @@ class NaoWorld:
         m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)  # recovered per robot in step_cycle
         self.model, self.data = m, d
         self._bad_seen = 0
-        clocks = [_jid(m, clock_name(r.prefix)) for r in self._robots.values()]
         self._clock_qadr = np.array([m.jnt_qposadr[j] for j in clocks], dtype=np.intp)
         self._clock_dadr = np.array([m.jnt_dofadr[j] for j in clocks], dtype=np.intp)
         ball_j = _jid(m, "ball")
@@ -831,7 +830,7 @@ class NaoWorld:
         self._drop_derived()
 
 
-def _fix_mean_inertia(m: mujoco.MjModel) -> None:
+def _fix_mean_inertia(m: mujoco.MjModel, clock_dofs: list[int]) -> None:
     """Set ``stat.meaninertia`` from the dofs other than the motor clocks.
 
     The solver scales its tolerance by the mean inertia; the clocks' huge armature would make
@@ -839,13 +838,11 @@ def _fix_mean_inertia(m: mujoco.MjModel) -> None:
     at the compile pose every robot stands at the origin, and a full forward pass would collide them
     all with each other (19k contacts and an arena overflow at 22 robots).
     """
-    clocks = [m.jnt_dofadr[j] for j in range(m.njnt)
-              if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j).endswith(CLOCK_NAME)]
     d = mujoco.MjData(m)
     mujoco.mj_kinematics(m, d)
     mujoco.mj_comPos(m, d)
     mujoco.mj_makeM(m, d)
-    diag = np.delete(d.M[m.M_rowadr + m.M_rownnz - 1], clocks)  # the diagonal ends each sparse row
+    diag = np.delete(d.M[m.M_rowadr + m.M_rownnz - 1], clock_dofs)  # the diagonal ends each sparse row
     m.stat.meaninertia = float(diag.mean()) if diag.size else 1.0
 
 
