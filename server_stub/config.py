@@ -12,16 +12,10 @@ import math
 from dataclasses import dataclass, replace
 
 from agent.protocol.framing import DEFAULT_MAX_FRAME_BYTES
+from agent.protocol.timing import CYCLE_S, MONITOR_EVERY_CYCLES, VISION_EVERY_PERCEPTIONS
 from server_stub.physics.model import DEFAULT_TIMESTEP_S
 
 __all__ = ["CYCLE_S", "MONITOR_EVERY_CYCLES", "VISION_EVERY_PERCEPTIONS", "StubConfig"]
-
-#: One server cycle = one physics step of simulated time, s (reference §7.1).
-CYCLE_S = 0.02
-#: Monitor I/O (trainer commands in, scene updates out) runs every 2nd cycle (``$monitorStep`` 0.04).
-MONITOR_EVERY_CYCLES = 2
-#: ``See`` is reported every 3rd perception, starting with the first (``setInterval 3``).
-VISION_EVERY_PERCEPTIONS = 3
 
 
 @dataclass(frozen=True, slots=True)

@@ -12,7 +12,6 @@ from agent.control.pd import (
     clamp_target_deg,
     limit_speed_rad_s,
     pd_speed_rad_s,
-    pd_speeds_array,
     predict_angle_deg,
 )
 from agent.robot_types import DEFAULT_MAX_SPEED_RAD_S, joint_by_perceptor
@@ -116,19 +115,21 @@ def test_group_gains_override_the_default() -> None:
     assert pd.speed("llj3", 10.0, 0.0, 0.0, 0.0) == pytest.approx(20.0 * math.radians(10.0))
 
 
-def test_vectorised_law_matches_the_scalar_one() -> None:
+def test_the_batched_loop_gives_what_the_per_joint_law_gives() -> None:
     rng = np.random.default_rng(3)
     joints = joint_by_perceptor(0)
     names = ["llj3", "llj4", "llj5", "rlj2", "raj1"]
     lo = np.array([joints[n].min_deg for n in names])
     hi = np.array([joints[n].max_deg for n in names])
-    vmax = np.array([joints[n].max_speed_rad_s for n in names])
-    pd = PdController(default_gains=(20.0, 0.1))
-    for _ in range(200):
-        tgt = rng.uniform(lo - 20, hi + 20)
-        ang = rng.uniform(lo - 5, hi + 5)
-        rate = rng.uniform(-300, 300, len(names))
-        trate = rng.uniform(-300, 300, len(names))
-        arr = pd_speeds_array(tgt, trate, ang, rate, np.full(5, 20.0), np.full(5, 0.1), lo, hi, vmax)
-        for i, n in enumerate(names):
-            assert arr[i] == pytest.approx(pd.speed(n, tgt[i], trate[i], ang[i], rate[i]), abs=1e-12)
+    pd = PdController(default_gains=(20.0, 0.1), gains={"arm": (8.0, 0.05)})
+    for k in range(200):
+        tgt = dict(zip(names, rng.uniform(lo - 20, hi + 20).tolist(), strict=True))
+        ang = dict(zip(names, rng.uniform(lo - 5, hi + 5).tolist(), strict=True))
+        rate = dict(zip(names, rng.uniform(-300, 300, len(names)).tolist(), strict=True))
+        trate = dict(zip(names, rng.uniform(-300, 300, len(names)).tolist(), strict=True))
+        in_flight = None if k % 2 else dict(zip(names, rng.uniform(-6, 6, len(names)).tolist(), strict=True))
+        batch = pd.speeds(tgt, trate, ang, rate, in_flight)
+        assert list(batch) == names
+        for n in names:
+            one = pd.speed(n, tgt[n], trate[n], ang[n], rate[n], None if in_flight is None else in_flight[n])
+            assert batch[n] == one

@@ -36,10 +36,18 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from agent.behaviours.walk import WalkBehaviour, pd_for_gait, walk_clock_s, walk_targets
+from agent.behaviours.walk import (
+    SAGITTAL_JOINTS,
+    WalkBehaviour,
+    pd_for_gait,
+    stand_targets_deg,
+    walk_clock_s,
+    walk_targets,
+)
 from agent.gait.gait_file import GaitFile, load_gait, starter_gait_path
 from agent.gait.tfs import TfsParams
 from agent.protocol.perceptors import Perception, parse_perception
+from agent.protocol.timing import CYCLE_S
 from agent.robot_types import AGENT_RADIUS_M, joints_for_type
 from agent.world_model import WorldModel
 from server_stub.perception import format_gs, template_for_type
@@ -61,13 +69,10 @@ __all__ = [
 
 #: Gymnasium id registered on import.
 ENV_ID = "tfswalk/NaoWalk-v0"
-#: One server cycle, s.
-CYCLE_S = 0.02
 ACTION_MODES = ("joint_velocity", "tfs")
 #: The paper's Table I bounds of (ch, ck, A, B, C) in deg and omega in rad per 0.02 s cycle.
 TFS_LOW = (-10.0, -50.0, 0.0, -45.0, -40.0, 0.05)
 TFS_HIGH = (30.0, 0.0, 45.0, 0.0, 0.0, 1.0)
-_SAGITTAL = ("llj3", "llj4", "llj5", "rlj3", "rlj4", "rlj5")
 _PLAY_ON = "PlayOn"
 _BEFORE_KICK_OFF = "BeforeKickOff"
 
@@ -156,19 +161,13 @@ class TfsWalker:
         return speeds
 
     def _stand(self) -> dict[str, float]:
-        gait = self._gait
-        posture = gait.posture_deg
-        targets = {n: float(posture.get(n, 0.0)) for n in self._names if n not in _SAGITTAL}
-        h, k = gait.stand_hip_knee_deg
-        a = -(h + k)
-        targets.update({"llj3": h, "llj4": k, "llj5": a, "rlj3": h, "rlj4": k, "rlj5": a})
-        return targets
+        return stand_targets_deg(self._gait, self._names)
 
     def _targets(self, sim_time_s: float) -> tuple[dict[str, float], dict[str, float]]:
         gait = self._gait
         t = walk_clock_s(gait, sim_time_s - self._t0_s)
         s_t = self._stand()
-        posture = {n: v for n, v in s_t.items() if n not in _SAGITTAL}
+        posture = {n: v for n, v in s_t.items() if n not in SAGITTAL_JOINTS}
         targets, rates, _ = walk_targets(gait, t, self._phase(sim_time_s), s_t, posture)
         return targets, rates
 

@@ -27,6 +27,7 @@ import numpy as np
 
 from agent.behaviours.walk import WalkBehaviour
 from agent.gait.gait_file import GaitFile
+from agent.protocol.timing import CYCLE_S
 from agent.robot_types import TYPE_GEOMETRY
 from server_stub.physics.model import DEFAULT_TIMESTEP_S
 from trainer.fitness import FALL_TORSO_Z_MIN_M, FALL_UP_Z_MIN, to_trial_frame
@@ -43,7 +44,6 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-CYCLE_S = 0.02
 #: Standing time before PlayOn shown in a video (the rest of the trial's settle time is not filmed), s.
 PREROLL_S = 0.5
 #: (fps, width, height) used when the caller gives none, per output format.

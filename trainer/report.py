@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
 
+from agent.protocol.timing import CYCLE_S
 from trainer.checkpoint import EvaluationRecord
 from trainer.ga import GENE_NAMES, GenerationStats
 
@@ -31,8 +32,6 @@ __all__ = [
     "text_report",
 ]
 
-#: Simulation cycle of rcssserver3d 0.7.3, s (the TFS phase advances by omega per cycle).
-CYCLE_S = 0.02
 #: Step period reported by the paper, s.
 PAPER_STEP_PERIOD_S = 0.41
 

@@ -38,6 +38,7 @@ from typing import Any
 from agent.behaviours.walk import WalkBehaviour
 from agent.gait.gait_file import GaitFile, gait_from_dict
 from agent.loop import AgentConfig, AgentSession
+from agent.protocol.timing import CYCLE_S
 from trainer.fitness import (
     PaperTrialJudge,
     TrackSample,
@@ -59,8 +60,6 @@ from trainer.worker import ServerAddress, WorkerSpec
 
 log = logging.getLogger(__name__)
 
-#: Sim time of one server cycle, s.
-CYCLE_S = 0.02
 #: Placement tolerance when the pose is read back (the league's UT check: 5 cm, 5 deg).
 PLACE_TOL_M = 0.05
 PLACE_TOL_DEG = 5.0

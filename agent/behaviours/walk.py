@@ -34,7 +34,23 @@ from agent.gait.tfs import gait_targets_and_rates_deg, wrap_phase
 from agent.robot_types import joints_for_type
 
 PLAY_ON = "PlayOn"
-_SAGITTAL = ("llj3", "llj4", "llj5", "rlj3", "rlj4", "rlj5")
+#: The joints the TFS drives (hip, knee and ankle pitch of both legs); the gait's posture holds the rest.
+SAGITTAL_JOINTS = ("llj3", "llj4", "llj5", "rlj3", "rlj4", "rlj5")
+
+
+def posture_targets_deg(gait: GaitFile, joint_names: tuple[str, ...]) -> dict[str, float]:
+    """Targets (deg) of the joints in ``joint_names`` the gait does not drive: its posture, else 0."""
+    posture = gait.posture_deg
+    return {n: float(posture.get(n, 0.0)) for n in joint_names if n not in SAGITTAL_JOINTS}
+
+
+def stand_targets_deg(gait: GaitFile, joint_names: tuple[str, ...]) -> dict[str, float]:
+    """The stand pose (deg): the posture plus the gait's stand crouch, soles parallel to the torso."""
+    targets = posture_targets_deg(gait, joint_names)
+    h, k = gait.stand_hip_knee_deg
+    a = -(h + k)
+    targets.update({"llj3": h, "llj4": k, "llj5": a, "rlj3": h, "rlj4": k, "rlj5": a})
+    return targets
 
 
 def smoothstep(u: float) -> tuple[float, float]:
@@ -173,17 +189,11 @@ class WalkBehaviour:
     def _posture(self, gait: GaitFile) -> dict[str, float]:
         """Targets of the joints the gait does not drive (a fresh dict)."""
         if self._posture_cache is None or self._posture_cache[0] is not gait:
-            posture = gait.posture_deg
-            self._posture_cache = (
-                gait, {n: float(posture.get(n, 0.0)) for n in self._joint_names if n not in _SAGITTAL}
-            )
+            self._posture_cache = (gait, posture_targets_deg(gait, self._joint_names))
         return dict(self._posture_cache[1])
 
     def _stand_targets(self, gait: GaitFile) -> tuple[dict[str, float], dict[str, float]]:
-        targets = self._posture(gait)
-        h, k = gait.stand_hip_knee_deg
-        a = -(h + k)
-        targets.update({"llj3": h, "llj4": k, "llj5": a, "rlj3": h, "rlj4": k, "rlj5": a})
+        targets = stand_targets_deg(gait, self._joint_names)
         return targets, dict.fromkeys(targets, 0.0)
 
     def _walk_targets(self, sim_time_s: float) -> tuple[dict[str, float], dict[str, float]]:
@@ -245,7 +255,7 @@ def walk_targets(gait: GaitFile, t_s: float, phase_rad: float, stand_deg: dict[s
     s_t = stand_deg
     targets = posture_deg
     rates = dict.fromkeys(targets, 0.0)
-    for n in _SAGITTAL:
+    for n in SAGITTAL_JOINTS:
         s = s_t[n]
         targets[n] = s + r * (g_t[n] - s)
         rates[n] = r * g_r[n] + dr * (g_t[n] - s)

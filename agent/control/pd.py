@@ -31,13 +31,12 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-import numpy as np
-
+from agent.protocol.timing import CYCLE_S
 from agent.robot_types import JointSpec, joint_by_perceptor
 
 DEG = math.pi / 180.0
 RAD = 180.0 / math.pi
-DEFAULT_CYCLE_S = 0.02
+DEFAULT_CYCLE_S = CYCLE_S
 DEFAULT_STOP_GUARD_DEG = 0.5
 
 
@@ -84,28 +83,6 @@ def limit_speed_rad_s(
     if (angle_deg >= max_deg and v > 0.0) or (angle_deg <= min_deg and v < 0.0):
         v = 0.0
     return v
-
-
-def pd_speeds_array(
-    target_deg: np.ndarray, target_rate_deg_s: np.ndarray, angle_deg: np.ndarray, rate_deg_s: np.ndarray,
-    kp_per_s: np.ndarray, kd: np.ndarray, min_deg: np.ndarray, max_deg: np.ndarray, max_speed_rad_s: np.ndarray,
-    margin_deg: float = 1.0, delay_s: float = DEFAULT_CYCLE_S, dt_s: float = DEFAULT_CYCLE_S,
-    stop_guard_deg: float = DEFAULT_STOP_GUARD_DEG,
-) -> np.ndarray:
-    """Vectorised form of the whole law (clamp target, predict, PD, limit) for arrays of joints.
-
-    ``rate_deg_s`` is used both for the prediction and for the derivative term.
-    """
-    lo, hi = min_deg + margin_deg, max_deg - margin_deg
-    tgt = np.clip(target_deg, lo, hi)
-    pred = angle_deg + rate_deg_s * delay_s
-    v = (kp_per_s * (tgt - pred) + kd * (target_rate_deg_s - rate_deg_s)) * DEG
-    v_hi = (max_deg - stop_guard_deg - pred) * DEG / dt_s
-    v_lo = (min_deg + stop_guard_deg - pred) * DEG / dt_s
-    v = np.minimum(np.maximum(v, v_lo), v_hi)
-    v = np.clip(v, -max_speed_rad_s, max_speed_rad_s)
-    push = ((angle_deg >= max_deg) & (v > 0)) | ((angle_deg <= min_deg) & (v < 0))
-    return np.where(push, 0.0, v)
 
 
 @dataclass(slots=True)
