@@ -65,6 +65,8 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
 @click.option("--resume", "resume_dir", type=click.Path(exists=True, file_okay=False),
               help="Continue a killed run in this folder (its stored settings win).")
 @click.option("--final-repeats", type=click.IntRange(1), help="Trials of the best gait at the end (default 10).")
+@click.option("--stub-timestep", "stub_timestep_s", type=float, metavar="S",
+              help="MuJoCo step of the own stubs, s (default 0.002; 0.004 trains faster, README Training).")
 @click.option("--backend", type=click.Choice(["local", "dask"]), default=None,
               help="Where trials run: local worker processes (default) or a Dask cluster (needs "
               "pip install 'tfswalk[cluster]'; without --cluster a local Dask cluster of --workers workers).")
@@ -75,7 +77,8 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
 def train(config_path: str | None, generations: int | None, population: int | None, workers: int | None,
           servers: tuple[str, ...], seed: int | None, repeats: int | None, trial: str | None,
           trial_duration_s: float | None, template: str | None, out_dir: str, resume_dir: str | None,
-          final_repeats: int | None, backend: str | None, cluster_address: str | None, log_level: str) -> None:
+          final_repeats: int | None, stub_timestep_s: float | None, backend: str | None,
+          cluster_address: str | None, log_level: str) -> None:
     """Run the paper's GA: N generations of TFS gaits walked on stub servers (or given rcssserver3d servers).
 
     Without options this is the paper's run: 28 generations of 100, 77 s trials, on one stub
@@ -90,7 +93,7 @@ def train(config_path: str | None, generations: int | None, population: int | No
     settings = _load_config_file(config_path)
     overrides = {"generations": generations, "population": population, "workers": workers, "seed": seed,
                  "repeats": repeats, "trial": trial, "trial_duration_s": trial_duration_s, "template": template,
-                 "final_repeats": final_repeats}
+                 "final_repeats": final_repeats, "stub_timestep_s": stub_timestep_s}
     settings.update({k: v for k, v in overrides.items() if v is not None})
     if servers:
         settings["servers"] = _check_servers(servers)
@@ -128,18 +131,20 @@ def train(config_path: str | None, generations: int | None, population: int | No
 @click.option("--repeats", type=click.IntRange(1), default=1, show_default=True,
               help="Trials from jittered starts (±5 mm, ±0.5 deg); the first is unjittered.")
 @click.option("--seed", type=int, default=1, show_default=True, help="Seed of the start jitter.")
+@click.option("--stub-timestep", "stub_timestep_s", type=float, metavar="S",
+              help="MuJoCo step of the own stub, s (default 0.002).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object per trial.")
 @click.option("--record", "record_path", type=click.Path(dir_okay=False),
               help="Record the first trial's target and measured leg angles (CSV) for tfswalk plot-trajectory.")
 @click.option("--log-level", default="WARNING", show_default=True,
               type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
 def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server: str | None, repeats: int,
-             seed: int, as_json: bool, record_path: str | None, log_level: str) -> None:
+             seed: int, stub_timestep_s: float | None, as_json: bool, record_path: str | None, log_level: str) -> None:
     """Walk one gait: prints distance, speed, deviation and fall time per trial."""
     logging.basicConfig(level=log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
     from agent.gait.gait_file import GaitFileError, gait_to_dict, load_gait
     from trainer.session import ServerSettingsError, TrialSession
-    from trainer.training import jitter_for
+    from trainer.training import TrainConfig, jitter_for, stub_args
     from trainer.trial_spec import trial_by_name
     from trainer.worker import ServerAddress, WorkerSpec
 
@@ -151,9 +156,13 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
     if trial_duration_s is not None:
         spec_trial = spec_trial.with_duration(trial_duration_s)
     address = _check_servers((server,))[0] if server else None
+    try:
+        TrainConfig(servers=[address] if address else [], stub_timestep_s=stub_timestep_s).check_stub_timestep()
+    except ValueError as exc:
+        raise click.UsageError(str(exc).replace("stub_timestep_s", "--stub-timestep")) from exc
     spec = WorkerSpec(trial=spec_trial, gait_template=gait_to_dict(gait),
                       server=ServerAddress.parse(address) if address else None,
-                      stub_args=("--no-vision-noise",))
+                      stub_args=stub_args(stub_timestep_s))
     session = TrialSession(spec)
     if record_path is not None:
         from agent.recording import TrajectoryRecorder

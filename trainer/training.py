@@ -20,6 +20,8 @@ import math
 import os
 import sys
 import time
+import types
+import typing
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -28,6 +30,7 @@ from typing import IO, Any
 import numpy as np
 
 from agent.gait.gait_file import GaitFile, gait_to_dict, load_gait, save_gait
+from agent.protocol.timing import CYCLE_S
 from trainer.checkpoint import EvaluationRecord, ResultsDir
 from trainer.fitness import TrialResult
 from trainer.ga import GAConfig, GeneticAlgorithm
@@ -69,34 +72,40 @@ class TrainConfig:
     mutation_rate: float = 0.06
     scaling: str = "shift"
     robot_type: int = 0
+    stub_timestep_s: float | None = None  # MuJoCo step of the own stubs; None = the stub's default (2 ms)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> TrainConfig:
+        """A config from a mapping (a config.yaml); unknown keys and values of the wrong type raise ``ValueError``.
+
+        Each value is checked against its field's annotation: ``int`` takes an int (not a bool),
+        ``float`` an int or a float, ``str`` a string, ``list[str]`` a list of strings, and an
+        ``X | None`` field also takes None.
+        """
         known = set(cls.__dataclass_fields__)
         unknown = sorted(set(data) - known)
         if unknown:
             raise ValueError(f"unknown training settings: {', '.join(unknown)} (known: {', '.join(sorted(known))})")
-        defaults = cls()
+        hints = typing.get_type_hints(cls)
         for key, value in data.items():
-            want = getattr(defaults, key)
-            if value is None and (want is None or key in ("trial_duration_s", "workers", "template")):
-                continue
-            if isinstance(want, bool) or isinstance(value, bool):
-                ok = isinstance(value, bool) and isinstance(want, bool)
-            elif isinstance(want, int) and key not in ("trial_duration_s",):
-                ok = isinstance(value, int)
-            elif isinstance(want, float) or key == "trial_duration_s":
-                ok = isinstance(value, (int, float))
-            elif isinstance(want, list):
-                ok = isinstance(value, list) and all(isinstance(v, str) for v in value)
-            else:
-                ok = isinstance(value, str) or (want is None and isinstance(value, int))
-            if not ok:
-                raise ValueError(f"setting {key!r} must be like {want!r}, got {value!r}")
-        return cls(**data)
+            if not _fits(value, hints[key]):
+                raise ValueError(f"setting {key!r} must be {_type_text(hints[key])}, got {value!r}")
+        cfg = cls(**data)
+        cfg.check_stub_timestep()
+        return cfg
+
+    def check_stub_timestep(self) -> None:
+        """``ValueError`` unless ``stub_timestep_s`` is None or a step dividing the 0.02 s cycle, for own stubs."""
+        step = self.stub_timestep_s
+        if step is None:
+            return
+        if self.servers:
+            raise ValueError("stub_timestep_s sets the trainer's own stubs: it cannot go with servers")
+        if not (math.isfinite(step) and 0.0 < step <= CYCLE_S) or abs(CYCLE_S / step - round(CYCLE_S / step)) > 1e-6:
+            raise ValueError(f"stub_timestep_s must divide the {CYCLE_S} s cycle (0.002, 0.004, ...), got {step!r}")
 
     def ga_config(self) -> GAConfig:
         return GAConfig(population_size=self.population, generations=self.generations,
@@ -110,6 +119,37 @@ class TrainConfig:
         for k in ("workers", "servers", "final_repeats"):
             d.pop(k)
         return d
+
+
+def _fits(value: Any, hint: Any) -> bool:
+    """Whether a config value (from YAML) has the annotated type (see ``TrainConfig.from_dict``)."""
+    args = typing.get_args(hint)
+    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
+        return any(_fits(value, a) for a in args)
+    if hint is type(None):
+        return value is None
+    if typing.get_origin(hint) is list:
+        return isinstance(value, list) and all(_fits(v, args[0]) for v in value)
+    if hint is float:
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if hint is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    return isinstance(value, hint)
+
+
+def _type_text(hint: Any) -> str:
+    """``float | None`` -> 'a float or None' (for error messages)."""
+    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
+        return " or ".join(_type_text(a) for a in typing.get_args(hint))
+    if hint is type(None):
+        return "None"
+    if typing.get_origin(hint) is list:
+        return f"a list of {_type_text(typing.get_args(hint)[0]).removeprefix('a ').removeprefix('an ')}s"
+    name = _TYPE_WORDS.get(hint, getattr(hint, "__name__", str(hint)))
+    return f"{'an' if name[0] in 'aeiou' else 'a'} {name}"
+
+
+_TYPE_WORDS: dict[Any, str] = {int: "integer", float: "number", str: "string", bool: "boolean"}
 
 
 def jitter_for(seed: int, generation: int, individual: int, repeat: int, xy_mm: float,
@@ -137,7 +177,15 @@ def worker_specs(cfg: TrainConfig, template: GaitFile, log_dir: str | None = Non
                 for a in addresses]
     n = cfg.workers or default_workers()
     return [WorkerSpec(trial=trial, gait_template=tdict, robot_type=cfg.robot_type, log_dir=log_dir,
-                       stub_args=("--no-vision-noise",)) for _ in range(n)]
+                       stub_args=stub_args(cfg.stub_timestep_s)) for _ in range(n)]
+
+
+def stub_args(timestep_s: float | None = None) -> tuple[str, ...]:
+    """The ``tfswalk stub`` options of a trainer's own stubs: no vision noise, the MuJoCo step if given."""
+    args: tuple[str, ...] = ("--no-vision-noise",)
+    if timestep_s is not None:
+        args += ("--timestep", repr(float(timestep_s)))
+    return args
 
 
 def load_template(cfg: TrainConfig) -> GaitFile:

@@ -1,0 +1,73 @@
+"""Training settings: what a config.yaml may hold, the own stubs' MuJoCo step, and the CLI's answers
+to bad settings (a clear message, exit 2, nothing started)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from trainer.cli import evaluate, train
+from trainer.training import TrainConfig, load_template, stub_args, worker_specs
+
+GAIT = str(Path(__file__).resolve().parent.parent / "gaits" / "paper-ga.yaml")
+
+
+def test_a_config_takes_each_setting_with_its_own_type() -> None:
+    cfg = TrainConfig.from_dict({"generations": 3, "trial_duration_s": 20, "workers": None, "template": None,
+                                 "servers": ["127.0.0.1:3100:3200"], "mutation_rate": 0.1, "stub_timestep_s": None})
+    assert (cfg.generations, cfg.trial_duration_s, cfg.workers, cfg.servers) == (3, 20, None, ["127.0.0.1:3100:3200"])
+
+
+@pytest.mark.parametrize(("settings", "message"), [
+    ({"generations": 2.5}, "'generations' must be an integer"),
+    ({"generations": True}, "'generations' must be an integer"),
+    ({"trial_duration_s": "long"}, "'trial_duration_s' must be a number or None"),
+    ({"mutation_rate": None}, "'mutation_rate' must be a number"),
+    ({"servers": [3100]}, "'servers' must be a list of strings"),
+    ({"template": 7}, "'template' must be a string or None"),
+    ({"populaton": 10}, "unknown training settings: populaton"),
+])
+def test_a_setting_of_the_wrong_type_or_name_is_refused_by_name(settings: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        TrainConfig.from_dict(settings)
+
+
+def test_the_own_stubs_get_the_mujoco_step_asked_for() -> None:
+    template = load_template(TrainConfig())
+    assert all(s.stub_args == ("--no-vision-noise",) for s in worker_specs(TrainConfig(workers=2), template))
+    specs = worker_specs(TrainConfig(workers=2, stub_timestep_s=0.004), template)
+    assert [s.stub_args for s in specs] == [("--no-vision-noise", "--timestep", "0.004")] * 2
+    assert stub_args(0.005) == ("--no-vision-noise", "--timestep", "0.005")
+
+
+@pytest.mark.parametrize("step", [0.003, 0.0, -0.002, 0.04, float("nan")])
+def test_a_stub_step_that_does_not_divide_the_cycle_is_refused(step: float) -> None:
+    with pytest.raises(ValueError, match="must divide the 0.02 s cycle"):
+        TrainConfig.from_dict({"stub_timestep_s": step})
+
+
+def test_a_stub_step_cannot_go_with_real_servers() -> None:
+    with pytest.raises(ValueError, match="cannot go with servers"):
+        TrainConfig.from_dict({"stub_timestep_s": 0.004, "servers": ["127.0.0.1:3100:3200"]})
+
+
+def test_the_cli_answers_a_bad_stub_step_with_a_usage_error(tmp_path: Path) -> None:
+    res = CliRunner().invoke(train, ["--out", str(tmp_path / "run"), "--stub-timestep", "0.003"])
+    assert res.exit_code == 2 and "must divide the 0.02 s cycle" in res.output
+    assert not (tmp_path / "run").exists()
+    res = CliRunner().invoke(evaluate, [GAIT, "--stub-timestep", "0.004", "--server", "127.0.0.1:3100:3200"])
+    assert res.exit_code == 2 and "--stub-timestep" in res.output and "cannot go with servers" in res.output
+
+
+def test_evaluate_walks_on_a_stub_with_the_step_asked_for() -> None:
+    """The option reaches the stub: 1 s of the same gait from the same start ends elsewhere at 4 ms."""
+    runs = {}
+    for step in ("0.002", "0.004"):
+        res = CliRunner().invoke(evaluate, [GAIT, "--trial-duration", "1", "--json", "--stub-timestep", step])
+        assert res.exit_code == 0, res.output
+        runs[step] = json.loads(res.output.splitlines()[0])
+    assert not runs["0.002"]["fell"] and not runs["0.004"]["fell"]
+    assert runs["0.002"]["distance_m"] != runs["0.004"]["distance_m"]
