@@ -6,8 +6,7 @@ commands are rad/s, gyro deg/s, accelerometer m/s^2.
 
 One call of ``step_cycle`` is one 0.02 s server cycle: the pending motor commands are
 resolved (clamp, 0.7.3 stop rule), the accelerometer is sampled (pre-physics, as SimSpark
-does, so it lags one cycle), then ``cycle_s / substep_s`` MuJoCo steps run, all but the first
-after a command change in one C call (``begin_cycle`` / ``run_substeps`` / ``end_cycle``).
+does, so it lags one cycle), then ``cycle_s / substep_s`` MuJoCo steps run in one C call.
 """
 
 from __future__ import annotations
@@ -116,9 +115,6 @@ class NaoWorld:
         self._condim3 = False
         self._bad_seen = 0
         self._recoveries = 0
-        #: (qpos, qvel, warm start, time) at the start of a cycle in progress (between begin_cycle and end_cycle)
-        self._mid_cycle: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None
-        self._substeps_left = 0
         self.model: mujoco.MjModel
         self.data: mujoco.MjData
         self._compile(None)
@@ -133,8 +129,6 @@ class NaoWorld:
         return out
 
     def _compile(self, old: tuple[mujoco.MjModel, mujoco.MjData] | None) -> None:
-        if self._mid_cycle is not None:
-            raise RuntimeError("robots cannot be added or removed in the middle of a cycle")
         xml = build_scene(self._placements(), self.substep_s)
         m = mujoco.MjModel.from_xml_string(xml)
         m.opt.timestep = self.substep_s
@@ -371,25 +365,7 @@ class NaoWorld:
 
     # ------------------------------------------------------------------ stepping
     def step_cycle(self) -> None:
-        """Advance one cycle: resolve commands, sample the accelerometer, run the substeps.
-
-        The same as :meth:`begin_cycle`, :meth:`run_substeps`, :meth:`end_cycle` in a row; a server
-        that does other work while the physics runs calls the three itself (``run_substeps`` is one
-        MuJoCo call that releases the GIL).
-        """
-        self.begin_cycle()
-        self.run_substeps()
-        self.end_cycle()
-
-    def begin_cycle(self) -> None:
-        """The cycle's Python part before the bulk of the substeps: resolve the motor commands, sample the
-        accelerometer, keep the start state for a recovery, and run the first substep after new commands
-        (its warm start is predicted, see :meth:`_first_substep_after_command_change`).
-
-        Until :meth:`end_cycle` the world is mid-step: nothing but :meth:`run_substeps` may touch it.
-        """
-        if self._mid_cycle is not None:
-            raise RuntimeError("begin_cycle called twice without end_cycle")
+        """Advance one cycle: resolve commands, sample the accelerometer, run the substeps."""
         m, d = self.model, self.data
         commands_changed = False
         if self._any_pending:
@@ -409,33 +385,19 @@ class NaoWorld:
             a_world = (v - r.v_prev) * inv_dt - GRAVITY_M_S2
             r.acc = buf.reshape(3, 3).T @ a_world
             r.v_prev = v
-        self._mid_cycle = (d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), d.time)
-        self._substeps_left = self._nsub
+        qpos0, qvel0, warm0, time0 = d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), d.time
         if commands_changed and self.predict_warm_start:
-            self._first_substep_after_command_change(self._mid_cycle[2])
-
-    def run_substeps(self) -> None:
-        """The substeps :meth:`begin_cycle` left, in one MuJoCo call (no Python inside; the GIL is released)."""
-        if self._mid_cycle is None:
-            raise RuntimeError("run_substeps called outside begin_cycle/end_cycle")
-        if self._substeps_left:
-            mujoco.mj_step(self.model, self.data, self._substeps_left)
-            self._substeps_left = 0
-
-    def end_cycle(self) -> None:
-        """Finish the cycle: recover from a numerical blow-up, count the cycle, forget derived values."""
-        if self._mid_cycle is None:
-            raise RuntimeError("end_cycle called without begin_cycle")
-        self.run_substeps()
-        start, self._mid_cycle = self._mid_cycle, None
+            self._step_after_command_change(warm0)
+        else:
+            mujoco.mj_step(m, d, self._nsub)
         if self._unstable():
-            self._recover(*start)
+            self._recover(qpos0, qvel0, warm0, time0)
         self._cycle += 1
         self._kin_dirty = True
         self._drop_derived()
 
-    def _first_substep_after_command_change(self, steady_qacc: np.ndarray) -> None:
-        """Run the first substep after new motor velocities with a predicted warm start.
+    def _step_after_command_change(self, steady_qacc: np.ndarray) -> None:
+        """Run the cycle's substeps after new motor velocities, warm-starting the solver where it helps.
 
         MuJoCo starts Newton from the last substep's accelerations. After a command change that start
         is far off: the motor rows move each joint to its new velocity within the first substep, and
@@ -453,9 +415,9 @@ class NaoWorld:
         limit = MOTOR_FMAX_NM / d.M[self._hinge_mdiag]
         d.qacc_warmstart[dadr] = np.clip(reach, -limit, limit)
         mujoco.mj_step(m, d, 1)
-        self._substeps_left -= 1
-        if self._substeps_left:
+        if self._nsub > 1:
             d.qacc_warmstart[:] = steady_qacc
+            mujoco.mj_step(m, d, self._nsub - 1)
 
     @property
     def recoveries(self) -> int:
