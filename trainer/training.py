@@ -138,7 +138,7 @@ def _fits(value: Any, hint: Any) -> bool:
 
 
 def _type_text(hint: Any) -> str:
-    """``float | None`` -> 'a float or None' (for error messages)."""
+    """``float | None`` -> 'a number or None' (for error messages)."""
     if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
         return " or ".join(_type_text(a) for a in typing.get_args(hint))
     if hint is type(None):

@@ -46,11 +46,15 @@ def posture_targets_deg(gait: GaitFile, joint_names: tuple[str, ...]) -> dict[st
 
 def stand_targets_deg(gait: GaitFile, joint_names: tuple[str, ...]) -> dict[str, float]:
     """The stand pose (deg): the posture plus the gait's stand crouch, soles parallel to the torso."""
-    targets = posture_targets_deg(gait, joint_names)
+    return add_stand_crouch_deg(gait, posture_targets_deg(gait, joint_names))
+
+
+def add_stand_crouch_deg(gait: GaitFile, targets_deg: dict[str, float]) -> dict[str, float]:
+    """``targets_deg`` (filled in place and returned) with the gait's stand crouch on the sagittal joints."""
     h, k = gait.stand_hip_knee_deg
     a = -(h + k)
-    targets.update({"llj3": h, "llj4": k, "llj5": a, "rlj3": h, "rlj4": k, "rlj5": a})
-    return targets
+    targets_deg.update({"llj3": h, "llj4": k, "llj5": a, "rlj3": h, "rlj4": k, "rlj5": a})
+    return targets_deg
 
 
 def smoothstep(u: float) -> tuple[float, float]:
@@ -193,7 +197,7 @@ class WalkBehaviour:
         return dict(self._posture_cache[1])
 
     def _stand_targets(self, gait: GaitFile) -> tuple[dict[str, float], dict[str, float]]:
-        targets = stand_targets_deg(gait, self._joint_names)
+        targets = add_stand_crouch_deg(gait, self._posture(gait))
         return targets, dict.fromkeys(targets, 0.0)
 
     def _walk_targets(self, sim_time_s: float) -> tuple[dict[str, float], dict[str, float]]:
