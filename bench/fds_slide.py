@@ -20,11 +20,11 @@ import mujoco
 import numpy as np
 
 from agent.gait.gait_file import load_gait
+from agent.protocol.timing import CYCLE_S
 from trainer.render import TrialSimulation
 from trainer.trial_spec import PAPER_TRIAL
 
 FDS_M_S_PER_N = 5e-3
-CYCLE_S = 0.02
 SKIP_S = 4.0  # settle and ramp-in
 
 
