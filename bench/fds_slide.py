@@ -48,13 +48,16 @@ def main() -> None:
     per_newton: list[float] = []
     start = None
     cycles = 0
+    copy: tuple[mujoco.MjModel, mujoco.MjData] | None = None  # one scratch state, made once
     for cycle, _ in enumerate(sim.cycles(args.seconds)):
         if cycle * CYCLE_S < SKIP_S:
             continue
         if start is None:
             start = world.torso_pos_m(rid)
         m = world.model
-        d = mujoco.MjData(m)
+        if copy is None or copy[0] is not m:
+            copy = (m, mujoco.MjData(m))
+        d = copy[1]
         mujoco.mj_copyData(d, m, world.data)
         mujoco.mj_forward(m, d)  # positions, velocities and contacts of one instant
         per_foot: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}

@@ -15,7 +15,15 @@ from agent.protocol.framing import DEFAULT_MAX_FRAME_BYTES
 from agent.protocol.timing import CYCLE_S, MONITOR_EVERY_CYCLES, VISION_EVERY_PERCEPTIONS
 from server_stub.physics.model import DEFAULT_TIMESTEP_S
 
-__all__ = ["CYCLE_S", "MONITOR_EVERY_CYCLES", "VISION_EVERY_PERCEPTIONS", "StubConfig"]
+__all__ = ["CYCLE_S", "MONITOR_EVERY_CYCLES", "VISION_EVERY_PERCEPTIONS", "StubConfig", "check_substep"]
+
+
+def check_substep(substep_s: float, name: str = "substep_s") -> None:
+    """``ValueError`` unless ``substep_s`` (s) is positive and divides the 0.02 s cycle into whole MuJoCo steps."""
+    ok = math.isfinite(substep_s) and 0.0 < substep_s <= CYCLE_S
+    if not ok or abs(CYCLE_S / substep_s - round(CYCLE_S / substep_s)) > 1e-6:
+        raise ValueError(f"{name} must divide the {CYCLE_S} s cycle into whole steps (0.002, 0.004, ...), "
+                         f"got {substep_s!r}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,10 +69,7 @@ class StubConfig:
             port = getattr(self, name)
             if not isinstance(port, int) or not 0 <= port <= 65535:
                 raise ValueError(f"{name} must be an integer in 0..65535, got {port!r}")
-        if not (math.isfinite(self.substep_s) and 0.0 < self.substep_s <= CYCLE_S):
-            raise ValueError(f"substep_s must be in (0, {CYCLE_S}], got {self.substep_s!r}")
-        if abs(CYCLE_S / self.substep_s - round(CYCLE_S / self.substep_s)) > 1e-6:
-            raise ValueError(f"substep_s must divide the {CYCLE_S} s cycle, got {self.substep_s!r}")
+        check_substep(self.substep_s)
         if not isinstance(self.render_every_cycles, int) or self.render_every_cycles < 1:
             raise ValueError(f"render_every_cycles must be an integer >= 1, got {self.render_every_cycles!r}")
         if self.max_frame_bytes <= 0:

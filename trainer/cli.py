@@ -143,8 +143,9 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
     """Walk one gait: prints distance, speed, deviation and fall time per trial."""
     logging.basicConfig(level=log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
     from agent.gait.gait_file import GaitFileError, gait_to_dict, load_gait
+    from server_stub.config import check_substep
     from trainer.session import ServerSettingsError, TrialSession
-    from trainer.training import TrainConfig, jitter_for, stub_args
+    from trainer.training import jitter_for, stub_args
     from trainer.trial_spec import trial_by_name
     from trainer.worker import ServerAddress, WorkerSpec
 
@@ -156,10 +157,13 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
     if trial_duration_s is not None:
         spec_trial = spec_trial.with_duration(trial_duration_s)
     address = _check_servers((server,))[0] if server else None
-    try:
-        TrainConfig(servers=[address] if address else [], stub_timestep_s=stub_timestep_s).check_stub_timestep()
-    except ValueError as exc:
-        raise click.UsageError(str(exc).replace("stub_timestep_s", "--stub-timestep")) from exc
+    if stub_timestep_s is not None:
+        if address:
+            raise click.UsageError("--stub-timestep sets the trainer's own stub: it cannot go with servers (--server)")
+        try:
+            check_substep(stub_timestep_s, "--stub-timestep")
+        except ValueError as exc:
+            raise click.UsageError(str(exc)) from exc
     spec = WorkerSpec(trial=spec_trial, gait_template=gait_to_dict(gait),
                       server=ServerAddress.parse(address) if address else None,
                       stub_args=stub_args(stub_timestep_s))

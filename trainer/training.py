@@ -30,7 +30,7 @@ from typing import IO, Any
 import numpy as np
 
 from agent.gait.gait_file import GaitFile, gait_to_dict, load_gait, save_gait
-from agent.protocol.timing import CYCLE_S
+from server_stub.config import check_substep
 from trainer.checkpoint import EvaluationRecord, ResultsDir
 from trainer.fitness import TrialResult
 from trainer.ga import GAConfig, GeneticAlgorithm
@@ -98,14 +98,13 @@ class TrainConfig:
         return cfg
 
     def check_stub_timestep(self) -> None:
-        """``ValueError`` unless ``stub_timestep_s`` is None or a step dividing the 0.02 s cycle, for own stubs."""
+        """``ValueError`` unless ``stub_timestep_s`` is None or, for own stubs, a step the stub takes."""
         step = self.stub_timestep_s
         if step is None:
             return
         if self.servers:
             raise ValueError("stub_timestep_s sets the trainer's own stubs: it cannot go with servers")
-        if not (math.isfinite(step) and 0.0 < step <= CYCLE_S) or abs(CYCLE_S / step - round(CYCLE_S / step)) > 1e-6:
-            raise ValueError(f"stub_timestep_s must divide the {CYCLE_S} s cycle (0.002, 0.004, ...), got {step!r}")
+        check_substep(step, "stub_timestep_s")
 
     def ga_config(self) -> GAConfig:
         return GAConfig(population_size=self.population, generations=self.generations,
