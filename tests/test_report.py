@@ -92,3 +92,13 @@ def test_text_report_names_genes_speed_and_step_period_against_the_paper() -> No
     assert "34.50 m" in text and "0.448 m/s" in text
     assert "step period: 0.410 s" in text and "paper: 0.41 s" in text
     assert "0.78 trials/s" in text
+
+
+def test_a_resumed_run_counts_only_its_new_evaluations_in_the_rate() -> None:
+    t = [0.0]
+    out = io.StringIO()
+    bar = ProgressBar(100, out, is_tty=True, clock=lambda: t[0])
+    bar.resume_at(60)
+    t[0] = 10.0
+    bar.update(advance=5)
+    assert "65/100" in bar.render() and "0.50/s" in bar.render() and "eta 70s" in bar.render()

@@ -75,6 +75,7 @@ class ProgressBar:
             is_tty = bool(isatty()) if callable(isatty) else False
         self.is_tty = is_tty
         self.done = 0
+        self._done0 = 0  # evaluations done before this bar started (a resumed run): not in the rate
         self.best: float | None = None
         self._t0 = clock()
         self._last_line_t: float | None = None
@@ -87,12 +88,17 @@ class ProgressBar:
         filled = int(round(frac * self.width))
         bar = "#" * filled + "-" * (self.width - filled)
         elapsed = self.clock() - self._t0
-        rate = self.done / elapsed if elapsed > 0 else 0.0
+        rate = (self.done - self._done0) / elapsed if elapsed > 0 else 0.0
         eta = (self.total - self.done) / rate if rate > 0 else math.inf
         prefix = f"{self.label} " if self.label else ""
         eta_text = f"{eta:.0f}s" if math.isfinite(eta) else "?"
         return (f"{prefix}[{bar}] {self.done}/{self.total} {frac * 100:5.1f}% best {_fmt(self.best)} "
                 f"{rate:.2f}/s eta {eta_text}")
+
+    def resume_at(self, done: int) -> None:
+        """Start from ``done`` evaluations already made (a resumed run); the rate counts only new ones."""
+        self.done = self._done0 = max(0, int(done))
+        self._t0 = self.clock()
 
     def update(self, done: int | None = None, best: float | None = None, advance: int = 1) -> None:
         """Record progress (absolute ``done`` or ``advance``) and the best fitness so far."""

@@ -292,7 +292,7 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
     specs = worker_specs(cfg, template, log_dir=str(out))
     total = cfg.generations * cfg.population * cfg.repeats
     progress = ProgressBar(total, stream, label="trials")
-    progress.update(done=ga.generation * cfg.population * cfg.repeats, advance=0)
+    progress.resume_at(ga.generation * cfg.population * cfg.repeats)
     from trainer.cluster import make_pool  # cluster back end hook (issue 6): 'local' WorkerPool or 'dask' DaskPool
 
     # Trials on stubs are deterministic: a repeated (genes, start) is not walked again.
