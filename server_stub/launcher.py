@@ -25,7 +25,8 @@ from typing import IO, Any
 
 from server_stub.config import StubConfig
 
-__all__ = ["InProcessStub", "StubProcess", "StubStartError", "find_free_port", "ports_free", "wait_port"]
+__all__ = ["InProcessStub", "StubProcess", "StubStartError", "die_with_parent_hook", "find_free_port",
+           "pick_free_ports", "ports_free", "wait_port"]
 
 log = logging.getLogger(__name__)
 
@@ -78,7 +79,7 @@ def wait_port(host: str, port: int, timeout_s: float) -> bool:
         time.sleep(_POLL_S)
 
 
-def _pick_ports(host: str, count: int) -> list[int]:
+def pick_free_ports(host: str, count: int) -> list[int]:
     """``count`` distinct ports that were free a moment ago."""
     ports: list[int] = []
     while len(ports) < count:
@@ -96,8 +97,8 @@ def _tail(path: Path, max_bytes: int = 4000) -> str:
     return data[-max_bytes:].decode("utf-8", "replace")
 
 
-def _die_with_parent() -> Callable[[], None] | None:
-    """On Linux: a pre-exec hook that makes the stub receive SIGTERM when the process that
+def die_with_parent_hook(sig: int = signal.SIGTERM) -> Callable[[], None] | None:
+    """On Linux: a pre-exec hook that makes the child receive ``sig`` when the process that
     started it dies (even by SIGKILL), so a killed trainer worker leaves no orphan server."""
     if not sys.platform.startswith("linux"):
         return None
@@ -109,9 +110,9 @@ def _die_with_parent() -> Callable[[], None] | None:
     parent = os.getpid()
 
     def hook() -> None:
-        prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+        prctl(_PR_SET_PDEATHSIG, sig)
         if os.getppid() != parent:  # the parent died before the hook ran
-            os.kill(os.getpid(), signal.SIGTERM)
+            os.kill(os.getpid(), sig)
 
     return hook
 
@@ -150,7 +151,7 @@ class StubProcess:
         """
         last_error = "no attempt"
         for attempt in range(_START_RETRIES):
-            picked = _pick_ports(host, 2)
+            picked = pick_free_ports(host, 2)
             ap = agent_port if agent_port is not None else picked[0]
             mp = monitor_port if monitor_port is not None else picked[1]
             if ap == mp:
@@ -185,7 +186,7 @@ class StubProcess:
                "--monitor-port", str(monitor_port), *extra_args]
         try:
             proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log_file, stderr=subprocess.STDOUT,
-                                    start_new_session=True, preexec_fn=_die_with_parent())
+                                    start_new_session=True, preexec_fn=die_with_parent_hook())
         except OSError as exc:
             log_file.close()
             raise StubStartError(f"cannot run {cmd[0]}: {exc}") from exc
