@@ -15,7 +15,8 @@ from types import FrameType
 
 import click
 
-from server_stub.config import CYCLE_S, StubConfig
+from agent.protocol.framing import DEFAULT_MAX_FRAME_BYTES
+from server_stub.config import CYCLE_S, StubConfig, check_substep
 from server_stub.physics.model import DEFAULT_TIMESTEP_S
 
 __all__ = ["main", "stub"]
@@ -34,9 +35,13 @@ _LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 @click.option("--free-run/--no-free-run", default=False, show_default=True,
               help="In sync mode, step even while no robot exists (the real server does).")
 @click.option("--timestep", "substep_s", type=float, default=DEFAULT_TIMESTEP_S, show_default=True,
-              help=f"MuJoCo step in s; must divide the {CYCLE_S} s cycle.")
-@click.option("--seed", type=int, default=None, help="Seed for vision and beam noise.")
-@click.option("--vision-noise/--no-vision-noise", default=True, show_default=True)
+              help=f"MuJoCo step in s; must divide the {CYCLE_S} s cycle into whole steps ({CYCLE_S} s / N: "
+                   "0.01, 0.005, 0.004, 0.0025, 0.002, 0.001, ...).")
+@click.option("--seed", type=int, default=None,
+              help="Seed for vision and beam noise.  [default: none: a fresh seed from the OS each run]")
+@click.option("--vision-noise/--no-vision-noise", default=True, show_default=True,
+              help="Noise on the See perceptor as the real server adds it (calibration error and polar "
+                   "noise); --no-vision-noise gives exact values (the trainer's own stubs use it).")
 @click.option("--beam-noise/--no-beam-noise", default=False, show_default=True,
               help="Upstream beam noise (0.05 m, 10 deg).")
 @click.option("--own-half-beam", is_flag=True, default=False,
@@ -47,18 +52,27 @@ _LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
               help="Write PNG frames of the run here (offscreen MuJoCo rendering; needs EGL or OSMesa).")
 @click.option("--render-every", "render_every", type=click.IntRange(1), default=5, show_default=True,
               help="With --render-dir: one frame every N cycles (5 = 10 frames per simulated second).")
-@click.option("--max-frame-bytes", type=click.IntRange(1), default=None, help="Largest frame accepted.")
+@click.option("--max-frame-bytes", type=click.IntRange(1), default=None,
+              help=f"Largest frame accepted from a client, bytes.  [default: {DEFAULT_MAX_FRAME_BYTES} (4 MiB)]")
+@click.option("--physics", "physics", multiple=True, metavar="KEY=VALUE",
+              help="Override one physics setting of server_stub.physics.params.PhysicsParams (repeatable), "
+                   "e.g. --physics impratio=0.5; for calibration studies.")
 @click.option("--log-level", type=click.Choice(_LOG_LEVELS, case_sensitive=False), default="INFO",
-              show_default=True)
+              show_default=True, help="Logging level (stderr).")
 def stub(agent_port: int, monitor_port: int, host: str, sync: bool, free_run: bool, substep_s: float,
          seed: int | None, vision_noise: bool, beam_noise: bool, own_half_beam: bool, referee: bool,
-         render_dir: str | None, render_every: int, max_frame_bytes: int | None, log_level: str) -> None:
+         render_dir: str | None, render_every: int, max_frame_bytes: int | None, physics: tuple[str, ...],
+         log_level: str) -> None:
     """Run the MuJoCo stand-in for rcssserver3d 0.7.3 (agent and monitor protocols)."""
     logging.basicConfig(level=log_level.upper(), stream=sys.stderr,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     log = logging.getLogger("server_stub")
     extra = {} if max_frame_bytes is None else {"max_frame_bytes": max_frame_bytes}
     try:
+        check_substep(substep_s, "--timestep")
+        from server_stub.physics.params import parse_physics_overrides
+
+        extra["physics"] = parse_physics_overrides(physics)
         config = StubConfig(host=host, agent_port=agent_port, monitor_port=monitor_port, sync=sync,
                             realtime=not sync, substep_s=substep_s, seed=seed, vision_noise=vision_noise,
                             beam_noise=beam_noise, start_any_field_position=not own_half_beam, referee=referee,

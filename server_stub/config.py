@@ -14,16 +14,23 @@ from dataclasses import dataclass, replace
 from agent.protocol.framing import DEFAULT_MAX_FRAME_BYTES
 from agent.protocol.timing import CYCLE_S, MONITOR_EVERY_CYCLES, VISION_EVERY_PERCEPTIONS
 from server_stub.physics.model import DEFAULT_TIMESTEP_S
+from server_stub.physics.params import DEFAULT_PHYSICS, PhysicsParams
 
 __all__ = ["CYCLE_S", "MONITOR_EVERY_CYCLES", "VISION_EVERY_PERCEPTIONS", "StubConfig", "check_substep"]
+
+
+#: Examples of valid MuJoCo steps (s) for messages: 0.02 s / N for N = 1, 2, 4, 5, 8, 10, 20.
+VALID_SUBSTEPS_TEXT = tuple(f"{CYCLE_S / n:g}" + (" (the default)" if math.isclose(CYCLE_S / n, DEFAULT_TIMESTEP_S)
+                                                  else "") for n in (1, 2, 4, 5, 8, 10, 20))
 
 
 def check_substep(substep_s: float, name: str = "substep_s") -> None:
     """``ValueError`` unless ``substep_s`` (s) is positive and divides the 0.02 s cycle into whole MuJoCo steps."""
     ok = math.isfinite(substep_s) and 0.0 < substep_s <= CYCLE_S
     if not ok or abs(CYCLE_S / substep_s - round(CYCLE_S / substep_s)) > 1e-6:
-        raise ValueError(f"{name} must divide the {CYCLE_S} s cycle into whole steps (0.002, 0.004, ...), "
-                         f"got {substep_s!r}")
+        steps = f" ({CYCLE_S} / {substep_s!r} = {CYCLE_S / substep_s:.3g} steps)" if ok else ""
+        raise ValueError(f"{name} must divide the {CYCLE_S} s cycle into whole steps, i.e. be {CYCLE_S} s / N "
+                         f"for a whole N: {', '.join(VALID_SUBSTEPS_TEXT)}, ...; got {substep_s!r}{steps}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,6 +70,8 @@ class StubConfig:
     max_send_backlog_bytes: int = 8 * 1024 * 1024
     #: Extra soccer parameters (half time etc.) for the optional referee.
     half_time_s: float = 300.0
+    #: MuJoCo contact / motor / solver / auto-disable settings (``--physics KEY=VALUE``).
+    physics: PhysicsParams = DEFAULT_PHYSICS
 
     def __post_init__(self) -> None:
         for name in ("agent_port", "monitor_port"):
