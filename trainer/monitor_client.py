@@ -257,7 +257,8 @@ class MonitorClient:
                 if not retryable or time.monotonic() + delay_s >= deadline:
                     raise MonitorConnectError(
                         f"cannot connect to the rcssserver3d monitor port at {host}:{port} within {timeout_s} s: "
-                        f"{exc}. Is the server running, with that --server-port?") from exc
+                        f"{exc}. Is the server running, with its monitor port at {port} (tfswalk stub "
+                        f"--monitor-port; the third number of --server HOST:AGENT_PORT:MONITOR_PORT)?") from exc
             # waiting for the server process to open its port: a short back-off, not a fixed delay
             time.sleep(delay_s)
             delay_s = min(delay_s * 2.0, 0.25)

@@ -31,17 +31,41 @@ class ServerAddress:
 
     @classmethod
     def parse(cls, text: str) -> ServerAddress:
-        """``'127.0.0.1:3100:3200'`` -> ServerAddress; ``ValueError`` with the expected form otherwise."""
-        parts = text.rsplit(":", 2)
+        """``'127.0.0.1:3100:3200'`` -> ServerAddress; ``ValueError`` with the expected form otherwise.
+
+        The last two ``:``-separated fields are the ports. An IPv6 host goes in brackets
+        (``[::1]:3100:3200``) or bare (``::1:3100:3200``, the form ``str()`` gives); any other host
+        holding a ``:`` (``127.0.0.1:3100:3200:1``) is refused.
+        """
+        import ipaddress
+
+        def is_ipv6(host: str) -> bool:
+            try:
+                ipaddress.IPv6Address(host)
+            except ValueError:
+                return False
+            return True
+
+        form = "HOST:AGENT_PORT:MONITOR_PORT, e.g. 127.0.0.1:3100:3200 or [::1]:3100:3200"
+        parts = text.strip().rsplit(":", 2)
         if len(parts) != 3:
-            raise ValueError(f"server address {text!r} is not HOST:AGENT_PORT:MONITOR_PORT")
+            raise ValueError(f"server address {text!r} is not {form}")
         host, a, m = parts
+        if host.startswith("[") or host.endswith("]"):
+            if not (host.startswith("[") and host.endswith("]")):
+                raise ValueError(f"server address {text!r}: unbalanced brackets around the host ({form})")
+            host = host[1:-1]
+            if not is_ipv6(host):
+                raise ValueError(f"server address {text!r}: [{host}] is not an IPv6 address ({form})")
+        elif ":" in host and not is_ipv6(host):
+            raise ValueError(f"server address {text!r} has {text.count(':') + 1} ':'-separated fields, "
+                             f"not 3: {form}")
         try:
             agent_port, monitor_port = int(a), int(m)
         except ValueError:
-            raise ValueError(f"server address {text!r}: ports must be integers") from None
+            raise ValueError(f"server address {text!r}: ports must be integers ({form})") from None
         if not host or not (0 < agent_port < 65536 and 0 < monitor_port < 65536):
-            raise ValueError(f"server address {text!r}: need a host and ports in 1..65535")
+            raise ValueError(f"server address {text!r}: need a host and ports in 1..65535 ({form})")
         return cls(host, agent_port, monitor_port)
 
     def __str__(self) -> str:
