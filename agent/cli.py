@@ -8,15 +8,17 @@ from __future__ import annotations
 
 import importlib
 import logging
+import os
 import signal
 import sys
 import threading
+from pathlib import Path
 from types import FrameType
 from typing import Any
 
 import click
 
-__all__ = ["LazyGroup", "main"]
+__all__ = ["LazyGroup", "check_output_file", "main"]
 
 _log = logging.getLogger(__name__)
 
@@ -26,6 +28,7 @@ LAZY_COMMANDS: dict[str, str] = {
     "train": "trainer.cli:train",
     "evaluate": "trainer.cli:evaluate",
     "render": "trainer.cli:render",
+    "play": "trainer.play_cli:play",
 }
 
 
@@ -43,6 +46,17 @@ class LazyGroup(click.Group):
         if cmd_name in self.lazy_commands:
             return self._load(cmd_name)
         return super().get_command(ctx, cmd_name)
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """Every command with its whole first sentence (click cuts them at ~45 characters)."""
+        rows = []
+        for name in self.list_commands(ctx):
+            cmd = self.get_command(ctx, name)
+            if cmd is not None and not cmd.hidden:
+                rows.append((name, cmd.get_short_help_str(limit=300)))
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
 
     def _load(self, cmd_name: str) -> click.Command:
         target = self.lazy_commands[cmd_name]
@@ -72,7 +86,27 @@ def _unavailable(cmd_name: str, target: str, exc: BaseException) -> click.Comman
 _LOG_LEVELS = click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False)
 
 
-@click.group(cls=LazyGroup, lazy_commands=LAZY_COMMANDS, context_settings={"help_option_names": ["-h", "--help"]})
+def check_output_file(path: str | os.PathLike[str], option: str) -> None:
+    """``click.BadParameter`` (exit 2) unless a file can be written at ``path``: its folder exists and is
+    writable, and ``path`` is not a folder. Call before the work whose result goes there."""
+    target = Path(path)
+    folder = target.parent
+    hint = f"'{option}'"
+    if target.is_dir():
+        raise click.BadParameter(f"{target} is a folder, not a file", param_hint=hint)
+    if not folder.is_dir():
+        raise click.BadParameter(f"the folder {folder} does not exist (create it first)", param_hint=hint)
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise click.BadParameter(f"the folder {folder} is not writable", param_hint=hint)
+    if target.exists() and not os.access(target, os.W_OK):
+        raise click.BadParameter(f"{target} is not writable", param_hint=hint)
+
+
+@click.group(cls=LazyGroup, lazy_commands=LAZY_COMMANDS, context_settings={"help_option_names": ["-h", "--help"]},
+             epilog="A walk on the stub, in three terminals: `tfswalk stub`, then `tfswalk agent --behaviour walk "
+                    "--gait gaits/starter.yaml --beam -5 0 0`, then `tfswalk play` (PlayOn). "
+                    "`tfswalk COMMAND --help` shows the options of each command.")
+@click.version_option(package_name="tfswalk", prog_name="tfswalk", message="%(prog)s %(version)s")
 def main() -> None:
     """tfswalk: TFS walking for the rcssserver3d NAO (agent, MuJoCo stand-in server, GA trainer)."""
 
@@ -159,6 +193,8 @@ def agent_command(
         raise click.BadParameter(str(exc), param_hint="--team") from None
     if record and behaviour != "walk":
         raise click.UsageError("--record needs --behaviour walk")
+    if gait and behaviour != "walk":
+        raise click.UsageError(f"--gait needs --behaviour walk (with --behaviour {behaviour} the gait is not used)")
     chosen = _build_behaviour(behaviour, robot_type, gait, sweep_joint, sweep_amplitude, sweep_period)
     config = AgentConfig(host=host, port=port, team=team, unum=unum, robot_type=robot_type, sync=sync,
                          beam=tuple(beam) if beam else None,  # type: ignore[arg-type]
@@ -209,16 +245,41 @@ def agent_command(
 @main.command("plot-trajectory")
 @click.argument("file", type=click.Path(exists=True, dir_okay=False))
 @click.option("--out", type=click.Path(dir_okay=False, writable=True), required=True, help="PNG to write.")
-def plot_trajectory_command(file: str, out: str) -> None:
-    """Plot a trajectory recorded with `tfswalk agent --record FILE` (targets vs measured angles)."""
+@click.option("--from", "t_from_s", type=float, default=None, metavar="SECONDS",
+              help="Start of the plotted window, s since the walk began (negative: include the stand before "
+                   "it).  [default: the walk's start]")
+@click.option("--to", "t_to_s", type=float, default=None, metavar="SECONDS",
+              help="End of the plotted window, s since the walk began.  [default: the walk's end]")
+@click.option("--whole", is_flag=True, default=False,
+              help="Plot every recorded row (standing included); --from/--to then count from the first row.")
+def plot_trajectory_command(file: str, out: str, t_from_s: float | None, t_to_s: float | None, whole: bool) -> None:
+    """Plot a recording of `tfswalk agent --record FILE`: targets vs measured angles, like the paper's Figure 4.
+
+    Only the walk is drawn and measured unless --whole or --from/--to say otherwise.
+    """
+    if t_from_s is not None and t_to_s is not None and t_to_s <= t_from_s:
+        raise click.BadParameter(f"--to {t_to_s:g} must be after --from {t_from_s:g}", param_hint="'--to'")
+    check_output_file(out, "--out")
     try:
         from agent.plotting import plot_trajectory
     except ImportError as exc:
         raise click.ClickException(f"plotting is not available: {exc}") from None
     try:
-        plot_trajectory(file, out)
-    except (OSError, ValueError, RuntimeError) as exc:
+        errors = plot_trajectory(file, out, walk_only=not whole, t_from_s=t_from_s, t_to_s=t_to_s)
+    except ValueError as exc:
         raise click.ClickException(f"cannot plot {file}: {exc}") from None
+    except OSError as exc:
+        name = str(getattr(exc, "filename", None) or "")
+        if name and Path(name).resolve() == Path(out).resolve():
+            raise click.ClickException(f"cannot write --out {out}: {exc.strerror or exc}") from None
+        raise click.ClickException(f"cannot read {file}: {exc.strerror or exc}") from None
+    except RuntimeError as exc:  # matplotlib missing
+        raise click.ClickException(str(exc)) from None
+    for joint in ("llj3", "llj4"):
+        e = errors.get(joint)
+        if e is not None:
+            click.echo(f"{joint}: RMS {e.lagged_deg:.2f} deg at a lag of {e.lag_cycles} cycles, "
+                       f"{e.raw_deg:.2f} deg without the lag", err=True)
     click.echo(f"wrote {out}", err=True)
 
 

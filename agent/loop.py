@@ -74,6 +74,9 @@ class AgentConfig:
     first_perception_timeout_s: float = 10.0
     perception_timeout_s: float | None = 60.0
     syn_resend_interval_s: float = 0.005
+    #: Without sync: warn when no perception came for this long after a reply (a server in sync mode
+    #: waits for the ``(syn)`` this agent never sends); None = never.
+    no_sync_stall_warn_s: float | None = 1.0
 
 
 @dataclass(slots=True)
@@ -121,6 +124,7 @@ class AgentSession:
         self._think_ns: deque[int] = deque(maxlen=self._MAX_SAMPLES)
         self._think_max_ns = 0
         self._last_perception_at = time.monotonic()
+        self._joined_logged = False
 
     # -- connection --------------------------------------------------------------------------
 
@@ -141,6 +145,8 @@ class AgentSession:
         self.conn = conn
         try:
             self._send(scene_command(cfg.robot_type) + (SYN if cfg.sync else ""))
+            _log.info("connected to %s:%d (%s); waiting for the first perception", cfg.host, cfg.port,
+                      "sync mode" if cfg.sync else "no sync")
             frame = self._wait_first_perception()
             self._handle(frame, first=True)
             self._send(init + (SYN if cfg.sync else ""))
@@ -155,9 +161,11 @@ class AgentSession:
         while True:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
+                hint = "" if cfg.sync else (" (a server in sync mode waits for (syn) from every agent: "
+                                            "run the agent with --sync)")
                 raise TimeoutError(
                     f"no perception from {cfg.host}:{cfg.port} within {cfg.first_perception_timeout_s:g} s "
-                    "after the scene command"
+                    f"after the scene command{hint}"
                 )
             wait = min(remaining, cfg.syn_resend_interval_s) if cfg.sync else remaining
             try:
@@ -237,6 +245,10 @@ class AgentSession:
             return SYN if sync and not first else ""
         world = self.world
         world.update(perception)
+        if not self._joined_logged and world.unum is not None:
+            self._joined_logged = True
+            _log.info("joined as unum %d on the %s side (team %s), play mode %s", world.unum,
+                      world.team_side or "?", self.config.team, world.play_mode)
         if first:
             return ""
         action = self.behaviour.act(world)
@@ -311,6 +323,7 @@ def run_agent(
     session.connect()
     reason = EXIT_STOPPED
     detail = ""
+    stall_warned = False
     try:
         while True:
             if stop_event is not None and stop_event.is_set():
@@ -325,10 +338,19 @@ def run_agent(
                 reason, detail = EXIT_SERVER_CLOSED, str(exc)
                 break
             if stepped:
+                stall_warned = False
                 if on_cycle is not None:
                     on_cycle(session.world)
-            elif (config.perception_timeout_s is not None
-                  and session.seconds_since_perception() > config.perception_timeout_s):
+                continue
+            silent_s = session.seconds_since_perception()
+            if (not config.sync and not stall_warned and config.no_sync_stall_warn_s is not None
+                    and silent_s > config.no_sync_stall_warn_s):
+                stall_warned = True
+                _log.warning("no perception for %.1f s after %d cycles answered without (syn): a server in sync "
+                             "mode (the stub's default, and the trainer's rcssserver3d setting) waits for (syn) "
+                             "from every agent; run the agent with --sync, or the server in real time",
+                             silent_s, session.world.cycle)
+            if config.perception_timeout_s is not None and silent_s > config.perception_timeout_s:
                 reason = EXIT_TIMEOUT
                 detail = f"no perception for {config.perception_timeout_s:g} s"
                 break

@@ -10,6 +10,8 @@ lags it by that pipeline delay. So two RMS figures per joint are computed: ``raw
 against row) and ``lagged_deg`` at the integer lag ``lag_cycles`` in ``[0, max_lag]`` that
 minimises it (angle of row i + lag against target of row i). :func:`tracking_rms_deg` reports the
 lagged figure -- the error of following the trajectory's shape once the known delay is removed.
+Both the plot and the errors cover the walk only (the rows the recording's ``walking`` column
+marks; standing before PlayOn is left out), unless asked otherwise (:func:`select_rows`).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from agent.protocol.timing import CYCLE_S
 from agent.recording import LEG_JOINTS, load_trajectory
 
 
@@ -39,9 +42,53 @@ def _rms(a: np.ndarray) -> float:
     return float(math.sqrt(float(np.mean(a * a)))) if a.size else math.nan
 
 
-def tracking_errors(path: str | Path, max_lag: int = 5) -> dict[str, TrackingError]:
-    """Raw and best-lag RMS tracking error (deg) of every leg joint in the recording at ``path``."""
-    cols = load_trajectory(path)
+@dataclass(frozen=True, slots=True)
+class Selection:
+    """The rows of a recording that are plotted: ``t_s`` seconds since ``t0_s`` (the walk's first row,
+    else the recording's), their columns, and whether the span is the walk."""
+
+    t_s: np.ndarray
+    cols: dict[str, np.ndarray]
+    walk_only: bool
+    t0_s: float
+
+
+def select_rows(cols: dict[str, np.ndarray], *, walk_only: bool = True, t_from_s: float | None = None,
+                t_to_s: float | None = None, name: str = "the recording") -> Selection:
+    """The rows to plot: with ``walk_only`` (and a ``walking`` column that marks any row) the span from
+    the first to the last row walked, else every row; the time axis starts at that span's first
+    row, and ``t_from_s``/``t_to_s`` (s on that axis; a negative ``t_from_s`` reaches back into the
+    stand before the walk) cut it further. ``ValueError`` when nothing is left."""
+    if "sim_time_s" not in cols:
+        raise ValueError(f"{name} has no sim_time_s column: not a tfswalk trajectory recording")
+    t_all = cols["sim_time_s"]
+    if t_all.size == 0:
+        raise ValueError(f"{name} holds no samples (only the header)")
+    walking = cols.get("walking")
+    walked = walking is not None and bool(np.any(walking == 1.0))
+    keep = np.ones(t_all.size, dtype=bool)
+    t0, end_s = float(t_all[0]), float(t_all[-1] - t_all[0])
+    if walk_only and walked:
+        assert walking is not None
+        idx = np.flatnonzero(walking == 1.0)
+        t0, end_s = float(t_all[idx[0]]), float(t_all[idx[-1]] - t_all[idx[0]])
+        keep &= t_all <= t_all[idx[-1]]
+        if t_from_s is None:
+            keep &= t_all >= t0
+    t = t_all - t0
+    if t_from_s is not None:
+        keep &= t >= t_from_s - 1e-9
+    if t_to_s is not None:
+        keep &= t <= t_to_s + 1e-9
+    if not keep.any():
+        window = (f"from {t_from_s:g} s" if t_from_s is not None else "") + (
+            f" to {t_to_s:g} s" if t_to_s is not None else " on")
+        span = "the walk runs" if walk_only and walked else "the recording runs"
+        raise ValueError(f"{name} holds no samples {window.strip()} ({span} from 0 s to {end_s:g} s)")
+    return Selection(t[keep], {k: v[keep] for k, v in cols.items()}, walk_only and walked, t0)
+
+
+def _errors(cols: dict[str, np.ndarray], max_lag: int) -> dict[str, TrackingError]:
     out: dict[str, TrackingError] = {}
     for j in LEG_JOINTS:
         tk, ak = f"{j}_target_deg", f"{j}_angle_deg"
@@ -60,16 +107,34 @@ def tracking_errors(path: str | Path, max_lag: int = 5) -> dict[str, TrackingErr
     return out
 
 
+def tracking_errors(path: str | Path, max_lag: int = 5, *, walk_only: bool = True, t_from_s: float | None = None,
+                    t_to_s: float | None = None) -> dict[str, TrackingError]:
+    """Raw and best-lag RMS tracking error (deg) of every leg joint over the rows :func:`select_rows` picks
+    (by default the walk, standing excluded) of the recording at ``path``."""
+    sel = select_rows(load_trajectory(path), walk_only=walk_only, t_from_s=t_from_s, t_to_s=t_to_s, name=str(path))
+    return _errors(sel.cols, max_lag)
+
+
 def tracking_rms_deg(path: str | Path, max_lag: int = 5) -> dict[str, float]:
     """Best-integer-lag RMS tracking error (deg) per leg joint; see the module docstring."""
     return {j: e.lagged_deg for j, e in tracking_errors(path, max_lag).items()}
 
 
-def plot_trajectory(csv_path: str | Path, out_png: str | Path, max_lag: int = 5) -> dict[str, TrackingError]:
+def plot_trajectory(csv_path: str | Path, out_png: str | Path, max_lag: int = 5, *, walk_only: bool = True,
+                    t_from_s: float | None = None, t_to_s: float | None = None) -> dict[str, TrackingError]:
     """Draw Fig. 4 (llj3 and llj4, desired vs followed) to ``out_png``; return the tracking errors.
 
-    Raises :class:`PlotUnavailableError` when matplotlib is missing.
+    By default only the walk is drawn (and measured): standing before PlayOn would fill the time
+    axis and pull the RMS down. ``walk_only=False`` takes every row; ``t_from_s``/``t_to_s`` cut a
+    window (see :func:`select_rows`). Raises :class:`PlotUnavailableError` when matplotlib is
+    missing, ``ValueError`` when the recording holds no samples to plot.
     """
+    sel = select_rows(load_trajectory(csv_path), walk_only=walk_only, t_from_s=t_from_s, t_to_s=t_to_s,
+                      name=str(csv_path))
+    for joint in ("llj3", "llj4"):
+        for kind in ("target", "angle"):
+            if f"{joint}_{kind}_deg" not in sel.cols:
+                raise ValueError(f"{csv_path} has no {joint}_{kind}_deg column")
     try:
         import matplotlib
 
@@ -79,24 +144,25 @@ def plot_trajectory(csv_path: str | Path, out_png: str | Path, max_lag: int = 5)
         raise PlotUnavailableError(
             "plotting needs matplotlib: pip install 'tfswalk[plot]' (or pip install matplotlib)"
         ) from exc
-    cols = load_trajectory(csv_path)
-    errors = tracking_errors(csv_path, max_lag)
-    t = cols["sim_time_s"]
-    t = t - t[0] if t.size else t
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    errors = _errors(sel.cols, max_lag)
+    t = sel.t_s
+    cols = sel.cols
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6.4), sharex=True)
     try:
         for ax, joint, label in zip(axes, ("llj3", "llj4"), ("left hip (llj3)", "left knee (llj4)"), strict=True):
             ax.plot(t, cols[f"{joint}_target_deg"], label="desired angle")
             ax.plot(t, cols[f"{joint}_angle_deg"], label="followed angle")
             e = errors.get(joint)
             if e is not None:
-                label += f" - RMS {e.lagged_deg:.2f} deg at lag {e.lag_cycles} (raw {e.raw_deg:.2f})"
-            ax.set_title(label)
+                label += (f": RMS {e.lagged_deg:.2f} deg at a lag of {e.lag_cycles} cycles "
+                          f"({e.lag_cycles * CYCLE_S * 1000:.0f} ms), {e.raw_deg:.2f} deg without the lag")
+            ax.set_title(label, fontsize=10)
             ax.set_ylabel("angle (deg)")
             ax.grid(True, alpha=0.3)
-            ax.legend(loc="upper right")
-        axes[-1].set_xlabel("time (s)")
-        fig.tight_layout()
+        handles, labels = axes[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="upper center", ncol=2, frameon=False)  # above the panels, off the peaks
+        axes[-1].set_xlabel("time since the walk began (s)" if sel.walk_only else "time since the recording began (s)")
+        fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.95))
         fig.savefig(str(out_png), dpi=100)
     finally:
         plt.close(fig)

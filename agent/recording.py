@@ -1,7 +1,9 @@
 """Per-cycle recording of leg joint targets and measured angles (CSV, or .npz by suffix).
 
 Columns: ``sim_time_s``, ``cycle``, then for each leg joint (``llj1..llj6``, ``rlj1..rlj6``)
-``<joint>_target_deg`` and ``<joint>_angle_deg``. The target in a row is what the behaviour
+``<joint>_target_deg`` and ``<joint>_angle_deg``, then ``walking`` (1 while the behaviour walks,
+0 while it stands or lies fallen, NaN for a behaviour without that state; recordings made
+before this column existed lack it). The target in a row is what the behaviour
 aimed at when answering that perception (``behaviour.last_targets_deg``; with the default
 ``lead_cycles = 2`` that is the target for two cycles later), the angle is the one perceived;
 missing values are NaN. Tracking errors are computed in :mod:`agent.plotting`.
@@ -18,7 +20,8 @@ from typing import IO, Any
 import numpy as np
 
 LEG_JOINTS = tuple(f"{s}lj{i}" for s in ("l", "r") for i in range(1, 7))
-COLUMNS = ("sim_time_s", "cycle") + tuple(f"{j}_{k}_deg" for j in LEG_JOINTS for k in ("target", "angle"))
+COLUMNS = ("sim_time_s", "cycle") + tuple(f"{j}_{k}_deg" for j in LEG_JOINTS for k in ("target", "angle")) + (
+    "walking",)
 
 
 class TrajectoryRecorder:
@@ -46,6 +49,8 @@ class TrajectoryRecorder:
         for j in LEG_JOINTS:
             row.append(float(targets.get(j, math.nan)))
             row.append(float(angles.get(j, math.nan)))
+        walking = getattr(behaviour, "walking", None)
+        row.append(math.nan if walking is None else float(bool(walking)))
         if self._npz:
             self._rows.append(row)
         else:
@@ -84,6 +89,15 @@ def load_trajectory(path: str | Path) -> dict[str, np.ndarray]:
             header = next(reader)
         except StopIteration as exc:
             raise ValueError(f"{p}: empty trajectory file") from exc
-        rows = [[float(v) for v in r] for r in reader if r]
+        rows = []
+        for r in reader:
+            if not r:
+                continue
+            if len(r) != len(header):
+                raise ValueError(f"{p}:{reader.line_num}: {len(r)} values, the header names {len(header)}")
+            try:
+                rows.append([float(v) for v in r])
+            except ValueError as exc:
+                raise ValueError(f"{p}:{reader.line_num}: {exc}") from None
     arr = np.asarray(rows, dtype=float).reshape(-1, len(header))
     return {c: arr[:, i] for i, c in enumerate(header)}

@@ -10,7 +10,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from agent.plotting import plot_trajectory, tracking_errors, tracking_rms_deg
+from agent.plotting import plot_trajectory, select_rows, tracking_errors, tracking_rms_deg
 from agent.recording import COLUMNS, LEG_JOINTS, TrajectoryRecorder, load_trajectory
 
 LAG = 2
@@ -73,3 +73,26 @@ def test_plot_writes_a_png_of_hip_and_knee(tmp_path: Path) -> None:
     errs = plot_trajectory(p, out)
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert errs["llj4"].lag_cycles == LAG
+
+
+def _record_stand_then_walk(path: Path) -> None:
+    """100 rows standing still (target = angle), then 100 rows walking 0.5 deg off the target."""
+    with TrajectoryRecorder(path) as rec:
+        for i in range(200):
+            walking = i >= 100
+            target = 20.0 * math.sin(0.3 * i) if walking else 5.0
+            angle = target + (0.5 if walking else 0.0)
+            world = SimpleNamespace(sim_time_s=10.0 + 0.02 * i, cycle=i,
+                                    joint_angles_deg=dict.fromkeys(LEG_JOINTS, angle))
+            rec.record(world, SimpleNamespace(last_targets_deg=dict.fromkeys(LEG_JOINTS, target), walking=walking))
+
+
+def test_the_tracking_error_covers_the_walk_not_the_stand_before_it(tmp_path: Path) -> None:
+    p = tmp_path / "t.csv"
+    _record_stand_then_walk(p)
+    assert tracking_errors(p, max_lag=0)["llj3"].raw_deg == pytest.approx(0.5)
+    assert tracking_errors(p, max_lag=0, walk_only=False)["llj3"].raw_deg == pytest.approx(0.5 / math.sqrt(2))
+    sel = select_rows(load_trajectory(p), t_from_s=-0.5, t_to_s=1.0)
+    assert sel.t_s[0] == pytest.approx(-0.5) and sel.t_s[-1] == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="no samples from 5 s on"):
+        select_rows(load_trajectory(p), t_from_s=5.0, name="t.csv")

@@ -24,6 +24,7 @@ shift the phase. The same sequence of world states gives the same actions (no ra
 
 from __future__ import annotations
 
+import logging
 from typing import Any
 
 from agent.behaviours.base import Action
@@ -32,6 +33,8 @@ from agent.fall_detection import FallDetector
 from agent.gait.gait_file import GaitFile
 from agent.gait.tfs import gait_targets_and_rates_deg, wrap_phase
 from agent.robot_types import joints_for_type
+
+_log = logging.getLogger(__name__)
 
 PLAY_ON = "PlayOn"
 #: The joints the TFS drives (hip, knee and ankle pitch of both legs); the gait's posture holds the rest.
@@ -106,6 +109,8 @@ class WalkBehaviour:
         self.last_targets_deg: dict[str, float] = {}
         self.last_target_rates_deg_s: dict[str, float] = {}
         self._posture_cache: tuple[GaitFile, dict[str, float]] | None = None
+        #: the play mode last reported at INFO while standing (the log names each change once)
+        self._reported_mode: str | None = None
 
     # ------------------------------------------------------------------ public API
 
@@ -134,6 +139,9 @@ class WalkBehaviour:
             self._in_play = False
             self.walking = False
             self._pd = pd_for_gait(self._pending, self.robot_type)
+        if not play_on and world.play_mode != self._reported_mode:
+            self._reported_mode = world.play_mode
+            _log.info("waiting for PlayOn (play mode %s): standing", world.play_mode)
 
         angles = world.joint_angles_deg
         # at the start the rates still compare with the frame before (perhaps another pose)
@@ -142,6 +150,8 @@ class WalkBehaviour:
             if self._fall.update(world.accel_m_s2, world.gyro_deg_s):
                 self.fallen = True
                 self.walking = False
+                _log.info("fell %.2f s after PlayOn: holding still until the next PlayOn",
+                          float(world.sim_time_s) - self._t0_s)
         if self._in_play and self.fallen:
             self.last_targets_deg = {n: float(a) for n, a in angles.items()}
             self.last_target_rates_deg_s = {n: 0.0 for n in angles}
@@ -163,6 +173,8 @@ class WalkBehaviour:
     # ------------------------------------------------------------------ internals
 
     def _start(self, world: Any) -> None:
+        _log.info("PlayOn: walking (gait %s)", self._pending.name)
+        self._reported_mode = PLAY_ON
         self._in_play = True
         self._gait = self._pending
         self._pd = pd_for_gait(self._gait, self.robot_type)
