@@ -1,5 +1,5 @@
 format: tfswalk-gait/1
-name: ga-best-paper-seed1-gen27-2ms-model
+name: ga-best-paper-seed1-gen28-2ms-model
 params:
   ch_deg: 9.064663473156585
   ck_deg: -33.12083524207942

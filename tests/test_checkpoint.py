@@ -130,9 +130,23 @@ def test_resume_rejects_a_different_config_naming_the_difference(tmp_path: Path)
 
 
 def test_create_refuses_a_non_empty_folder(tmp_path: Path) -> None:
-    ResultsDir.create(tmp_path / "r", CONFIG).close()
+    with ResultsDir.create(tmp_path / "r", CONFIG) as results:
+        genes = np.zeros(6)
+        results.log_evaluation(EvaluationRecord.from_trial(0, 0, 0, genes, _stub_trial(genes), worker=0))
     with pytest.raises(ResultsDirError, match="resume"):
         ResultsDir.create(tmp_path / "r", CONFIG)
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("hello")
+    with pytest.raises(ResultsDirError, match="not empty"):
+        ResultsDir.create(tmp_path / "other", CONFIG)
+
+
+def test_a_results_folder_without_a_trial_or_checkpoint_can_be_started_afresh(tmp_path: Path) -> None:
+    ResultsDir.create(tmp_path / "r", CONFIG).close()  # e.g. stopped by a bad template before its first trial
+    (tmp_path / "r" / "stub-1.log").write_text("")
+    assert not ResultsDir.holds_results(tmp_path / "r")
+    ResultsDir.create(tmp_path / "r", dict(CONFIG, seed=5)).close()
+    assert ResultsDir.read_config(tmp_path / "r")["seed"] == 5
 
 
 def test_damaged_checkpoint_gives_a_clear_error(tmp_path: Path) -> None:

@@ -102,3 +102,14 @@ def test_a_resumed_run_counts_only_its_new_evaluations_in_the_rate() -> None:
     t[0] = 10.0
     bar.update(advance=5)
     assert "65/100" in bar.render() and "0.50/s" in bar.render() and "eta 70s" in bar.render()
+
+
+def test_the_speed_of_a_gait_that_falls_comes_with_the_distance_and_time_it_walked() -> None:
+    genes = (12.5, -20.0, 30.0, -10.0, -25.0, math.pi / 20.5)
+    text = text_report(genes, distance_m=0.66, speed_m_s=0.583, fell=True, walked_s=1.13, falls=10, final_trials=10)
+    line = next(x for x in text.splitlines() if x.startswith("mean speed"))
+    assert "0.583 m/s over 0.66 m in 1.13 s walked" in line and "10 of 10 trials fell" in line
+    assert "paper: 0.45" not in line and "not comparable" in line
+    assert "fell: yes (10 of 10 trials)" in text
+    text = text_report(genes, distance_m=34.5, speed_m_s=0.448, fell=False, walked_s=77.0, falls=0, final_trials=10)
+    assert "mean speed: 0.448 m/s over 34.50 m in 77.00 s walked (paper: 0.45 m/s)" in text

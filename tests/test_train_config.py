@@ -29,6 +29,11 @@ def test_a_config_takes_each_setting_with_its_own_type() -> None:
     ({"servers": [3100]}, "'servers' must be a list of strings"),
     ({"template": 7}, "'template' must be a string or None"),
     ({"populaton": 10}, "unknown training settings: populaton"),
+    ({"generations": -3}, "'generations' must be >= 1, got -3"),
+    ({"population": 1}, "'population' must be >= 2"),
+    ({"workers": 0}, "'workers' must be >= 1"),
+    ({"mutation_rate": 1.5}, "'mutation_rate' must be in"),
+    ({"trial": "sprint"}, "'trial' must be one of paper, run"),
 ])
 def test_a_setting_of_the_wrong_type_or_name_is_refused_by_name(settings: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):

@@ -171,14 +171,19 @@ class ResultsDir:
     # ------------------------------------------------------------ construction
     @classmethod
     def create(cls, path: str | os.PathLike[str], config: Mapping[str, Any]) -> ResultsDir:
-        """Make a new results folder (``path`` must not exist or be an empty folder)."""
+        """Make a new results folder (``path`` must not exist, be an empty folder, or be a results
+        folder of a run that never got to log a trial: see :meth:`holds_results`)."""
         folder = Path(path)
         if folder.exists():
             if not folder.is_dir():
                 raise ResultsDirError(f"{folder} exists and is not a folder")
             if any(folder.iterdir()):
-                hint = " (it is a tfswalk results folder: resume it instead)" if (folder / CONFIG_FILE).exists() else ""
-                raise ResultsDirError(f"{folder} is not empty{hint}")
+                if cls._is_results_folder(folder) and not cls.holds_results(folder):
+                    _log.info("%s: reusing the results folder of a run that never started", folder)
+                else:
+                    hint = (" (it is a tfswalk results folder: continue it with --resume)"
+                            if (folder / CONFIG_FILE).exists() else "")
+                    raise ResultsDirError(f"{folder} is not empty{hint}")
         folder.mkdir(parents=True, exist_ok=True)
         plain = _normalise(dict(config))
         _atomic_write_text(folder / CONFIG_FILE,
@@ -209,6 +214,29 @@ class ResultsDir:
             except (OSError, json.JSONDecodeError, KeyError, TypeError, GAStateError) as exc:
                 raise ResultsDirError(f"{ckpt_path} is damaged: {exc}") from exc
         return cls(folder, stored, ga, checkpoint)
+
+    @staticmethod
+    def holds_results(path: str | os.PathLike[str]) -> bool:
+        """Whether a results folder holds a checkpoint or a logged trial (else nothing is lost by
+        starting it afresh: e.g. a run stopped by a bad template before its first trial)."""
+        folder = Path(path)
+        if (folder / CHECKPOINT_FILE).exists():
+            return True
+        try:
+            with open(folder / EVALUATIONS_FILE, encoding="utf-8") as fh:
+                return any(line.strip() for line in fh)
+        except FileNotFoundError:
+            return False
+        except (OSError, UnicodeDecodeError):
+            return True
+
+    @classmethod
+    def _is_results_folder(cls, folder: Path) -> bool:
+        try:
+            cls.read_config(folder)
+        except ResultsDirError:
+            return False
+        return True
 
     @staticmethod
     def read_config(path: str | os.PathLike[str]) -> dict[str, Any]:

@@ -48,31 +48,35 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
 @click.command("train")
 @click.option("--config", "config_path", type=click.Path(dir_okay=False), help="YAML file of training settings "
               "(keys as TrainConfig: generations, population, seed, trial, repeats, ...); options override it.")
-@click.option("--generations", type=click.IntRange(1), help="GA generations (paper: 28).")
-@click.option("--population", type=click.IntRange(2), help="Individuals per generation (paper: 100).")
+@click.option("--generations", type=click.IntRange(1), help="GA generations.  [default: 28, the paper's]")
+@click.option("--population", type=click.IntRange(2), help="Individuals per generation.  [default: 100, the paper's]")
 @click.option("--workers", type=click.IntRange(1), help="Stub servers to start (default: one per core).")
 @click.option("--server", "servers", multiple=True, metavar="HOST:AGENTPORT:MONITORPORT",
               help="Use a running rcssserver3d (sync mode, real time off) instead of stubs; repeatable.")
-@click.option("--seed", type=int, help="Seed of the GA and the start jitter (default 1).")
-@click.option("--repeats", type=click.IntRange(1), help="Trials per individual from jittered starts (default 1).")
-@click.option("--trial", type=click.Choice(sorted(TRIALS)), help="paper: 77 s walk, fitness x-0.5|y|; "
-              "run: the league's 20 s run challenge.")
-@click.option("--trial-duration", "trial_duration_s", type=click.FloatRange(0.1), help="Override the trial length, s.")
+@click.option("--seed", type=int, help="Seed of the GA and the start jitter.  [default: 1]")
+@click.option("--repeats", type=click.IntRange(1), help="Trials per individual from jittered starts.  [default: 1]")
+@click.option("--trial", type=click.Choice(sorted(TRIALS)), help=f"paper: {TRIALS['paper'].duration_s:g} s walk, "
+              f"fitness x-0.5|y|; run: the league's {TRIALS['run'].duration_s:g} s run challenge.  [default: paper]")
+@click.option("--trial-duration", "trial_duration_s", type=click.FloatRange(0.1),
+              help=f"Override the trial length, s.  [default: the trial's own: {TRIALS['paper'].duration_s:g} s "
+                   f"paper, {TRIALS['run'].duration_s:g} s run]")
 @click.option("--template", type=click.Path(exists=True, dir_okay=False),
-              help="Gait YAML whose posture, PD gains and ramp the genes are combined with (default: the starter).")
+              help="Gait YAML whose posture, PD gains and ramp the genes are combined with.  "
+                   "[default: the starter gait]")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default="runs/train", show_default=True,
               help="Results folder (must be new or empty).")
 @click.option("--resume", "resume_dir", type=click.Path(exists=True, file_okay=False),
-              help="Continue a killed run in this folder (its stored settings win).")
-@click.option("--final-repeats", type=click.IntRange(1), help="Trials of the best gait at the end (default 10).")
+              help="Continue a killed run in this folder (its stored settings and template win; "
+                   "a finished run only prints its report).")
+@click.option("--final-repeats", type=click.IntRange(1), help="Trials of the best gait at the end.  [default: 10]")
 @click.option("--stub-timestep", "stub_timestep_s", type=float, metavar="S",
-              help="MuJoCo step of the own stubs, s (default 0.002; 0.004 trains faster, README Training).")
+              help="MuJoCo step of the own stubs, s (0.004 trains faster, README Training).  [default: 0.002]")
 @click.option("--backend", type=click.Choice(["local", "dask"]), default=None,
               help="Where trials run: local worker processes (default) or a Dask cluster (needs "
               "pip install 'tfswalk[cluster]'; without --cluster a local Dask cluster of --workers workers).")
 @click.option("--cluster", "cluster_address", metavar="ADDRESS",
               help="Dask scheduler to run the trials on, e.g. tcp://host:8786 (implies --backend dask).")
-@click.option("--log-level", default="WARNING", show_default=True,
+@click.option("--log-level", default="WARNING", show_default=True, help="Logging level (stderr).",
               type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
 def train(config_path: str | None, generations: int | None, population: int | None, workers: int | None,
           servers: tuple[str, ...], seed: int | None, repeats: int | None, trial: str | None,
@@ -97,11 +101,24 @@ def train(config_path: str | None, generations: int | None, population: int | No
     settings.update({k: v for k, v in overrides.items() if v is not None})
     if servers:
         settings["servers"] = _check_servers(servers)
+    if stub_timestep_s is not None:
+        from server_stub.config import check_substep
+
+        try:
+            check_substep(stub_timestep_s, "--stub-timestep")
+        except ValueError as exc:
+            raise click.BadParameter(str(exc).removeprefix("--stub-timestep "), param_hint="'--stub-timestep'") \
+                from None
+    given = set(settings)  # what the command line and --config asked for (a resume compares only these)
+    if isinstance(settings.get("template"), str):
+        settings["template"] = str(Path(settings["template"]).resolve())  # config.yaml works from any folder
     try:
         cfg = TrainConfig.from_dict(settings)
         cfg.ga_config()
     except (TypeError, ValueError) as exc:
-        raise click.UsageError(f"bad training settings: {exc}") from exc
+        raise click.UsageError(f"bad training settings: {exc}") from None
+    if resume_dir is None:
+        _check_template(cfg)
     if cluster_address is not None and backend == "local":
         raise click.UsageError("--cluster runs the trials on Dask: it cannot go with --backend local")
     backend = "dask" if cluster_address is not None else (backend or "local")
@@ -111,16 +128,29 @@ def train(config_path: str | None, generations: int | None, population: int | No
     signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM like Ctrl-C: the pool stops its workers and stubs
     try:
         summary = run_training(cfg, target, resume=resume_dir is not None, backend=backend,
-                               cluster_address=cluster_address)
+                               cluster_address=cluster_address, given=given)
     except (ResultsDirError, ClusterError) as exc:
-        raise click.ClickException(str(exc)) from exc
+        raise click.ClickException(str(exc)) from None
     except KeyboardInterrupt:
         click.echo(f"\ninterrupted: continue with  tfswalk train --resume {target}", err=True)
         sys.exit(130)
+    if summary.get("finished_before"):
+        click.echo(f"{target}: the run is finished ({summary.get('generations_done')} generations); "
+                   "nothing to resume. Its report:", err=True)
     click.echo((Path(target) / "report.txt").read_text(encoding="utf-8"))
     click.echo(f"best gait: {Path(target) / 'best.yaml'}")
     if summary.get("speed_m_s") is not None:
         click.echo(json.dumps({k: summary[k] for k in ("speed_m_s", "distance_m", "deviation_m", "final_falls")}))
+
+
+def _check_template(cfg: Any) -> None:
+    """A bad template is refused before anything is made (no half-made results folder)."""
+    from trainer.training import load_template
+
+    try:
+        load_template(cfg)
+    except (OSError, ValueError) as exc:
+        raise click.BadParameter(str(exc), param_hint="'--template'") from None
 
 
 @click.command("evaluate")
@@ -136,12 +166,13 @@ def train(config_path: str | None, generations: int | None, population: int | No
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object per trial.")
 @click.option("--record", "record_path", type=click.Path(dir_okay=False),
               help="Record the first trial's target and measured leg angles (CSV) for tfswalk plot-trajectory.")
-@click.option("--log-level", default="WARNING", show_default=True,
+@click.option("--log-level", default="WARNING", show_default=True, help="Logging level (stderr).",
               type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
 def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server: str | None, repeats: int,
              seed: int, stub_timestep_s: float | None, as_json: bool, record_path: str | None, log_level: str) -> None:
     """Walk one gait: prints distance, speed, deviation and fall time per trial."""
     logging.basicConfig(level=log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
+    from agent.cli import check_output_file
     from agent.gait.gait_file import GaitFileError, gait_to_dict, load_gait
     from server_stub.config import check_substep
     from trainer.session import ServerSettingsError, TrialSession
@@ -152,7 +183,9 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
     try:
         gait = load_gait(gait_path)
     except GaitFileError as exc:
-        raise click.ClickException(str(exc)) from exc
+        raise click.ClickException(str(exc)) from None
+    if record_path is not None:
+        check_output_file(record_path, "--record")  # before any trial is walked
     spec_trial = trial_by_name(trial)
     if trial_duration_s is not None:
         spec_trial = spec_trial.with_duration(trial_duration_s)
@@ -171,7 +204,11 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
     if record_path is not None:
         from agent.recording import TrajectoryRecorder
 
-        session.recorder = TrajectoryRecorder(record_path)
+        try:
+            session.recorder = TrajectoryRecorder(record_path)
+        except OSError as exc:
+            session.close()
+            raise click.ClickException(f"cannot write --record {record_path}: {exc}") from None
     rows = []
     try:
         for r in range(repeats):

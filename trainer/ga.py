@@ -94,12 +94,16 @@ class GAConfig:
             raise GAStateError("lower, upper and gene_names must have the same non-zero length")
         if any(not (lo <= hi) for lo, hi in zip(self.lower, self.upper, strict=True)):
             raise GAStateError(f"every lower bound must be <= its upper bound: {self.lower} / {self.upper}")
-        if self.population_size < 1 or self.generations < 1:
-            raise GAStateError("population_size and generations must be >= 1")
+        if self.population_size < 1:
+            raise GAStateError(f"population_size must be >= 1, got {self.population_size!r}")
+        if self.generations < 1:
+            raise GAStateError(f"generations must be >= 1, got {self.generations!r}")
         if not 0 <= self.elite_count <= self.population_size:
-            raise GAStateError("elite_count must be in 0..population_size")
-        if not 0.0 <= self.crossover_fraction <= 1.0 or not 0.0 <= self.mutation_rate <= 1.0:
-            raise GAStateError("crossover_fraction and mutation_rate must be in [0, 1]")
+            raise GAStateError(f"elite_count must be in 0..population_size ({self.population_size}), "
+                               f"got {self.elite_count!r}")
+        for name in ("crossover_fraction", "mutation_rate"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise GAStateError(f"{name} must be in [0, 1], got {getattr(self, name)!r}")
         if self.selection != "roulette":
             raise GAStateError(f"unknown selection {self.selection!r} (only 'roulette')")
         if self.scaling not in ("shift", "rank"):

@@ -193,9 +193,14 @@ def plot_fitness_history(history: Sequence[GenerationStats], path: str | os.Path
 def text_report(best_genes: Sequence[float], *, fitness: float | None = None, distance_m: float | None = None,
                 deviation_m: float | None = None, speed_m_s: float | None = None, fell: bool | None = None,
                 wall_time_s: float | None = None, trials: int | None = None, generations: int | None = None,
-                gene_names: Sequence[str] = GENE_NAMES, cycle_s: float = CYCLE_S) -> str:
+                gene_names: Sequence[str] = GENE_NAMES, cycle_s: float = CYCLE_S, walked_s: float | None = None,
+                falls: int | None = None, final_trials: int | None = None) -> str:
     """Short text summary of a finished run (best genes, distance, speed, deviation, step period vs
-    the paper's 0.41 s, wall time, trials/s)."""
+    the paper's 0.41 s, wall time, trials/s).
+
+    ``walked_s``: mean time walked per trial (until the end or the fall); ``falls`` of
+    ``final_trials`` fell. The speed of a gait that falls is given with the distance and time it
+    walked, and not set against the paper's speed (that is over whole trials without a fall)."""
     lines = ["tfswalk training report", "======================="]
     if generations is not None:
         lines.append(f"generations: {generations}")
@@ -209,9 +214,18 @@ def text_report(best_genes: Sequence[float], *, fitness: float | None = None, di
     if deviation_m is not None:
         lines.append(f"deviation: {_fmt(deviation_m, '.2f')} m")
     if speed_m_s is not None:
-        lines.append(f"mean speed: {_fmt(speed_m_s)} m/s (paper: 0.45 m/s)")
+        over = ""
+        if distance_m is not None and walked_s is not None:
+            over = f" over {_fmt(distance_m, '.2f')} m in {_fmt(walked_s, '.2f')} s walked"
+        if fell or falls:
+            of = f"{falls} of {final_trials} trials fell" if falls and final_trials else "the gait falls"
+            lines.append(f"mean speed: {_fmt(speed_m_s)} m/s{over} ({of}: a speed until the fall, not "
+                         "comparable with the paper's 0.45 m/s)")
+        else:
+            lines.append(f"mean speed: {_fmt(speed_m_s)} m/s{over} (paper: 0.45 m/s)")
     if fell is not None:
-        lines.append(f"fell: {'yes' if fell else 'no'}")
+        counted = f" ({falls} of {final_trials} trials)" if falls and final_trials else ""
+        lines.append(f"fell: {'yes' if fell else 'no'}{counted}")
     if "omega" in gene_names and len(best_genes) == len(gene_names):
         omega = float(best_genes[list(gene_names).index("omega")])
         period = step_period_s(omega, cycle_s)

@@ -22,7 +22,7 @@ import sys
 import time
 import types
 import typing
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import IO, Any
@@ -31,7 +31,7 @@ import numpy as np
 
 from agent.gait.gait_file import GaitFile, gait_to_dict, load_gait, save_gait
 from server_stub.config import check_substep
-from trainer.checkpoint import EvaluationRecord, ResultsDir
+from trainer.checkpoint import EvaluationRecord, ResultsDir, ResultsDirError
 from trainer.fitness import TrialResult
 from trainer.ga import GAConfig, GeneticAlgorithm
 from trainer.pool import WorkerPool
@@ -42,7 +42,7 @@ from trainer.report import (
     summarize_generation,
     text_report,
 )
-from trainer.trial_spec import trial_by_name
+from trainer.trial_spec import TRIALS, trial_by_name
 from trainer.worker import EvalTask, ServerAddress, WorkerSpec
 
 log = logging.getLogger(__name__)
@@ -94,8 +94,28 @@ class TrainConfig:
             if not _fits(value, hints[key]):
                 raise ValueError(f"setting {key!r} must be {_type_text(hints[key])}, got {value!r}")
         cfg = cls(**data)
+        cfg.check_ranges()
         cfg.check_stub_timestep()
         return cfg
+
+    def check_ranges(self) -> None:
+        """``ValueError`` naming the setting (as in config.yaml) whose value is out of range."""
+        for key, low in _MINIMA.items():
+            value = getattr(self, key)
+            if value is not None and value < low:
+                raise ValueError(f"setting {key!r} must be >= {low}, got {value!r}")
+        for key in ("crossover_fraction", "mutation_rate"):
+            if not 0.0 <= getattr(self, key) <= 1.0:
+                raise ValueError(f"setting {key!r} must be in [0, 1], got {getattr(self, key)!r}")
+        if self.trial_duration_s is not None and not (math.isfinite(self.trial_duration_s)
+                                                      and self.trial_duration_s > 0):
+            raise ValueError(f"setting 'trial_duration_s' must be > 0 s, got {self.trial_duration_s!r}")
+        if self.trial not in TRIALS:
+            raise ValueError(f"setting 'trial' must be one of {', '.join(sorted(TRIALS))}, got {self.trial!r}")
+        if self.scaling not in ("shift", "rank"):
+            raise ValueError(f"setting 'scaling' must be 'shift' or 'rank', got {self.scaling!r}")
+        if not 0 <= self.robot_type <= 4:
+            raise ValueError(f"setting 'robot_type' must be in 0..4, got {self.robot_type!r}")
 
     def check_stub_timestep(self) -> None:
         """``ValueError`` unless ``stub_timestep_s`` is None or, for own stubs, a step the stub takes."""
@@ -118,6 +138,11 @@ class TrainConfig:
         for k in ("workers", "servers", "final_repeats"):
             d.pop(k)
         return d
+
+
+#: Lowest value of each numeric setting (``TrainConfig.check_ranges``).
+_MINIMA: dict[str, float] = {"generations": 1, "population": 2, "repeats": 1, "final_repeats": 1, "workers": 1,
+                             "elite_count": 0, "jitter_xy_mm": 0.0, "jitter_heading_deg": 0.0}
 
 
 def _fits(value: Any, hint: Any) -> bool:
@@ -189,6 +214,59 @@ def stub_args(timestep_s: float | None = None) -> tuple[str, ...]:
 
 def load_template(cfg: TrainConfig) -> GaitFile:
     return load_gait(cfg.template or DEFAULT_TEMPLATE)
+
+
+def load_resume_template(out: Path, cfg: TrainConfig, results: ResultsDir | None = None) -> GaitFile:
+    """The template of a resumed run: the folder's own ``template.yaml`` (written when the run
+    started), else (a folder from before the copy was kept) the one its settings name.
+    ``ResultsDirError`` when neither loads."""
+    own = out / "template.yaml"
+    path: str | Path = own if own.is_file() else (cfg.template or DEFAULT_TEMPLATE)
+    try:
+        return load_gait(path)
+    except (OSError, ValueError) as exc:
+        never = "" if results is None or ResultsDir.holds_results(out) else (
+            f"; the run never logged a trial: start it afresh with --out {out}")
+        raise ResultsDirError(f"{out}: cannot load the run's template {path}: {exc}{never}") from exc
+
+
+#: Settings whose change on resume is named in the warning, with why it cannot change.
+_RESUME_NOTES: dict[str, str] = {
+    "generations": "a run cannot be extended or shortened: start a new one with --out",
+    "template": "a resumed run walks its own copy, template.yaml in the run folder",
+}
+
+
+def resume_differences(stored: TrainConfig, requested: TrainConfig, given: Collection[str] | None = None) -> list[str]:
+    """The result-affecting settings of ``requested`` (only those in ``given``, when given) that differ
+    from a resumed run's ``stored`` ones, as ``"generations 3 (the run has 6: ...)"``."""
+    old, new = stored.result_affecting(), requested.result_affecting()
+    keys = [k for k in new if given is None or k in given]
+    out = []
+    for key in keys:
+        if old[key] != new[key]:
+            note = _RESUME_NOTES.get(key, "the folder's stored value is used")
+            out.append(f"{key} {new[key]!r} (the run has {old[key]!r}: {note})")
+    return out
+
+
+def finished_summary(results: ResultsDir) -> dict[str, Any] | None:
+    """The stored summary of a finished run (last generation checkpointed and reported), else None."""
+    import json
+
+    ga = results.ga
+    summary_path = results.path / "summary.json"
+    if ga is None or not ga.done or not (results.path / "report.txt").is_file() or not summary_path.is_file():
+        return None
+    try:
+        summary = json.loads(summary_path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None  # damaged: redo the final evaluation and the reports
+    if not isinstance(summary, dict):
+        return None
+    summary["finished_before"] = True
+    summary["generations_done"] = ga.generation
+    return summary
 
 
 def _record(task: EvalTask, payload: dict[str, Any]) -> EvaluationRecord:
@@ -271,20 +349,42 @@ def evaluate_generation(pool: Any, population: np.ndarray, generation: int, cfg:
 
 def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: bool = False,
                  stream: IO[str] = sys.stderr, task_timeout_s: float = 300.0,
-                 backend: str = "local", cluster_address: str | None = None) -> dict[str, Any]:
-    """Run (or resume) the optimisation into ``out_dir``; returns the summary of the final evaluation."""
+                 backend: str = "local", cluster_address: str | None = None,
+                 given: Collection[str] | None = None) -> dict[str, Any]:
+    """Run (or resume) the optimisation into ``out_dir``; returns the summary of the final evaluation.
+
+    A new run loads its template before the folder is made (a bad template leaves nothing
+    behind). A resumed run keeps the folder's stored settings and walks the folder's own copy
+    of the template (``template.yaml``); the settings of ``cfg`` named in ``given`` (all when
+    None) that differ from the stored ones are named in a warning. Resuming a finished run
+    (checkpoint of the last generation and a report) runs nothing and returns the stored
+    summary with ``finished_before: True``.
+    """
     out = Path(out_dir)
     t_start = time.perf_counter()
+    wall_before_s = 0.0
     if resume:
         results = ResultsDir.open_for_resume(out)
-        stored = TrainConfig.from_dict(results.config["train"])
-        if stored.result_affecting() != cfg.result_affecting():
-            log.warning("resuming with the folder's stored settings (the command line differs)")
-        cfg = TrainConfig(**{**stored.to_dict(), "workers": cfg.workers, "servers": cfg.servers,
-                             "final_repeats": cfg.final_repeats})
+        try:
+            stored = TrainConfig.from_dict(results.config["train"])
+            diffs = resume_differences(stored, cfg, given)
+            if diffs:
+                log.warning("resuming %s with its stored settings; ignored: %s", out, "; ".join(diffs))
+            cfg = TrainConfig(**{**stored.to_dict(), "workers": cfg.workers, "servers": cfg.servers,
+                                 "final_repeats": cfg.final_repeats})
+            finished = finished_summary(results)
+            if finished is not None:
+                results.close()
+                return finished
+            template = load_resume_template(out, cfg, results)
+        except BaseException:
+            results.close()
+            raise
+        extra = (results.checkpoint_data or {}).get("extra") or {}
+        wall_before_s = float(extra.get("wall_time_s", 0.0) or 0.0)
     else:
+        template = load_template(cfg)
         results = ResultsDir.create(out, {"train": cfg.to_dict()})
-    template = load_template(cfg)
     save_gait(template, out / "template.yaml")
     ga = results.ga
     if ga is None:
@@ -314,13 +414,13 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
             t_gen = time.perf_counter()
             fitness, recs = evaluate_generation(pool, population, gen, cfg, results, progress, reuse, known)
             stats = ga.tell(fitness)
-            results.write_checkpoint(ga, {"wall_time_s": time.perf_counter() - t_start})
+            results.write_checkpoint(ga, {"wall_time_s": wall_before_s + time.perf_counter() - t_start})
             summary = summarize_generation(recs, gen)
             stream.write(("\n" if progress.is_tty else "") + format_generation_line(summary, cfg.generations)
                          + f"  {time.perf_counter() - t_gen:.1f} s\n")
             stream.flush()
-            log.info("generation %d: best %.3f", gen, stats.best_fitness)
-        train_wall_s = time.perf_counter() - t_start
+            log.info("generation %d: best %.3f", gen + 1, stats.best_fitness)
+        train_wall_s = wall_before_s + time.perf_counter() - t_start
         final = final_evaluation(pool, ga, cfg, template, out)
     return write_reports(ga, cfg, template, out, final, train_wall_s, total)
 
@@ -331,7 +431,7 @@ def final_evaluation(pool: WorkerPool, ga: GeneticAlgorithm, cfg: TrainConfig, t
     assert ga.best_genes is not None
     genes = tuple(float(g) for g in ga.best_genes)
     gait = dataclasses.replace(GaitFile.from_genes(list(genes), template),
-                               name=f"ga-best-{cfg.trial}-seed{cfg.seed}-gen{ga.best_generation}")
+                               name=f"ga-best-{cfg.trial}-seed{cfg.seed}-gen{ga.best_generation + 1}")
     save_gait(gait, out / "best.yaml")
     tasks = [EvalTask(i, -1, 0, i, genes, jitter_for(cfg.seed, 10_000, 0, i, cfg.jitter_xy_mm,
                                                       cfg.jitter_heading_deg)) for i in range(cfg.final_repeats)]
@@ -348,7 +448,8 @@ def write_reports(ga: GeneticAlgorithm, cfg: TrainConfig, template: GaitFile, ou
         "best_genes": [float(g) for g in ga.best_genes] if ga.best_genes is not None else None,
         "final_trials": len(final), "final_falls": sum(1 for f in ok if f.get("fell")),
         "fitness": mean("fitness"), "distance_m": mean("distance_m"), "deviation_m": mean("deviation_m"),
-        "speed_m_s": mean("mean_speed_m_s"), "train_wall_s": train_wall_s, "trials": trials,
+        "speed_m_s": mean("mean_speed_m_s"), "walked_s": mean("sim_time_s"), "train_wall_s": train_wall_s,
+        "trials": trials,
         "trials_per_s": trials / train_wall_s if train_wall_s > 0 else float("nan"),
     }
     try:
@@ -358,7 +459,8 @@ def write_reports(ga: GeneticAlgorithm, cfg: TrainConfig, template: GaitFile, ou
     report = text_report(summary["best_genes"] or [], fitness=summary["fitness"], distance_m=summary["distance_m"],
                          deviation_m=summary["deviation_m"], speed_m_s=summary["speed_m_s"],
                          fell=summary["final_falls"] > 0, wall_time_s=train_wall_s, trials=trials,
-                         generations=len(ga.history))
+                         generations=len(ga.history), walked_s=summary["walked_s"], falls=summary["final_falls"],
+                         final_trials=len(ok))
     report += (f"\nfinal re-evaluation: {len(ok)} trials from jittered starts, "
                f"{summary['final_falls']} fell\n")
     (out / "report.txt").write_text(report, encoding="utf-8")

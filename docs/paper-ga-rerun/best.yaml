@@ -1,5 +1,5 @@
 format: tfswalk-gait/1
-name: ga-best-paper-seed1-gen27
+name: ga-best-paper-seed1-gen28
 params:
   ch_deg: 23.048933870846604
   ck_deg: -46.90765323132136
