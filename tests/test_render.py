@@ -222,3 +222,23 @@ def test_render_trial_writes_a_gif_at_sim_speed(gl_backend: str, tmp_path: Path)
     assert frames.shape[1:3] == (H, W) and len(frames) == s.frames
     assert s.fps == 10 and s.frames == math.floor((PREROLL_S + 0.4) * 10 + 1e-9)
     assert s.bytes_written == out.stat().st_size > 0
+
+
+def test_a_gif_stores_the_real_frame_interval(tmp_path: Path) -> None:
+    """Every 3rd cycle is 60 ms of sim time: a GIF must store 6/100 s (round(1000 / 17) = 59 ms became 5)."""
+    pytest.importorskip("imageio", reason="the 'render' extra (imageio) is not installed")
+    pytest.importorskip("PIL", reason="the 'render' extra (Pillow) is not installed")
+    from trainer.render import _Writer
+
+    out = tmp_path / "t.gif"
+    writer = _Writer(out, "gif", 50 / 3, frame_ms=60)
+    for k in range(3):
+        writer.add(np.full((8, 8, 3), 80 * k, dtype=np.uint8))
+    writer.close()
+    raw = out.read_bytes()
+    delays = []
+    i = raw.find(b"\x21\xf9\x04")
+    while i >= 0:
+        delays.append(raw[i + 4] | raw[i + 5] << 8)  # graphic control extension: delay in 1/100 s
+        i = raw.find(b"\x21\xf9\x04", i + 1)
+    assert delays and all(d == 6 for d in delays), delays

@@ -177,7 +177,8 @@ class RenderSummary:
 
     path: Path
     frames: int
-    fps: int
+    #: frames per second of sim time (and of playback): 50 / the cycles between frames
+    fps: float
     width: int
     height: int
     distance_m: float
@@ -198,8 +199,10 @@ def _overlay(gait_name: str, st: TrialState) -> tuple[str, str]:
 class _Writer:
     """Frames -> file, by format: gif/mp4 through imageio, png = last frame through write_png."""
 
-    def __init__(self, path: Path, fmt: str, fps: int) -> None:
+    def __init__(self, path: Path, fmt: str, fps: float, frame_ms: int | None = None) -> None:
         self.path, self.fmt, self.fps = path, fmt, fps
+        #: how long each frame is shown, ms (a GIF stores it in whole 1/100 s: every cycle step is 20 ms)
+        self.frame_ms = frame_ms if frame_ms is not None else round(1000.0 / fps)
         self._frames: list[np.ndarray] = []
         self._last: np.ndarray | None = None
         self._mp4: Any = None
@@ -240,7 +243,7 @@ class _Writer:
             import imageio.v3 as iio
 
             iio.imwrite(self.path, np.stack(self._frames), extension=".gif", plugin="pillow",
-                        duration=round(1000.0 / self.fps), loop=0)
+                        duration=self.frame_ms, loop=0)
         elif self.fmt == "png" and self._last is not None:
             from server_stub.render import write_png
 
@@ -252,8 +255,9 @@ def render_trial(gait: GaitFile, out_path: str | Path, trial: TrialSpec, duratio
                  robot_type: int = 0, progress: Callable[[int, int], None] | None = None) -> RenderSummary:
     """Walk ``gait`` for ``duration_s`` after the trial's stand and write the video (or last frame) to ``out_path``.
 
-    Frames are taken every ``round(50 / fps)`` cycles (at least every cycle; the file's frame
-    rate is then 50 / that step, so playback runs at sim speed), from :data:`PREROLL_S` before
+    Frames are taken every ``round(50 / fps)`` cycles (at least every cycle) and each is stored
+    for exactly that much sim time (3 cycles = 60 ms: 16.67 fps when 17 were asked), so playback
+    runs at sim speed; the summary's ``fps`` is that real rate. From :data:`PREROLL_S` before
     PlayOn on (the rest of the stand is simulated but not filmed). Raises
     :class:`~server_stub.render.RenderUnavailable` (no GL backend), :class:`RenderDependencyError`
     (missing imageio/Pillow/imageio-ffmpeg) or ``ValueError`` (bad format or sizes).
@@ -272,9 +276,9 @@ def render_trial(gait: GaitFile, out_path: str | Path, trial: TrialSpec, duratio
     if fmt == "mp4" and (width % 2 or height % 2):
         raise ValueError(f"mp4 needs an even width and height, got {width}x{height}")
     every = max(1, round(50 / fps))
-    real_fps = max(1, round(50 / every))
+    real_fps = round(1.0 / CYCLE_S) / every  # the frames' real spacing (17 asked: every 3rd cycle = 16.67 fps)
     sim = TrialSimulation(gait, trial, robot_type=robot_type)
-    writer = _Writer(path, fmt, real_fps)
+    writer = _Writer(path, fmt, real_fps, frame_ms=round(every * CYCLE_S * 1000))
     renderer = WorldRenderer(sim.world, width, height)
     camera = FollowCamera()
     frames = 0

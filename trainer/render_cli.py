@@ -28,12 +28,13 @@ __all__ = ["render"]
 @click.option("--height", type=click.IntRange(16, 4096), default=None, help="[default: 240 gif, 480 otherwise]")
 @click.option("--robot-type", type=click.IntRange(0, 4), default=0, show_default=True, help="NAO hetero type.")
 @click.option("--log-level", type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False),
-              default="WARNING", show_default=True)
+              default="WARNING", show_default=True, help="Logging level (stderr).")
 def render(gait_path: str, out_path: str, trial: str, duration_s: float, fps: int | None, width: int | None,
            height: int | None, robot_type: int, log_level: str) -> None:
     """Render a trial of the gait in GAIT.yaml on the stub's MuJoCo world (headless, camera following the robot)."""
     logging.basicConfig(level=log_level.upper(), stream=sys.stderr,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    from agent.cli import check_output_file
     from agent.gait.gait_file import GaitFileError, load_gait
     from server_stub.render import RenderUnavailable, choose_gl_backend
     from trainer.render import RenderDependencyError, output_format, render_trial
@@ -44,6 +45,7 @@ def render(gait_path: str, out_path: str, trial: str, duration_s: float, fps: in
         gait = load_gait(gait_path)
     except (ValueError, GaitFileError, OSError) as exc:
         raise click.UsageError(str(exc)) from None
+    check_output_file(out_path, "--out")  # before the clip is rendered
     try:
         choose_gl_backend()  # before the world imports mujoco's renderer: sets MUJOCO_GL
         summary = render_trial(gait, out_path, trial_by_name(trial), duration_s=duration_s, fps=fps, width=width,
@@ -52,7 +54,9 @@ def render(gait_path: str, out_path: str, trial: str, duration_s: float, fps: in
         raise click.ClickException(str(exc)) from None
     except ValueError as exc:
         raise click.UsageError(str(exc)) from None
+    except OSError as exc:
+        raise click.ClickException(f"cannot write {out_path}: {exc}") from None
     fall = ", fell" if summary.fell else ""
     click.echo(f"wrote {summary.path} ({summary.bytes_written / 1e6:.2f} MB, {summary.frames} frames "
-               f"{summary.width}x{summary.height} at {summary.fps} fps, {summary.backend}): distance "
+               f"{summary.width}x{summary.height} at {summary.fps:.4g} fps, {summary.backend}): distance "
                f"{summary.distance_m:+.2f} m, deviation {summary.deviation_m:+.2f} m{fall}")
