@@ -117,7 +117,7 @@ class StubServer:
         if world is None:
             from server_stub.physics.world import NaoWorld
 
-            world = NaoWorld(substep_s=config.substep_s, cycle_s=CYCLE_S)
+            world = NaoWorld(substep_s=config.substep_s, cycle_s=CYCLE_S, physics=config.physics)
         self.world = world
         self.game = GameState(referee_enabled=config.referee)
         self.referee: Referee | None = Referee(half_time_s=config.half_time_s) if config.referee else None

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from agent.robot_types import TYPE_GEOMETRY, JointSpec, joints_for_type
+from server_stub.physics.params import DEFAULT_PHYSICS, PhysicsParams
 
 #: Directory of the committed MJCF files.
 MODEL_DIR = Path(__file__).resolve().parent.parent / "models" / "nao"
@@ -45,27 +46,27 @@ MOTOR_FMAX_NM = 10.0
 #: was measured too: 2x less solver work but 7 deg creep in 5 s of standing, so it stays 0.9999).
 #: Time constant two substeps (MuJoCo's minimum: the row is met within the step, as ODE's is);
 #: a fixed 10 ms made the motor lag by 0.3 % at 2 ms substeps. Critically damped.
-MOTOR_TIMECONST_SUBSTEPS = 2.0
+MOTOR_TIMECONST_SUBSTEPS = DEFAULT_PHYSICS.motor_timeconst_substeps
 MOTOR_DAMPRATIO = 1.0
-MOTOR_SOLIMP = (0.9999, 0.9999, 0.001)
+MOTOR_SOLIMP = DEFAULT_PHYSICS.motor_solimp
 #: Joint stops: time constant 6 ms (at least two substeps, MuJoCo's own minimum), damping ratio
 #: 0.3, standing in for ODE's stop ERP 0.8 with bounce 1 (the joint bounces back inside its range).
 #: Natural frequency 1/(0.006*0.3) = 556 rad/s: 1.1 rad per 2 ms substep. Measured at 2 ms with the
 #: two-substep motor: 4 ms let a stop fight a saturated motor into "Nan, Inf or huge value in QACC"
 #: (as did a damping ratio of 0.2 at 5 ms); 10 ms, or a damping ratio of 0.4, let the motor hold a
 #: joint over its stop (no bounce back, so by the 0.7.3 rule it ignores every new command).
-LIMIT_TIMECONST_S = 0.006
-LIMIT_DAMPRATIO = 0.3
+LIMIT_TIMECONST_S = DEFAULT_PHYSICS.limit_timeconst_s
+LIMIT_DAMPRATIO = DEFAULT_PHYSICS.limit_dampratio
 LIMIT_SOLIMP = (0.95, 0.99, 0.001)
 
 #: Contact settings robot <-> world (ODE: mu = inf with slip 5e-3, soft ERP 0.4, CFM 1e-4).
 #: mu = 100 on an elliptic cone stands in for mu = inf: a foot that barely touches the floor still
 #: grips, as in ODE (the models README: a pyramidal mu = 2 let the GA find only gaits half as fast
 #: as on the real server; a pyramidal cone with a large mu softens the normal direction).
-CONTACT_FRICTION = 100.0
-CONTACT_CONE = "elliptic"
-CONTACT_SOLREF = (0.02, 1.0)
-CONTACT_SOLIMP = (0.9, 0.95, 0.001)
+CONTACT_FRICTION = DEFAULT_PHYSICS.contact_friction
+CONTACT_CONE = DEFAULT_PHYSICS.contact_cone
+CONTACT_SOLREF = DEFAULT_PHYSICS.contact_solref
+CONTACT_SOLIMP = DEFAULT_PHYSICS.contact_solimp
 
 #: Ball (``ball.rsg``, ``naosoccersim.rb``).
 BALL_RADIUS_M = 0.042
@@ -235,7 +236,8 @@ class RobotPlacement:
     quat_wxyz: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
 
 
-def _geom_xml(part: Part, prefix: str, contype: int, conaffinity: int) -> str:
+def _geom_xml(part: Part, prefix: str, contype: int, conaffinity: int,
+              physics: PhysicsParams = DEFAULT_PHYSICS) -> str:
     if part.shape == "box":
         size = _v([s * 0.5 for s in part.size_m])
     elif part.shape == "sphere":
@@ -245,8 +247,8 @@ def _geom_xml(part: Part, prefix: str, contype: int, conaffinity: int) -> str:
     if part.collides:
         return (
             f'<geom name="{prefix}{part.name}" type="{part.shape}" size="{size}" contype="{contype}" '
-            f'conaffinity="{conaffinity}" condim="3" friction="{_f(CONTACT_FRICTION)} 0 0" '
-            f'solref="{_v(CONTACT_SOLREF)}" solimp="{_v(CONTACT_SOLIMP)}" rgba="0.8 0.8 0.85 1"/>'
+            f'conaffinity="{conaffinity}" condim="3" friction="{_f(physics.contact_friction)} 0 0" '
+            f'solref="{_v(physics.contact_solref)}" solimp="{_v(physics.contact_solimp)}" rgba="0.8 0.8 0.85 1"/>'
         )
     return (
         f'<geom name="{prefix}{part.name}" type="{part.shape}" size="{size}" contype="0" conaffinity="0" '
@@ -254,14 +256,14 @@ def _geom_xml(part: Part, prefix: str, contype: int, conaffinity: int) -> str:
     )
 
 
-def motor_solref(timestep_s: float) -> tuple[float, float]:
+def motor_solref(timestep_s: float, physics: PhysicsParams = DEFAULT_PHYSICS) -> tuple[float, float]:
     """``solreffriction`` of every motor tendon for substep ``timestep_s`` (time constant, damping ratio)."""
-    return (MOTOR_TIMECONST_SUBSTEPS * timestep_s, MOTOR_DAMPRATIO)
+    return (physics.motor_timeconst_substeps * timestep_s, MOTOR_DAMPRATIO)
 
 
-def limit_solref(timestep_s: float) -> tuple[float, float]:
+def limit_solref(timestep_s: float, physics: PhysicsParams = DEFAULT_PHYSICS) -> tuple[float, float]:
     """``solreflimit`` of every hinge stop for substep ``timestep_s`` (time constant, damping ratio)."""
-    return (max(LIMIT_TIMECONST_S, 2.0 * timestep_s), LIMIT_DAMPRATIO)
+    return (max(physics.limit_timeconst_s, 2.0 * timestep_s), physics.limit_dampratio)
 
 
 #: The stop settings at the default substep (kept for callers of the former constant).
@@ -274,17 +276,19 @@ def _joint_xml(
     prefix: str,
     child_centre: tuple[float, float, float],
     timestep_s: float = DEFAULT_TIMESTEP_S,
+    physics: PhysicsParams = DEFAULT_PHYSICS,
 ) -> str:
     anchor = joint_anchor_m(robot_type, spec)
     pos = tuple(a - c for a, c in zip(anchor, child_centre, strict=True))
     return (
         f'<joint name="{prefix}{spec.perceptor}" type="hinge" pos="{_v(pos)}" axis="{_v(spec.axis)}" '
         f'range="{_f(spec.min_rad)} {_f(spec.max_rad)}" limited="true" '
-        f'solreflimit="{_v(limit_solref(timestep_s))}" solimplimit="{_v(LIMIT_SOLIMP)}"/>'
+        f'solreflimit="{_v(limit_solref(timestep_s, physics))}" solimplimit="{_v(LIMIT_SOLIMP)}"/>'
     )
 
 
-def robot_body_xml(placement: RobotPlacement, indent: str = "    ", timestep_s: float = DEFAULT_TIMESTEP_S) -> str:
+def robot_body_xml(placement: RobotPlacement, indent: str = "    ", timestep_s: float = DEFAULT_TIMESTEP_S,
+                   physics: PhysicsParams = DEFAULT_PHYSICS) -> str:
     """The ``<body>`` tree of one robot (torso with a free joint), for a ``<worldbody>``."""
     t = placement.robot_type
     prefix = placement.prefix
@@ -311,9 +315,9 @@ def robot_body_xml(placement: RobotPlacement, indent: str = "    ", timestep_s: 
         if part.parent is None:
             lines.append(f'{inner}<freejoint name="{prefix}root"/>')
         else:
-            lines.append(inner + _joint_xml(t, joint_of_child[part.name], prefix, part.centre_m, timestep_s))
+            lines.append(inner + _joint_xml(t, joint_of_child[part.name], prefix, part.centre_m, timestep_s, physics))
         lines.append(f'{inner}<inertial pos="0 0 0" mass="{_f(part.mass_kg)}" diaginertia="{_v(inertia_diag(part))}"/>')
-        lines.append(inner + _geom_xml(part, prefix, contype, conaffinity))
+        lines.append(inner + _geom_xml(part, prefix, contype, conaffinity, physics))
         if part.parent is None:
             lines.append(f'{inner}<site name="{prefix}imu" pos="0 0 0" size="0.01"/>')
         for ch in children.get(part.name, []):
@@ -324,20 +328,21 @@ def robot_body_xml(placement: RobotPlacement, indent: str = "    ", timestep_s: 
     return "\n".join(lines)
 
 
-def robot_tendons_xml(placement: RobotPlacement, indent: str = "    ", timestep_s: float = DEFAULT_TIMESTEP_S) -> str:
+def robot_tendons_xml(placement: RobotPlacement, indent: str = "    ", timestep_s: float = DEFAULT_TIMESTEP_S,
+                      physics: PhysicsParams = DEFAULT_PHYSICS) -> str:
     """One motor tendon per hinge (``<prefix><joint>_motor``), coupling it with the clock."""
     lines = []
     for j in joints_for_type(placement.robot_type):
         lines.append(
             f'{indent}<fixed name="{placement.prefix}{j.perceptor}_motor" frictionloss="{_f(MOTOR_FMAX_NM)}" '
-            f'solreffriction="{_v(motor_solref(timestep_s))}" solimpfriction="{_v(MOTOR_SOLIMP)}">'
+            f'solreffriction="{_v(motor_solref(timestep_s, physics))}" solimpfriction="{_v(physics.motor_solimp)}">'
             f'<joint joint="{placement.prefix}{j.perceptor}" coef="1"/>'
             f'<joint joint="{clock_name(placement.prefix)}" coef="-1"/></fixed>'
         )
     return "\n".join(lines)
 
 
-def _header(model_name: str, timestep_s: float) -> str:
+def _header(model_name: str, timestep_s: float, physics: PhysicsParams = DEFAULT_PHYSICS) -> str:
     # midphase off: the world body's bounding-volume tree (field plane, walls, goals) only adds work
     # here; without it collision finds the same contacts in the same order (bit-identical walk) in
     # 11.5 instead of 16.6 us per substep.
@@ -346,7 +351,9 @@ def _header(model_name: str, timestep_s: float) -> str:
         '  <!-- Generated by `python -m server_stub.physics.model --write`; do not edit by hand. -->\n'
         '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>\n'
         f'  <option timestep="{_f(timestep_s)}" gravity="0 0 -9.81" integrator="Euler" solver="Newton" '
-        f'iterations="{SOLVER_ITERATIONS}" ls_iterations="50" cone="{CONTACT_CONE}">\n'
+        f'iterations="{SOLVER_ITERATIONS}" ls_iterations="50" cone="{physics.contact_cone}" '
+        f'impratio="{_f(physics.impratio)}" tolerance="{_f(physics.tolerance)}" '
+        f'noslip_iterations="{physics.noslip_iterations}">\n'
         '    <flag energy="disable" midphase="disable"/>\n'
         '  </option>\n'
         '  <visual><global offwidth="1280" offheight="960"/></visual>\n'
@@ -368,7 +375,8 @@ def _clock_xml(prefix: str, indent: str = "    ") -> str:
     )
 
 
-def build_robot_mjcf(robot_type: int, prefix: str = "", timestep_s: float = DEFAULT_TIMESTEP_S) -> str:
+def build_robot_mjcf(robot_type: int, prefix: str = "", timestep_s: float = DEFAULT_TIMESTEP_S,
+                     physics: PhysicsParams = DEFAULT_PHYSICS) -> str:
     """A complete MJCF document with one robot (torso at 0.385 m... per type) and its motor clock.
 
     The robot stands with its soles at z = 0 (no floor in this file; see ``build_scene``).
@@ -376,13 +384,13 @@ def build_robot_mjcf(robot_type: int, prefix: str = "", timestep_s: float = DEFA
     height = TYPE_GEOMETRY[robot_type].standing_torso_height_m
     pl = RobotPlacement(robot_type, prefix, 0, (0.0, 0.0, height))
     return (
-        _header(f"nao_type{robot_type}", timestep_s)
+        _header(f"nao_type{robot_type}", timestep_s, physics)
         + "  <worldbody>\n"
         + _clock_xml(prefix)
         + "\n"
-        + robot_body_xml(pl, "  ", timestep_s)
+        + robot_body_xml(pl, "  ", timestep_s, physics)
         + "\n  </worldbody>\n  <tendon>\n"
-        + robot_tendons_xml(pl, timestep_s=timestep_s)
+        + robot_tendons_xml(pl, timestep_s=timestep_s, physics=physics)
         + "\n  </tendon>\n</mujoco>\n"
     )
 
@@ -394,7 +402,7 @@ def _box(name: str, pos: Sequence[float], full_size: Sequence[float], rgba: str)
     )
 
 
-def field_xml() -> str:
+def field_xml(physics: PhysicsParams = DEFAULT_PHYSICS) -> str:
     """World geoms: ground plane, four border walls, goal posts/back walls/top plates, lights.
 
     Walls (``soccer.rsg``): 1 m boxes centred at z = 0, x = ±(15 + 0.333*30) = ±24.99 (51 m long)
@@ -406,8 +414,8 @@ def field_xml() -> str:
         '    <light name="light0" pos="-10 10 10" dir="1 -1 -1" directional="true" diffuse="0.8 0.8 0.8"/>',
         '    <light name="light1" pos="10 -10 10" dir="-1 1 -1" directional="true" diffuse="0.4 0.4 0.4"/>',
         f'    <geom name="field" type="plane" size="26 26 0.5" contype="{WORLD_BIT}" conaffinity="{ALL_BITS}" '
-        f'condim="3" friction="{_f(CONTACT_FRICTION)} 0 0" solref="{_v(CONTACT_SOLREF)}" '
-        f'solimp="{_v(CONTACT_SOLIMP)}" rgba="0.2 0.5 0.2 1"/>',
+        f'condim="3" friction="{_f(physics.contact_friction)} 0 0" solref="{_v(physics.contact_solref)}" '
+        f'solimp="{_v(physics.contact_solimp)}" rgba="0.2 0.5 0.2 1"/>',
     ]
     grey = "0.5 0.5 0.5 1"
     half_len, half_wid = 15.0, 10.0
@@ -447,12 +455,14 @@ def ball_xml(pos_m: Sequence[float] = (0.0, 0.0, BALL_RADIUS_M)) -> str:
     )
 
 
-def build_scene(robots: Sequence[RobotPlacement] = (), timestep_s: float = DEFAULT_TIMESTEP_S) -> str:
+def build_scene(robots: Sequence[RobotPlacement] = (), timestep_s: float = DEFAULT_TIMESTEP_S,
+                physics: PhysicsParams = DEFAULT_PHYSICS) -> str:
     """A complete MJCF world: the robots' motor clocks, field, walls, goals, ball and ``robots``."""
-    body = [*(_clock_xml(r.prefix) for r in robots), field_xml(), ball_xml()]
-    body += [robot_body_xml(r, "  ", timestep_s) for r in robots]
-    tendons = [robot_tendons_xml(r, timestep_s=timestep_s) for r in robots]
-    out = _header("rcssserver3d_field", timestep_s) + "  <worldbody>\n" + "\n".join(body) + "\n  </worldbody>\n"
+    body = [*(_clock_xml(r.prefix) for r in robots), field_xml(physics), ball_xml()]
+    body += [robot_body_xml(r, "  ", timestep_s, physics) for r in robots]
+    tendons = [robot_tendons_xml(r, timestep_s=timestep_s, physics=physics) for r in robots]
+    out = _header("rcssserver3d_field", timestep_s, physics)
+    out += "  <worldbody>\n" + "\n".join(body) + "\n  </worldbody>\n"
     if tendons:
         out += "  <tendon>\n" + "\n".join(tendons) + "\n  </tendon>\n"
     return out + "</mujoco>\n"

@@ -33,6 +33,7 @@ from server_stub.physics.model import (
     robot_parts,
 )
 from server_stub.physics.motor import resolve_commands
+from server_stub.physics.params import DEFAULT_PHYSICS, PhysicsParams
 
 log = logging.getLogger(__name__)
 
@@ -79,6 +80,10 @@ class _Robot:
     tendon_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
     v_prev: np.ndarray = field(default_factory=lambda: np.zeros(3))
     acc: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    #: ODE auto-disable emulation: frozen until a hinge gets a non-zero command
+    asleep: bool = False
+    idle_cycles: int = 0
+    qpos_adrs: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
 
 
 class NaoWorld:
@@ -87,16 +92,25 @@ class NaoWorld:
     ``substep_s``: MuJoCo time step; ``cycle_s`` must be a whole multiple of it.
     ``predict_warm_start``: warm-start the solver from the new motor commands after a change (same
     physics to the solver's tolerance, fewer iterations; off only to measure it, see ``step_cycle``).
+    ``physics``: contact, motor, stop, solver and auto-disable settings (default: the calibrated model).
+
+    Auto-disable (ODE's, which rcssserver3d turns on): a robot all of whose bodies moved slower than
+    ``physics.auto_disable_speed`` (m/s and rad/s) for ``physics.auto_disable_cycles`` cycles in a row
+    falls asleep: its velocities are zeroed and it stays frozen, wherever it is (also in the air after
+    a trainer ``move``), until one of its hinges is commanded a non-zero speed or the ball or another
+    robot touches it.
     """
 
     def __init__(
-        self, substep_s: float = DEFAULT_TIMESTEP_S, cycle_s: float = 0.02, predict_warm_start: bool = True
+        self, substep_s: float = DEFAULT_TIMESTEP_S, cycle_s: float = 0.02, predict_warm_start: bool = True,
+        physics: PhysicsParams = DEFAULT_PHYSICS,
     ) -> None:
         n = cycle_s / substep_s
         if substep_s <= 0 or abs(n - round(n)) > 1e-9 or round(n) < 1:
             raise ValueError(f"cycle_s ({cycle_s}) must be a positive whole multiple of substep_s ({substep_s})")
         self.substep_s = float(substep_s)
         self.cycle_s = float(cycle_s)
+        self.physics = physics
         self._nsub = int(round(n))
         self.predict_warm_start = predict_warm_start
         self._robots: dict[int, _Robot] = {}
@@ -129,7 +143,7 @@ class NaoWorld:
         return out
 
     def _compile(self, old: tuple[mujoco.MjModel, mujoco.MjData] | None) -> None:
-        xml = build_scene(self._placements(), self.substep_s)
+        xml = build_scene(self._placements(), self.substep_s, self.physics)
         m = mujoco.MjModel.from_xml_string(xml)
         m.opt.timestep = self.substep_s
         clocks = [_jid(m, clock_name(r.prefix)) for r in self._robots.values()]
@@ -173,6 +187,7 @@ class NaoWorld:
             r.dof_adrs = np.concatenate(
                 [np.arange(r.root_dadr, r.root_dadr + 6), np.array([m.jnt_dofadr[j] for j in jids])]
             ).astype(np.intp)
+            r.qpos_adrs = np.concatenate([np.arange(r.root_qadr, r.root_qadr + 7), r.qadr]).astype(np.intp)
             r.body_ids = np.array(
                 [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, r.prefix + p) for p in r.part_names], dtype=np.intp
             )
@@ -208,6 +223,10 @@ class NaoWorld:
                 cmd.append(np.zeros(n))
                 pend.append(np.full(n, np.nan))
         self._foot_owner = foot_owner
+        self._geom_robot = {g: r.rid for r in self._robots.values() for g in range(m.ngeom)
+                            if int(m.body_rootid[m.geom_bodyid[g]]) == r.torso_body}
+        self._ball_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "ball")
+        self._world_geoms = tuple(g for g in range(m.ngeom) if int(m.geom_bodyid[g]) == 0)
         self._hinge_qadr = np.concatenate(qadr) if qadr else np.zeros(0, dtype=np.intp)
         hinge_dofs = [r.dof_adrs[6:] for r in self._robots.values()]
         self._hinge_dadr = np.concatenate(hinge_dofs) if hinge_dofs else np.zeros(0, dtype=np.intp)
@@ -318,6 +337,8 @@ class NaoWorld:
         v = float(speed_rad_s)
         if v != v:  # NaN: ignored
             return
+        if v != 0.0:
+            self._wake(r)
         vmax = self._vmax_list[i]
         self._pending[i] = vmax if v > vmax else (-vmax if v < -vmax else v)
         self._any_pending = True
@@ -338,9 +359,21 @@ class NaoWorld:
             v = float(speed)
             if v != v:  # NaN: ignored
                 continue
+            if v != 0.0 and (r.asleep or r.idle_cycles):
+                self._wake(r)
             vmax = vmax_list[i]
             pending[i] = vmax if v > vmax else (-vmax if v < -vmax else v)
             self._any_pending = True
+
+    @staticmethod
+    def _wake(r: _Robot) -> None:
+        """ODE's ``dBodyEnable`` (the hinge effector calls it for any non-zero command): the idle count restarts."""
+        r.asleep = False
+        r.idle_cycles = 0
+
+    def is_asleep(self, rid: int) -> bool:
+        """Robot ``rid`` is frozen by the auto-disable emulation (see the class docstring)."""
+        return self._robot(rid).asleep
 
     def joint_velocity_commands(self, rid: int) -> dict[str, float]:
         """The motor target velocities (rad/s) in force for robot ``rid``."""
@@ -386,12 +419,17 @@ class NaoWorld:
             r.acc = buf.reshape(3, 3).T @ a_world
             r.v_prev = v
         qpos0, qvel0, warm0, time0 = d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), d.time
+        sleepers = [r for r in self._robots.values() if r.asleep] if self.physics.auto_disable else []
+        for r in sleepers:
+            d.qvel[r.dof_adrs] = 0.0
         if commands_changed and self.predict_warm_start:
             self._step_after_command_change(warm0)
         else:
             mujoco.mj_step(m, d, self._nsub)
         if self._unstable():
             self._recover(qpos0, qvel0, warm0, time0)
+        if self.physics.auto_disable:
+            self._auto_disable(sleepers, qpos0)
         self._cycle += 1
         self._kin_dirty = True
         self._drop_derived()
@@ -418,6 +456,54 @@ class NaoWorld:
         if self._nsub > 1:
             d.qacc_warmstart[:] = steady_qacc
             mujoco.mj_step(m, d, self._nsub - 1)
+
+    def _auto_disable(self, sleepers: list[_Robot], qpos0: np.ndarray) -> None:
+        """ODE's auto-disable, once per cycle (one ODE step): freeze the sleepers where they were, wake
+        those the ball or another robot touched, and put robots idle for long enough to sleep."""
+        m, d = self.model, self.data
+        touched = self._touched_robots() if sleepers else set()
+        for r in sleepers:
+            if r.rid in touched:
+                self._wake(r)
+                continue
+            d.qpos[r.qpos_adrs] = qpos0[r.qpos_adrs]
+            d.qvel[r.dof_adrs] = 0.0
+        if sleepers:
+            mujoco.mj_kinematics(m, d)
+        limit = self.physics.auto_disable_speed
+        for r in self._robots.values():
+            if r.asleep:
+                continue
+            ids = r.body_ids
+            w = d.cvel[ids, :3]
+            lin = d.cvel[ids, 3:] + np.cross(w, d.xipos[ids] - d.subtree_com[m.body_rootid[ids]])
+            limit2 = limit * limit
+            idle = float(np.max(np.einsum("ij,ij->i", w, w))) <= limit2 and \
+                float(np.max(np.einsum("ij,ij->i", lin, lin))) <= limit2
+            if not idle:
+                r.idle_cycles = 0
+                continue
+            r.idle_cycles += 1
+            if r.idle_cycles >= self.physics.auto_disable_cycles:
+                r.asleep = True
+                d.qvel[r.dof_adrs] = 0.0
+
+    def _touched_robots(self) -> set[int]:
+        """Robots in contact with the ball or with another robot."""
+        d = self.data
+        owner = self._geom_robot
+        out: set[int] = set()
+        for k in range(d.ncon):
+            g1, g2 = int(d.contact.geom1[k]), int(d.contact.geom2[k])
+            r1, r2 = owner.get(g1), owner.get(g2)
+            if r1 is None and r2 is None:
+                continue
+            other = {g1, g2} - set(self._world_geoms)
+            if r1 is not None and r2 is not None and r1 != r2:
+                out.update((r1, r2))
+            elif self._ball_geom in other:
+                out.update(x for x in (r1, r2) if x is not None)
+        return out
 
     @property
     def recoveries(self) -> int:
@@ -752,6 +838,7 @@ class NaoWorld:
         self._pending[r.sl] = np.nan
         self._any_pending = bool(np.any(~np.isnan(self._pending)))
         m.wrap_prm[self._wrap_idx] = -self._cmd
+        self._wake(r)
         r.v_prev = np.zeros(3)
         r.acc = np.array([0.0, 0.0, 9.81])
         mujoco.mj_forward(m, d)
@@ -801,6 +888,7 @@ class NaoWorld:
             acc=np.array([r.acc for r in robots]).reshape(-1, 3),
             cycle=np.array([self._cycle], dtype=np.int64),
             layout=self._layout(),
+            sleep=np.array([(int(r.asleep), r.idle_cycles) for r in robots], dtype=np.int64).reshape(-1, 2),
         )
         return buf.getvalue()
 
@@ -808,7 +896,7 @@ class NaoWorld:
         """Restore a ``save_state`` snapshot of this world (same robots). Raises ``ValueError`` otherwise."""
         try:
             with np.load(io.BytesIO(state), allow_pickle=False) as z:
-                arrays = {k: z[k] for k in ("mj", "cmd", "pending", "vprev", "acc", "cycle", "layout")}
+                arrays = {k: z[k] for k in ("mj", "cmd", "pending", "vprev", "acc", "cycle", "layout", "sleep")}
         except (OSError, ValueError, KeyError, EOFError) as exc:
             raise ValueError(f"not a NaoWorld state: {exc}") from exc
         if not np.array_equal(arrays["layout"], self._layout()):
@@ -823,6 +911,7 @@ class NaoWorld:
         for k, r in enumerate(self._robots.values()):
             r.v_prev = arrays["vprev"][k].copy()
             r.acc = arrays["acc"][k].copy()
+            r.asleep, r.idle_cycles = bool(arrays["sleep"][k][0]), int(arrays["sleep"][k][1])
         self._cycle = int(arrays["cycle"][0])
         m.wrap_prm[self._wrap_idx] = -self._cmd
         mujoco.mj_forward(m, d)

@@ -1,0 +1,116 @@
+"""The stub's physics settings in one value (``PhysicsParams``): contact, motor row, joint stops,
+solver and the emulation of ODE's auto-disable.
+
+The defaults are the calibrated model (``server_stub/models/nao/README.md`` says how each was
+chosen against the real rcssserver3d 0.7.3). Other values exist for the calibration itself: the
+stub takes ``--physics KEY=VALUE`` (repeatable), e.g. ``--physics impratio=0.5``, and the
+sim-vs-real instrument walks gait sets on such variants.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = ["DEFAULT_PHYSICS", "PhysicsParams", "parse_physics_overrides"]
+
+
+@dataclass(frozen=True, slots=True)
+class PhysicsParams:
+    """MuJoCo settings that stand in for SimSpark's ODE world (units in the names).
+
+    Contacts robot <-> field (ODE: mu = inf with force-dependent slip 5e-3 m/s per N, soft ERP
+    0.4, CFM 1e-4): ``contact_friction`` (mu), ``contact_cone`` (``elliptic``/``pyramidal``),
+    ``contact_solref`` (time constant s, damping ratio), ``contact_solimp``; ``impratio`` scales
+    the frictional rows' stiffness against the normal one (MuJoCo's soft friction creeps in
+    proportion to ``1 / impratio``; ODE's FDS creeps in proportion to the force).
+    Motor row (ODE angular motor, FMax 10 N*m): ``motor_timeconst_substeps`` (time constant in
+    substeps), ``motor_solimp``. Joint stops: ``limit_timeconst_s``, ``limit_dampratio``.
+    Solver: ``tolerance``, ``noslip_iterations`` (MuJoCo's post-solve that removes friction creep).
+    ``auto_disable``: emulate ODE's auto-disable (a robot whose every body moved slower than
+    ``auto_disable_speed`` m/s and rad/s for ``auto_disable_cycles`` cycles freezes until one of
+    its hinges is commanded a non-zero speed; a trainer ``move`` does not wake it).
+    """
+
+    contact_friction: float = 100.0
+    contact_cone: str = "elliptic"
+    contact_solref: tuple[float, float] = (0.02, 1.0)
+    contact_solimp: tuple[float, float, float] = (0.9, 0.95, 0.001)
+    impratio: float = 1.0
+    motor_timeconst_substeps: float = 2.0
+    motor_solimp: tuple[float, float, float] = (0.9999, 0.9999, 0.001)
+    limit_timeconst_s: float = 0.006
+    limit_dampratio: float = 0.3
+    tolerance: float = 1e-8
+    noslip_iterations: int = 0
+    auto_disable: bool = True
+    auto_disable_speed: float = 0.01
+    auto_disable_cycles: int = 10
+
+    def __post_init__(self) -> None:
+        if self.contact_cone not in ("elliptic", "pyramidal"):
+            raise ValueError(f"contact_cone must be 'elliptic' or 'pyramidal', got {self.contact_cone!r}")
+        for name in ("contact_friction", "impratio", "motor_timeconst_substeps", "limit_timeconst_s",
+                     "limit_dampratio", "tolerance"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
+        if self.noslip_iterations < 0 or self.auto_disable_cycles < 1:
+            raise ValueError("noslip_iterations must be >= 0 and auto_disable_cycles >= 1")
+
+    def replace(self, **changes: Any) -> PhysicsParams:
+        return dataclasses.replace(self, **changes)
+
+    def differences(self) -> dict[str, Any]:
+        """The settings that differ from the defaults (for logs and result files)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                if getattr(self, f.name) != getattr(DEFAULT_PHYSICS, f.name)}
+
+
+DEFAULT_PHYSICS = PhysicsParams()
+
+
+def _convert(name: str, text: str, default: Any) -> Any:
+    if isinstance(default, bool):
+        low = text.strip().lower()
+        if low in ("1", "true", "yes", "on"):
+            return True
+        if low in ("0", "false", "no", "off"):
+            return False
+        raise ValueError(f"physics setting {name} takes true or false, got {text!r}")
+    if isinstance(default, tuple):
+        parts = [p for p in text.replace(",", " ").split() if p]
+        if len(parts) != len(default):
+            raise ValueError(f"physics setting {name} takes {len(default)} numbers, got {text!r}")
+        try:
+            return tuple(float(p) for p in parts)
+        except ValueError:
+            raise ValueError(f"physics setting {name} takes numbers, got {text!r}") from None
+    if isinstance(default, int):
+        try:
+            return int(text)
+        except ValueError:
+            raise ValueError(f"physics setting {name} takes an integer, got {text!r}") from None
+    if isinstance(default, float):
+        try:
+            return float(text)
+        except ValueError:
+            raise ValueError(f"physics setting {name} takes a number, got {text!r}") from None
+    return text.strip()
+
+
+def parse_physics_overrides(items: Iterable[str], base: PhysicsParams = DEFAULT_PHYSICS) -> PhysicsParams:
+    """``["impratio=0.5", "contact_solref=0.02 1"]`` -> ``base`` with those settings; ``ValueError``
+    naming the setting (and the known ones) on a typo or a bad value."""
+    known = {f.name for f in dataclasses.fields(PhysicsParams)}
+    changes: dict[str, Any] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep:
+            raise ValueError(f"physics setting {item!r} is not KEY=VALUE")
+        if name not in known:
+            raise ValueError(f"unknown physics setting {name!r}; known: {', '.join(sorted(known))}")
+        changes[name] = _convert(name, value, getattr(base, name))
+    return base.replace(**changes)

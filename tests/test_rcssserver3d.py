@@ -1,0 +1,170 @@
+"""The real-rcssserver3d launcher: generated scripts (pure), install discovery, and, where an
+rcssserver3d is installed (``$RCSSSERVER3D`` or PATH; CI has none), the real server's quirks."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import time
+from pathlib import Path
+
+import pytest
+
+from trainer.rcssserver3d import (
+    TRIAL_RULES,
+    Rcssserver3dError,
+    Rcssserver3dInstall,
+    RealServer,
+    find_rcssserver3d,
+    process_listens_on,
+    server_script_text,
+    spark_script_text,
+)
+
+STOCK_SPARK = "$serverType = 'tcp'\n$threadedAgentControl = true\n$serverMultiThreadedMode = true\n$agentSyncMode = false\n"
+STOCK_SERVER = ("$enableRealTimeMode = true\n$enableInternalMonitor = false\n"
+                "sparkSetupServer()\nsparkSetupInput()\nrun \"naosoccersim.rb\"\n")
+
+
+def test_spark_copy_turns_both_threading_switches_off() -> None:
+    out = spark_script_text(STOCK_SPARK)
+    assert "$threadedAgentControl = false" in out and "$serverMultiThreadedMode = false" in out
+    assert "$threadedAgentControl = true" not in out and "$agentSyncMode = false" in out
+
+
+def test_sync_mode_is_set_right_before_the_server_setup_and_real_time_is_off() -> None:
+    out = server_script_text(STOCK_SERVER, "sync", "standard")
+    lines = out.splitlines()
+    assert lines[lines.index("sparkSetupServer()") - 1] == "$agentSyncMode = true"
+    assert "$enableRealTimeMode = false" in lines and "$enableRealTimeMode = true" not in lines
+    assert "addSoccerVar" not in out
+
+
+def test_realtime_mode_and_trial_rules_after_the_soccer_setup() -> None:
+    out = server_script_text(STOCK_SERVER, "realtime", "trial")
+    assert "$agentSyncMode = false" in out and "$enableRealTimeMode = true" in out
+    rules = [ln for ln in out.splitlines() if ln.startswith("addSoccerVar")]
+    assert len(rules) == len(TRIAL_RULES)
+    assert out.index("naosoccersim.rb") < out.index("addSoccerVar('BeamNoiseXY', 0.0)")
+
+
+def test_a_script_without_the_server_setup_call_is_refused() -> None:
+    with pytest.raises(ValueError, match="sparkSetupServer"):
+        server_script_text("$enableRealTimeMode = true\n")
+    with pytest.raises(ValueError, match="mode"):
+        server_script_text(STOCK_SERVER, "fast")  # type: ignore[arg-type]
+
+
+def _fake_install(root: Path) -> Path:
+    exe = root / "bin" / "rcssserver3d"
+    exe.parent.mkdir(parents=True)
+    exe.write_text("#!/bin/sh\nexit 0\n")
+    exe.chmod(0o755)
+    (root / "share" / "simspark").mkdir(parents=True)
+    (root / "share" / "simspark" / "spark.rb").write_text(STOCK_SPARK)
+    (root / "share" / "rcssserver3d").mkdir(parents=True)
+    (root / "share" / "rcssserver3d" / "rcssserver3d.rb").write_text(STOCK_SERVER)
+    (root / "lib" / "simspark").mkdir(parents=True)
+    return exe
+
+
+def test_install_is_found_from_the_executable_path(tmp_path: Path) -> None:
+    exe = _fake_install(tmp_path)
+    inst = Rcssserver3dInstall.from_executable(exe)
+    assert inst.spark_rb.name == "spark.rb" and inst.server_rb.name == "rcssserver3d.rb"
+    assert inst.library_dirs == ((tmp_path / "lib" / "simspark").resolve(),)
+
+
+def test_a_kept_stock_copy_of_spark_rb_wins(tmp_path: Path) -> None:
+    exe = _fake_install(tmp_path)
+    (tmp_path / "share" / "simspark" / "spark.rb.orig").write_text(STOCK_SPARK)
+    assert Rcssserver3dInstall.from_executable(exe).spark_rb.name == "spark.rb.orig"
+
+
+def test_env_var_then_path_and_a_clear_error_without_either(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    exe = _fake_install(tmp_path)
+    monkeypatch.setenv("RCSSSERVER3D", str(exe))
+    assert find_rcssserver3d().executable == exe.resolve()
+    monkeypatch.delenv("RCSSSERVER3D")
+    monkeypatch.setenv("PATH", str(tmp_path / "nothing-here"))
+    with pytest.raises(Rcssserver3dError, match="--rcssserver3d PATH"):
+        find_rcssserver3d()
+    with pytest.raises(Rcssserver3dError, match="missing"):
+        (tmp_path / "share" / "rcssserver3d" / "rcssserver3d.rb").unlink()
+        Rcssserver3dInstall.from_executable(exe)
+
+
+# ----------------------------------------------------------------------------- against a real server
+def _real_install() -> Rcssserver3dInstall | None:
+    try:
+        inst = find_rcssserver3d()
+    except Rcssserver3dError:
+        return None
+    return inst if (inst.server_rb.parent / "naosoccersim.rb").exists() else None
+
+
+REAL = _real_install()
+needs_real = pytest.mark.skipif(REAL is None, reason="no rcssserver3d installed ($RCSSSERVER3D or PATH)")
+
+
+@needs_real
+def test_real_server_listens_on_its_own_ports_and_stops_by_sigint_though_it_ignores_sigterm() -> None:
+    server = RealServer.start(REAL)
+    try:
+        assert process_listens_on(server.pid, server.agent_port, server.monitor_port)
+        os.kill(server.pid, signal.SIGTERM)
+        time.sleep(0.5)
+        assert server.alive(), "rcssserver3d 0.7.3 ignores SIGTERM"
+    finally:
+        server.stop()
+    assert not server.alive() and not server.run_dir.exists()
+
+
+@needs_real
+def test_real_server_refuses_a_taken_port_instead_of_silently_moving() -> None:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        taken = s.getsockname()[1]
+        with pytest.raises(Rcssserver3dError, match="in use"):
+            RealServer.start(REAL, agent_port=taken, monitor_port=taken + 1 if taken < 65535 else taken - 1)
+
+
+@needs_real
+def test_trial_on_a_real_server_that_free_ran_and_got_unknown_commands() -> None:
+    """Sync mode free-runs until an agent joins (a monitor backlog of old frames), and unknown trainer
+    commands are ignored: a trial after both is judged from its own start."""
+    from agent.gait.gait_file import gait_to_dict, load_gait
+    from trainer.monitor_client import MonitorClient
+    from trainer.session import TrialSession
+    from trainer.training import DEFAULT_TEMPLATE
+    from trainer.trial_spec import PAPER_TRIAL
+    from trainer.worker import ServerAddress, WorkerSpec
+
+    with RealServer.start(REAL) as server:
+        early = MonitorClient(server.host, server.monitor_port, timeout_s=5.0)
+        early.send_commands(["(tfswalkNoSuchCommand 1 2 3)"])
+        time.sleep(1.0)  # let it free-run: one core at 100 %, sim time far on
+        early.close()
+        gait = load_gait(DEFAULT_TEMPLATE)
+        spec = WorkerSpec(trial=PAPER_TRIAL.with_duration(3.0), gait_template=gait_to_dict(gait),
+                          server=ServerAddress.parse(server.address))
+        session = TrialSession(spec)
+        try:
+            session._send("(tfswalkStandReset x)")  # a stub-only extension: ignored
+            res = session.evaluate(gait.genes)
+        finally:
+            session.close()
+        assert server.alive()
+    assert not res.fell and 2.9 <= res.sim_time_s <= 3.1 and 0.5 < res.distance_m < 3.0
+
+
+@needs_real
+def test_a_robot_placed_by_the_trainer_hangs_until_a_joint_moves() -> None:
+    from trainer.probes import run_probes
+
+    with RealServer.start(REAL) as server:
+        r = run_probes(server.host, server.agent_port, server.monitor_port, ("move_hang",))["move_hang"]
+    assert r["z_after_move_m"] == pytest.approx(0.4, abs=0.01) and r["up_z_after_move"] > 0.99
+    assert r["z_after_joint_moves_m"] < 0.2

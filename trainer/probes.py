@@ -1,0 +1,305 @@
+"""Low-level response probes, run the same way on any server (stub or real rcssserver3d).
+
+Each probe drives one robot through the agent port (scripted hinge velocities, rad/s) and the
+monitor port (trainer ``move`` / ``playMode`` commands, torso pose from the scene graph) and
+returns named figures. Nothing here uses a tfswalk extension, so a real server and the stub
+are measured by the very same bytes.
+
+Probes (all start from a robot placed at ``PROBE_XY_M`` facing +x, arms down, legs slightly bent,
+standing for 2 s under a P hold of its stand pose):
+
+* ``hip_pitch_hold``: ``(lle3 -0.5)`` with every other joint commanded 0, for 1 s: change of
+  llj3 (deg; a perfect motor gives -28.65), and the torso height after it.
+* ``arm_track``: ``(lae1 1.0)`` for 0.5 s on a free arm: change of laj1 (deg; perfect 28.65).
+* ``speed_clamp``: ``(lae1 20)``: the fastest laj1 rate seen between two perceptions (rad/s).
+* ``drop``: a ``move`` to z = 0.4 m while holding the stand: lowest torso height and the height
+  2 s later (m).
+* ``knock_over``: both hip pitches driven forward at 4 rad/s for 0.3 s, then all joints 0: time
+  until the torso is below 0.25 m or tilted past up_z 0.6 (s), and the resting height (m).
+* ``move_hang``: the knocked-over robot, left 2 s still with all joints 0, placed with ``move``
+  at (-5, 3, 0.4) rot -90 and left 1 s with all joints 0: torso height and up_z; then one joint
+  (``he1``) commanded 0.1 rad/s for 1 s: torso height again.
+* ``foot_slip``: standing, both hip rolls swung ±0.6 rad/s alternately (0.5 s each way) for 4 s
+  with the feet planted, then held: drift of the torso in the ground plane (m) and yaw (deg).
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing as mp
+import statistics
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from agent.behaviours.base import Action
+from agent.behaviours.stand import p_hold_speeds_rad_s, stand_pose_deg
+from agent.loop import AgentConfig, AgentSession
+from agent.protocol.timing import CYCLE_S
+from agent.world_model import WorldModel
+
+PROBE_XY_M = (-8.0, 5.0)
+PLACE_Z_M = 0.4
+STEP_TIMEOUT_S = 10.0
+
+
+class ScriptedBehaviour:
+    """Acts by a replaceable function of the world model (the probe's script)."""
+
+    uses_vision = False
+
+    def __init__(self) -> None:
+        self.script: Callable[[WorldModel], Mapping[str, float]] = lambda w: {}
+
+    def act(self, world: WorldModel) -> Action:
+        return Action(joint_speeds_rad_s=dict(self.script(world)))
+
+
+class ProbeRig:
+    """One robot, its agent connection and a monitor client on one server, driven cycle by cycle."""
+
+    def __init__(self, host: str, agent_port: int, monitor_port: int, robot_type: int = 0) -> None:
+        from trainer.monitor_client import MonitorClient
+
+        self.behaviour = ScriptedBehaviour()
+        self.monitor = MonitorClient(host, monitor_port, timeout_s=10.0)
+        cfg = AgentConfig(host=host, port=agent_port, team="probe", unum=0, robot_type=robot_type, sync=True,
+                          perception_timeout_s=STEP_TIMEOUT_S)
+        self.agent = AgentSession(cfg, self.behaviour)
+        self.agent.connect()
+        self.world = self.agent.world
+        self.stand = stand_pose_deg(robot_type)
+        self.zero = {n: 0.0 for n in self.stand}
+        self._outbox: list[str] = []
+        self.run_until(lambda: self.world.unum is not None, 200)
+        self.team = "Left" if self.world.team_side == "left" else "Right"
+        self.unum = int(self.world.unum or 0)
+        self.run_until(lambda: self.pose() is not None, 200)
+
+    def close(self) -> None:
+        self.agent.close()
+        self.monitor.close()
+
+    def cycle(self) -> None:
+        def flush() -> None:
+            if self._outbox:
+                self.monitor.send_commands(self._outbox)
+                self._outbox = []
+
+        if not self.agent.step(timeout_s=STEP_TIMEOUT_S, before_reply=flush):
+            raise TimeoutError("no perception: the server looks hung")
+        self.monitor.poll(0.0)
+
+    def run(self, seconds: float, script: Callable[[WorldModel], Mapping[str, float]] | None = None) -> None:
+        if script is not None:
+            self.behaviour.script = script
+        for _ in range(max(1, round(seconds / CYCLE_S))):
+            self.cycle()
+
+    def run_until(self, cond: Callable[[], bool], max_cycles: int) -> None:
+        for _ in range(max_cycles):
+            if cond():
+                return
+            self.cycle()
+        if not cond():
+            raise TimeoutError("probe condition not reached")
+
+    def pose(self) -> Any:
+        snap = self.monitor.latest
+        return None if snap is None else snap.agents.get((self.team, self.unum))
+
+    def send(self, *commands: str) -> None:
+        self._outbox.extend(commands)
+
+    def hold(self, targets: Mapping[str, float] | None = None) -> Callable[[WorldModel], Mapping[str, float]]:
+        goal = dict(self.stand if targets is None else targets)
+        return lambda w: p_hold_speeds_rad_s(goal, w.joint_angles_deg)
+
+    def commands(self, speeds: Mapping[str, float]) -> Callable[[WorldModel], Mapping[str, float]]:
+        out = {**self.zero, **speeds}
+        return lambda w: out
+
+    def place_standing(self, x_m: float = PROBE_XY_M[0], y_m: float = PROBE_XY_M[1]) -> None:
+        """Move the robot upright to (x, y, 0.4) facing +x and stand 2 s holding the stand pose."""
+        from trainer.monitor_client import agent_move_command, play_mode_command
+
+        self.behaviour.script = self.hold()
+        self.send(play_mode_command("BeforeKickOff"), agent_move_command(self.unum, self.team, x_m, y_m, PLACE_Z_M,
+                                                                           -90.0))
+        self.run(2.5)
+
+    def torso_z(self) -> float:
+        p = self.pose()
+        return float(p.pos_m[2]) if p is not None else math.nan
+
+
+# ----------------------------------------------------------------------------- the probes
+def probe_hip_pitch_hold(rig: ProbeRig) -> dict[str, float]:
+    rig.place_standing()
+    a0 = rig.world.joint_angles_deg["llj3"]
+    rig.run(1.0, rig.commands({"llj3": -0.5}))
+    rig.run(0.06)  # the pipeline delay: the last commands show two perceptions later
+    return {"llj3_change_deg": rig.world.joint_angles_deg["llj3"] - a0, "torso_z_m": rig.torso_z()}
+
+
+def probe_arm_track(rig: ProbeRig) -> dict[str, float]:
+    rig.place_standing()
+    a0 = rig.world.joint_angles_deg["laj1"]
+    rig.run(0.5, rig.commands({**_held(rig), "laj1": 1.0}))
+    rig.run(0.04, rig.commands(_held(rig)))
+    return {"laj1_change_deg": rig.world.joint_angles_deg["laj1"] - a0}
+
+
+def probe_speed_clamp(rig: ProbeRig) -> dict[str, float]:
+    rig.place_standing()
+    rig.behaviour.script = rig.commands({"laj1": -20.0})
+    rates = []
+    prev = rig.world.joint_angles_deg["laj1"]
+    for _ in range(8):
+        rig.cycle()
+        a = rig.world.joint_angles_deg["laj1"]
+        rates.append(abs(a - prev) / CYCLE_S)
+        prev = a
+    return {"max_rate_rad_s": math.radians(max(rates))}
+
+
+def probe_drop(rig: ProbeRig) -> dict[str, float]:
+    from trainer.monitor_client import agent_move_command, play_mode_command
+
+    rig.place_standing()
+    rig.send(play_mode_command("BeforeKickOff"),
+             agent_move_command(rig.unum, rig.team, PROBE_XY_M[0], PROBE_XY_M[1], PLACE_Z_M, -90.0))
+    zs = []
+    for _ in range(100):
+        rig.cycle()
+        zs.append(rig.torso_z())
+    zs = [z for z in zs[5:] if math.isfinite(z)]
+    return {"min_z_m": min(zs), "settled_z_m": statistics.fmean(zs[-10:])}
+
+
+def _knock_over(rig: ProbeRig) -> float:
+    rig.place_standing()
+    rig.run(0.3, rig.commands({"llj3": 4.0, "rlj3": 4.0}))
+    rig.behaviour.script = rig.commands({})
+    t = 0.3
+    for _ in range(150):
+        p = rig.pose()
+        if p is not None and (p.pos_m[2] < 0.25 or p.up[2] < 0.6):
+            return t
+        rig.cycle()
+        t += CYCLE_S
+    return math.nan
+
+
+def probe_knock_over(rig: ProbeRig) -> dict[str, float]:
+    t_fall = _knock_over(rig)
+    rig.run(2.0, rig.commands({}))
+    p = rig.pose()
+    return {"fall_time_s": t_fall, "rest_z_m": rig.torso_z(), "rest_up_z": float(p.up[2]) if p else math.nan}
+
+
+def probe_move_hang(rig: ProbeRig) -> dict[str, float]:
+    from trainer.monitor_client import agent_move_command, play_mode_command
+
+    _knock_over(rig)
+    rig.run(2.0, rig.commands({}))
+    rig.send(play_mode_command("BeforeKickOff"), agent_move_command(rig.unum, rig.team, -5.0, 3.0, 0.4, -90.0))
+    rig.run(1.0)
+    p = rig.pose()
+    out = {"z_after_move_m": rig.torso_z(), "up_z_after_move": float(p.up[2]) if p else math.nan}
+    rig.run(1.0, rig.commands({"hj1": 0.1}))
+    out["z_after_joint_moves_m"] = rig.torso_z()
+    return out
+
+
+def probe_foot_slip(rig: ProbeRig) -> dict[str, float]:
+    rig.place_standing()
+    p0 = rig.pose()
+    held = _held(rig)
+    for k in range(8):
+        sign = 1.0 if k % 2 == 0 else -1.0
+        rig.run(0.5, rig.commands({**held, "llj2": 0.6 * sign, "rlj2": 0.6 * sign}))
+    rig.run(1.0, rig.commands({}))
+    p1 = rig.pose()
+    if p0 is None or p1 is None:
+        return {"drift_m": math.nan, "yaw_change_deg": math.nan}
+    d_yaw = (p1.yaw_deg - p0.yaw_deg + 180.0) % 360.0 - 180.0
+    return {"drift_m": math.hypot(p1.pos_m[0] - p0.pos_m[0], p1.pos_m[1] - p0.pos_m[1]), "yaw_change_deg": d_yaw,
+            "torso_z_m": float(p1.pos_m[2])}
+
+
+def _held(rig: ProbeRig) -> dict[str, float]:
+    """Zero speeds for every joint (the motors hold where they are)."""
+    return dict(rig.zero)
+
+
+PROBES: dict[str, Callable[[ProbeRig], dict[str, float]]] = {
+    "hip_pitch_hold": probe_hip_pitch_hold,
+    "arm_track": probe_arm_track,
+    "speed_clamp": probe_speed_clamp,
+    "drop": probe_drop,
+    "knock_over": probe_knock_over,
+    "move_hang": probe_move_hang,
+    "foot_slip": probe_foot_slip,
+}
+
+#: What the real server should give (rcssserver3d 0.7.3, for the summary's "target" column).
+EXPECTED: dict[str, str] = {
+    "hip_pitch_hold.llj3_change_deg": "-28.6 ± 3",
+    "arm_track.laj1_change_deg": "28.6 ± 3",
+    "speed_clamp.max_rate_rad_s": "6.13",
+    "drop.settled_z_m": "0.383",
+    "move_hang.z_after_move_m": "0.3-0.45",
+}
+
+
+def run_probes(host: str, agent_port: int, monitor_port: int, names: tuple[str, ...] | None = None
+               ) -> dict[str, dict[str, float]]:
+    """Every probe (or ``names``) on one server, each with a fresh robot connection."""
+    out: dict[str, dict[str, float]] = {}
+    for name in names or tuple(PROBES):
+        rig = ProbeRig(host, agent_port, monitor_port)
+        try:
+            out[name] = PROBES[name](rig)
+        finally:
+            rig.close()
+    return out
+
+
+def run_probes_on(server: str, rcssserver3d: str | None = None) -> dict[str, dict[str, float]]:
+    """:func:`run_probes` on a server named as in ``trainer.compare.parse_side``."""
+    from server_stub.launcher import StubProcess
+    from trainer.compare import parse_side
+    from trainer.rcssserver3d import RealServer, find_rcssserver3d
+    from trainer.training import stub_args
+    from trainer.worker import ServerAddress
+
+    kind, args = parse_side(server)
+    if kind == "stub":
+        with StubProcess.start(extra_args=(*stub_args(), *args)) as stub:
+            return run_probes(stub.host, stub.agent_port, stub.monitor_port)
+    if kind == "real":
+        with RealServer.start(find_rcssserver3d(rcssserver3d)) as real:
+            return run_probes(real.host, real.agent_port, real.monitor_port)
+    addr = ServerAddress.parse(args[0])
+    return run_probes(addr.host, addr.agent_port, addr.monitor_port)
+
+
+def run_probes_both(a: Any, b: Any, parallel: bool = True) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The probes on both sides of a comparison (``trainer.compare.SideSpec``)."""
+    if not parallel:
+        return run_probes_on(a.server, a.rcssserver3d), run_probes_on(b.server, b.rcssserver3d)
+    ctx = mp.get_context("spawn")
+    with ctx.Pool(2) as pool:
+        fa = pool.apply_async(run_probes_on, (a.server, a.rcssserver3d))
+        fb = pool.apply_async(run_probes_on, (b.server, b.rcssserver3d))
+        return fa.get(), fb.get()
+
+
+def probe_table_text(a_label: str, b_label: str, pa: Mapping[str, Mapping[str, float]],
+                     pb: Mapping[str, Mapping[str, float]]) -> str:
+    lines = [f"| probe | figure | {a_label} | {b_label} | real 0.7.3 reference |", "|---|---|---|---|---|"]
+    for name, figs in pa.items():
+        for key, va in figs.items():
+            vb = pb.get(name, {}).get(key, math.nan)
+            lines.append(f"| {name} | {key} | {va:.3f} | {vb:.3f} | {EXPECTED.get(f'{name}.{key}', '')} |")
+    return "\n".join(lines)
