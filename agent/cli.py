@@ -28,6 +28,7 @@ LAZY_COMMANDS: dict[str, str] = {
     "train": "trainer.cli:train",
     "evaluate": "trainer.cli:evaluate",
     "render": "trainer.cli:render",
+    "compare": "trainer.compare_cli:compare",
     "play": "trainer.play_cli:play",
 }
 

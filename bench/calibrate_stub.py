@@ -92,8 +92,8 @@ def main() -> int:
     for gs in sets:
         if f"{gs.name}|{key}" in cache:
             results[("real", gs.name)] = outcomes_from_json(cache[f"{gs.name}|{key}"])
-    print(f"\n| variant | set | n | Spearman | falls agree | falls real / stub | walk on both | "
-          f"speed stub-real mean | mean abs |")
+    print("\n| variant | set | n | Spearman | falls agree | falls real / stub | walk on both | "
+          "speed stub-real mean | mean abs |")
     print("|---|---|---|---|---|---|---|---|---|")
     for v in variants:
         side = _stub_side(v)
@@ -120,7 +120,8 @@ def vars_of(o: GaitOutcome) -> tuple:
 
 def _row(variant: str, name: str, ag) -> None:  # noqa: ANN001
     print(f"| {variant or 'default'} | {name} | {ag.n} | {ag.spearman:.3f} | {ag.fall_agreement * 100:.0f} % | "
-          f"{ag.falls_b} / {ag.falls_a} | {ag.both_walk} | {ag.speed_diff_mean_m_s:+.3f} | {ag.speed_diff_abs_m_s:.3f} |",
+          f"{ag.falls_b} / {ag.falls_a} | {ag.both_walk} | {ag.speed_diff_mean_m_s:+.3f} | "
+          f"{ag.speed_diff_abs_m_s:.3f} |",
           flush=True)
 
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import mujoco
 import pytest
 
+from agent.behaviours.stand import stand_pose_deg
 from server_stub.physics.model import build_scene
 from server_stub.physics.params import DEFAULT_PHYSICS, parse_physics_overrides
-from agent.behaviours.stand import stand_pose_deg
 from server_stub.physics.world import NaoWorld
 
 

@@ -22,7 +22,8 @@ from trainer.rcssserver3d import (
     spark_script_text,
 )
 
-STOCK_SPARK = "$serverType = 'tcp'\n$threadedAgentControl = true\n$serverMultiThreadedMode = true\n$agentSyncMode = false\n"
+STOCK_SPARK = ("$serverType = 'tcp'\n$threadedAgentControl = true\n$serverMultiThreadedMode = true\n"
+               "$agentSyncMode = false\n")
 STOCK_SERVER = ("$enableRealTimeMode = true\n$enableInternalMonitor = false\n"
                 "sparkSetupServer()\nsparkSetupInput()\nrun \"naosoccersim.rb\"\n")
 
@@ -168,3 +169,43 @@ def test_a_robot_placed_by_the_trainer_hangs_until_a_joint_moves() -> None:
         r = run_probes(server.host, server.agent_port, server.monitor_port, ("move_hang",))["move_hang"]
     assert r["z_after_move_m"] == pytest.approx(0.4, abs=0.01) and r["up_z_after_move"] > 0.99
     assert r["z_after_joint_moves_m"] < 0.2
+
+
+def test_real_server_options_refuse_an_address_too() -> None:
+    from click.testing import CliRunner
+
+    from agent.cli import main
+
+    gait = str(Path(__file__).resolve().parent.parent / "gaits" / "starter.yaml")
+    res = CliRunner().invoke(main, ["evaluate", gait, "--real-server", "--server", "127.0.0.1:3100:3200"])
+    assert res.exit_code == 2 and "cannot go with --server" in res.output and "Traceback" not in res.output
+    res = CliRunner().invoke(main, ["train", "--real-servers", "2", "--server", "127.0.0.1:3100:3200"])
+    assert res.exit_code == 2 and "cannot go with --server" in res.output
+
+
+def test_no_rcssserver3d_is_one_line(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    from click.testing import CliRunner
+
+    from agent.cli import main
+
+    monkeypatch.delenv("RCSSSERVER3D", raising=False)
+    monkeypatch.setenv("PATH", str(tmp_path))
+    gait = str(Path(__file__).resolve().parent.parent / "gaits" / "starter.yaml")
+    res = CliRunner().invoke(main, ["evaluate", gait, "--real-server", "--trial-duration", "1"])
+    assert res.exit_code == 1 and "no rcssserver3d found" in res.output and "Traceback" not in res.output
+
+
+@needs_real
+def test_evaluate_and_train_start_their_own_real_servers(tmp_path: Path) -> None:
+    from click.testing import CliRunner
+
+    from agent.cli import main
+
+    gait = str(Path(__file__).resolve().parent.parent / "gaits" / "starter.yaml")
+    res = CliRunner().invoke(main, ["evaluate", gait, "--real-server", "--trial-duration", "2", "--json"])
+    assert res.exit_code == 0, res.output
+    assert '"fell": false' in res.output
+    res = CliRunner().invoke(main, ["train", "--real-servers", "2", "--population", "4", "--generations", "1",
+                                    "--trial-duration", "1", "--final-repeats", "1", "--out", str(tmp_path / "run")])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "run" / "best.yaml").exists()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import signal
@@ -53,6 +54,10 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
 @click.option("--workers", type=click.IntRange(1), help="Stub servers to start (default: one per core).")
 @click.option("--server", "servers", multiple=True, metavar="HOST:AGENTPORT:MONITORPORT",
               help="Use a running rcssserver3d (sync mode, real time off) instead of stubs; repeatable.")
+@click.option("--real-servers", "real_servers", type=click.IntRange(1), metavar="N",
+              help="Start N local rcssserver3d servers (sync mode, real time off, trial rules) instead of stubs.")
+@click.option("--rcssserver3d", "rcssserver3d", type=click.Path(exists=True, dir_okay=False), metavar="PATH",
+              help="The rcssserver3d executable for --real-servers.  [default: $RCSSSERVER3D, else PATH]")
 @click.option("--seed", type=int, help="Seed of the GA and the start jitter.  [default: 1]")
 @click.option("--repeats", type=click.IntRange(1), help="Trials per individual from jittered starts.  [default: 1]")
 @click.option("--trial", type=click.Choice(sorted(TRIALS)), help=f"paper: {TRIALS['paper'].duration_s:g} s walk, "
@@ -79,7 +84,8 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
 @click.option("--log-level", default="WARNING", show_default=True, help="Logging level (stderr).",
               type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
 def train(config_path: str | None, generations: int | None, population: int | None, workers: int | None,
-          servers: tuple[str, ...], seed: int | None, repeats: int | None, trial: str | None,
+          servers: tuple[str, ...], real_servers: int | None, rcssserver3d: str | None, seed: int | None,
+          repeats: int | None, trial: str | None,
           trial_duration_s: float | None, template: str | None, out_dir: str, resume_dir: str | None,
           final_repeats: int | None, stub_timestep_s: float | None, backend: str | None,
           cluster_address: str | None, log_level: str) -> None:
@@ -101,6 +107,10 @@ def train(config_path: str | None, generations: int | None, population: int | No
     settings.update({k: v for k, v in overrides.items() if v is not None})
     if servers:
         settings["servers"] = _check_servers(servers)
+    if real_servers is not None and servers:
+        raise click.UsageError("--real-servers starts its own servers: it cannot go with --server")
+    if real_servers is not None:
+        settings["servers"] = ["127.0.0.1:1:2"] * real_servers  # checked now, the real addresses come at start
     if stub_timestep_s is not None:
         from server_stub.config import check_substep
 
@@ -126,6 +136,9 @@ def train(config_path: str | None, generations: int | None, population: int | No
         raise click.UsageError("--server needs the local back end (Dask workers start their own stubs)")
     target = resume_dir or out_dir
     signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM like Ctrl-C: the pool stops its workers and stubs
+    group = _start_real_servers(real_servers, rcssserver3d) if real_servers else None
+    if group is not None:
+        cfg = dataclasses.replace(cfg, servers=group.addresses)
     try:
         summary = run_training(cfg, target, resume=resume_dir is not None, backend=backend,
                                cluster_address=cluster_address, given=given)
@@ -134,6 +147,9 @@ def train(config_path: str | None, generations: int | None, population: int | No
     except KeyboardInterrupt:
         click.echo(f"\ninterrupted: continue with  tfswalk train --resume {target}", err=True)
         sys.exit(130)
+    finally:
+        if group is not None:
+            group.stop()
     if summary.get("finished_before"):
         click.echo(f"{target}: the run is finished ({summary.get('generations_done')} generations); "
                    "nothing to resume. Its report:", err=True)
@@ -141,6 +157,16 @@ def train(config_path: str | None, generations: int | None, population: int | No
     click.echo(f"best gait: {Path(target) / 'best.yaml'}")
     if summary.get("speed_m_s") is not None:
         click.echo(json.dumps({k: summary[k] for k in ("speed_m_s", "distance_m", "deviation_m", "final_falls")}))
+
+
+def _start_real_servers(count: int, executable: str | None) -> Any:
+    """``count`` local rcssserver3d servers (``trainer.rcssserver3d.RealServerGroup``), or a one-line error."""
+    from trainer.rcssserver3d import Rcssserver3dError, RealServerGroup, find_rcssserver3d
+
+    try:
+        return RealServerGroup(count, find_rcssserver3d(executable))
+    except Rcssserver3dError as exc:
+        raise click.ClickException(str(exc)) from None
 
 
 def _check_template(cfg: Any) -> None:
@@ -158,6 +184,10 @@ def _check_template(cfg: Any) -> None:
 @click.option("--trial", type=click.Choice(sorted(TRIALS)), default="paper", show_default=True)
 @click.option("--trial-duration", "trial_duration_s", type=click.FloatRange(0.1), help="Override the trial length, s.")
 @click.option("--server", metavar="HOST:AGENTPORT:MONITORPORT", help="A running rcssserver3d (default: start a stub).")
+@click.option("--real-server", "real_server", is_flag=True,
+              help="Start a local rcssserver3d (sync mode, real time off, trial rules) instead of a stub.")
+@click.option("--rcssserver3d", "rcssserver3d", type=click.Path(exists=True, dir_okay=False), metavar="PATH",
+              help="The rcssserver3d executable for --real-server.  [default: $RCSSSERVER3D, else PATH]")
 @click.option("--repeats", type=click.IntRange(1), default=1, show_default=True,
               help="Trials from jittered starts (±5 mm, ±0.5 deg); the first is unjittered.")
 @click.option("--seed", type=int, default=1, show_default=True, help="Seed of the start jitter.")
@@ -168,7 +198,8 @@ def _check_template(cfg: Any) -> None:
               help="Record the first trial's target and measured leg angles (CSV) for tfswalk plot-trajectory.")
 @click.option("--log-level", default="WARNING", show_default=True, help="Logging level (stderr).",
               type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
-def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server: str | None, repeats: int,
+def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server: str | None, real_server: bool,
+             rcssserver3d: str | None, repeats: int,
              seed: int, stub_timestep_s: float | None, as_json: bool, record_path: str | None, log_level: str) -> None:
     """Walk one gait: prints distance, speed, deviation and fall time per trial."""
     logging.basicConfig(level=log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
@@ -190,13 +221,18 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
     if trial_duration_s is not None:
         spec_trial = spec_trial.with_duration(trial_duration_s)
     address = _check_servers((server,))[0] if server else None
+    if real_server and address:
+        raise click.UsageError("--real-server starts its own server: it cannot go with --server")
     if stub_timestep_s is not None:
-        if address:
+        if address or real_server:
             raise click.UsageError("--stub-timestep sets the trainer's own stub: it cannot go with servers (--server)")
         try:
             check_substep(stub_timestep_s, "--stub-timestep")
         except ValueError as exc:
             raise click.UsageError(str(exc)) from exc
+    group = _start_real_servers(1, rcssserver3d) if real_server else None
+    if group is not None:
+        address = group.addresses[0]
     spec = WorkerSpec(trial=spec_trial, gait_template=gait_to_dict(gait),
                       server=ServerAddress.parse(address) if address else None,
                       stub_args=stub_args(stub_timestep_s))
@@ -208,6 +244,8 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
             session.recorder = TrajectoryRecorder(record_path)
         except OSError as exc:
             session.close()
+            if group is not None:
+                group.stop()
             raise click.ClickException(f"cannot write --record {record_path}: {exc}") from None
     rows = []
     try:
@@ -233,6 +271,8 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
         if session.recorder is not None:
             session.recorder.close()
         session.close()
+        if group is not None:
+            group.stop()
     if repeats > 1 and not as_json:
         import statistics
 
