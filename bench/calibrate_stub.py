@@ -34,8 +34,10 @@ from trainer.gait_set import GaitSet, load_gait_set  # noqa: E402
 
 
 def _stub_side(variant: str) -> str:
-    items = [x for x in variant.split(";") if x.strip()]
-    return "stub" + (":" + ",".join(f"--physics={x}" for x in items) if items else "")
+    """``"K=V;K=V"`` -> a ``stub:`` side; ``timestep=S`` is the MuJoCo step, every other key a physics setting."""
+    items = [x.strip() for x in variant.split(";") if x.strip()]
+    args = [f"--timestep={x.split('=', 1)[1]}" if x.startswith("timestep=") else f"--physics={x}" for x in items]
+    return "stub" + (":" + ",".join(args) if args else "")
 
 
 def _run(args: tuple[str, dict, GaitSet]) -> tuple[str, str, list[dict], float]:

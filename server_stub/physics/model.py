@@ -78,11 +78,11 @@ ALL_BITS = (1 << 31) - 1
 #: Robots use bits 1..30: at most 30 robots at once.
 MAX_ROBOT_SLOTS = 30
 
-#: Default physics substep, s (10 per 0.02 s cycle). With the solver converged a small GA finds
-#: equally fast gaits at 2 and 5 ms, but the gaits it tunes at 5 ms fall at 2 ms (15 of 15 starts),
-#: while those tuned at 2 ms walk at 5 ms: 5 ms admits gaits that live on its own numerics, so the
-#: default stays at the finer step (models README, Faithfulness).
-DEFAULT_TIMESTEP_S = 0.002
+#: Default physics step, s: one MuJoCo step per 0.02 s cycle, as rcssserver3d takes one ODE
+#: ``dWorldStep(0.02)``. Chosen against the real server with the sim-vs-real instrument
+#: (``bench/calibrate_stub.py``; models README, Calibration): 20 ms steps rank gaits like the real
+#: server and walk them at its speed, where 2-10 ms steps walked them 0.02-0.09 m/s faster.
+DEFAULT_TIMESTEP_S = 0.02
 
 #: Newton iteration cap per substep, high enough that the solver converges: it needs up to 20
 #: iterations at the substep after new motor commands, 1.3-3.4 on average over a walk. A cap of 8

@@ -36,9 +36,9 @@ class PhysicsParams:
 
     contact_friction: float = 100.0
     contact_cone: str = "elliptic"
-    contact_solref: tuple[float, float] = (0.02, 1.0)
-    contact_solimp: tuple[float, float, float] = (0.9, 0.95, 0.001)
-    impratio: float = 1.0
+    contact_solref: tuple[float, float] = (0.04, 1.5)
+    contact_solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
+    impratio: float = 0.3
     motor_timeconst_substeps: float = 2.0
     motor_solimp: tuple[float, float, float] = (0.9999, 0.9999, 0.001)
     limit_timeconst_s: float = 0.006
