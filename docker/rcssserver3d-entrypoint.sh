@@ -135,10 +135,14 @@ echo "$me: rcssserver3d 0.7.3, mode=$mode rules=$rules, agents on $agent_port, m
 # own SIGINT handler, so the SIGINT that sh ignores in background jobs does not matter.)
 # `wait` returns early (status > 128) when a trapped signal arrives, hence the loop: it
 # waits again until the server itself has ended, then exits with the server's status.
+# The trap is in place before the server starts, so a stop that comes at once is not lost.
+server=
+stop_asked=
+trap 'stop_asked=1; [ -n "$server" ] && kill -INT "$server" 2>/dev/null || :' INT TERM
 "$prefix/bin/rcssserver3d" --init-script-prefix "$conf" --script-path "$conf/rcssserver3d.rb" \
     --agent-port "$agent_port" --server-port "$monitor_port" "$@" &
 server=$!
-trap 'kill -INT "$server" 2>/dev/null || :' INT TERM
+[ -n "$stop_asked" ] && kill -INT "$server" 2>/dev/null
 while :; do
     status=0
     wait "$server" || status=$?

@@ -416,7 +416,7 @@ def test_the_entry_point_starts_the_server_and_turns_docker_stop_into_sigint(
         assert "$threadedAgentControl = false" in _code(conf / "spark.rb")
         assert (prefix / "share" / "simspark" / "spark.rb").read_text() == FAKE_SPARK_RB
         proc.send_signal(stop_signal)
-        output, _ = proc.communicate(timeout=15)
+        output, _ = proc.communicate(timeout=60)  # generous: CI machines can be loaded
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -262,7 +262,7 @@ def test_the_warm_start_from_new_commands_reaches_the_converged_solution() -> No
         converged = _one_cycle(w, rid, state, speeds, predict=False, tol=1e-15)
         predicted = _one_cycle(w, rid, state, speeds, predict=True, tol=1e-8)
         worst = max(worst, float(np.max(np.abs(predicted - converged)) / np.max(np.abs(converged))))
-    assert worst < 1e-3
+    assert worst < 5e-3  # one 20 ms step per cycle: the tolerance-level difference is larger than at 2 ms
 
 
 def test_restore_state_rejects_foreign_or_broken_states() -> None:

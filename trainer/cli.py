@@ -75,7 +75,8 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
                    "a finished run only prints its report).")
 @click.option("--final-repeats", type=click.IntRange(1), help="Trials of the best gait at the end.  [default: 10]")
 @click.option("--stub-timestep", "stub_timestep_s", type=float, metavar="S",
-              help="MuJoCo step of the own stubs, s (0.004 trains faster, README Training).  [default: 0.002]")
+              help="MuJoCo step of the own stubs, s (finer steps walk gaits faster than the real server: models "
+                   "README, Calibration).  [default: 0.02, one step per cycle as the real server]")
 @click.option("--backend", type=click.Choice(["local", "dask"]), default=None,
               help="Where trials run: local worker processes (default) or a Dask cluster (needs "
               "pip install 'tfswalk[cluster]'; without --cluster a local Dask cluster of --workers workers).")
@@ -192,7 +193,7 @@ def _check_template(cfg: Any) -> None:
               help="Trials from jittered starts (±5 mm, ±0.5 deg); the first is unjittered.")
 @click.option("--seed", type=int, default=1, show_default=True, help="Seed of the start jitter.")
 @click.option("--stub-timestep", "stub_timestep_s", type=float, metavar="S",
-              help="MuJoCo step of the own stub, s (default 0.002).")
+              help="MuJoCo step of the own stub, s.  [default: 0.02]")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object per trial.")
 @click.option("--record", "record_path", type=click.Path(dir_okay=False),
               help="Record the first trial's target and measured leg angles (CSV) for tfswalk plot-trajectory.")

@@ -11,7 +11,8 @@ standing for 2 s under a P hold of its stand pose):
 * ``hip_pitch_hold``: ``(lle3 -0.5)`` with every other joint commanded 0, for 1 s: change of
   llj3 (deg; a perfect motor gives -28.65), and the torso height after it.
 * ``arm_track``: ``(lae1 1.0)`` for 0.5 s on a free arm: change of laj1 (deg; perfect 28.65).
-* ``speed_clamp``: ``(lae1 20)``: the fastest laj1 rate seen between two perceptions (rad/s).
+* ``speed_clamp``: ``(lae1 20)`` from the arm-down pose (far from the stop): the fastest laj1 rate seen
+  between two perceptions (rad/s).
 * ``drop``: a ``move`` to z = 0.4 m while holding the stand: lowest torso height and the height
   2 s later (m).
 * ``knock_over``: both hip pitches driven forward at 4 rad/s for 0.3 s, then all joints 0: time
@@ -151,7 +152,7 @@ def probe_arm_track(rig: ProbeRig) -> dict[str, float]:
 
 def probe_speed_clamp(rig: ProbeRig) -> dict[str, float]:
     rig.place_standing()
-    rig.behaviour.script = rig.commands({"laj1": -20.0})
+    rig.behaviour.script = rig.commands({"laj1": 20.0})  # from -90 deg towards +120: 0.6 s before the stop
     rates = []
     prev = rig.world.joint_angles_deg["laj1"]
     for _ in range(8):

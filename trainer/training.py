@@ -72,7 +72,7 @@ class TrainConfig:
     mutation_rate: float = 0.06
     scaling: str = "shift"
     robot_type: int = 0
-    stub_timestep_s: float | None = None  # MuJoCo step of the own stubs; None = the stub's default (2 ms)
+    stub_timestep_s: float | None = None  # MuJoCo step of the own stubs; None = the stub's default (20 ms)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

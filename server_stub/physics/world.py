@@ -83,6 +83,8 @@ class _Robot:
     #: ODE auto-disable emulation: frozen until a hinge gets a non-zero command
     asleep: bool = False
     idle_cycles: int = 0
+    #: the foot forces when it fell asleep (a frozen robot keeps reporting them, as it rests)
+    sleep_feet: dict[str, tuple[np.ndarray, np.ndarray]] | None = None
     qpos_adrs: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
 
 
@@ -485,6 +487,7 @@ class NaoWorld:
                 continue
             r.idle_cycles += 1
             if r.idle_cycles >= self.physics.auto_disable_cycles:
+                r.sleep_feet = self._all_foot_forces().get(r.rid, {})
                 r.asleep = True
                 d.qvel[r.dof_adrs] = 0.0
 
@@ -622,6 +625,9 @@ class NaoWorld:
         cache = self._feet_cache
         if cache is None:
             cache = self._feet_cache = self._all_foot_forces()
+            for sleeper in self._robots.values():
+                if sleeper.asleep and sleeper.sleep_feet is not None:
+                    cache[sleeper.rid] = sleeper.sleep_feet
         return {key: (centre.copy(), force.copy()) for key, (centre, force) in cache.get(r.rid, {}).items()}
 
     def _all_foot_forces(self) -> dict[int, dict[str, tuple[np.ndarray, np.ndarray]]]:
@@ -889,6 +895,7 @@ class NaoWorld:
             cycle=np.array([self._cycle], dtype=np.int64),
             layout=self._layout(),
             sleep=np.array([(int(r.asleep), r.idle_cycles) for r in robots], dtype=np.int64).reshape(-1, 2),
+            sleep_feet=np.array([_pack_feet(r) for r in robots]).reshape(-1, 4, 8),
         )
         return buf.getvalue()
 
@@ -896,7 +903,8 @@ class NaoWorld:
         """Restore a ``save_state`` snapshot of this world (same robots). Raises ``ValueError`` otherwise."""
         try:
             with np.load(io.BytesIO(state), allow_pickle=False) as z:
-                arrays = {k: z[k] for k in ("mj", "cmd", "pending", "vprev", "acc", "cycle", "layout", "sleep")}
+                arrays = {k: z[k] for k in ("mj", "cmd", "pending", "vprev", "acc", "cycle", "layout", "sleep",
+                                            "sleep_feet")}
         except (OSError, ValueError, KeyError, EOFError) as exc:
             raise ValueError(f"not a NaoWorld state: {exc}") from exc
         if not np.array_equal(arrays["layout"], self._layout()):
@@ -912,11 +920,35 @@ class NaoWorld:
             r.v_prev = arrays["vprev"][k].copy()
             r.acc = arrays["acc"][k].copy()
             r.asleep, r.idle_cycles = bool(arrays["sleep"][k][0]), int(arrays["sleep"][k][1])
+            r.sleep_feet = _unpack_feet(r, arrays["sleep_feet"][k])
         self._cycle = int(arrays["cycle"][0])
         m.wrap_prm[self._wrap_idx] = -self._cmd
         mujoco.mj_forward(m, d)
         self._kin_dirty = False
         self._drop_derived()
+
+
+_FOOT_KEYS = ("lf", "rf", "lf1", "rf1")
+
+
+def _pack_feet(r: _Robot) -> np.ndarray:
+    """``_Robot.sleep_feet`` as a (4, 8) array: per foot key (present, has-data, centre xyz, force xyz)."""
+    out = np.zeros((4, 8))
+    if r.sleep_feet is not None:
+        out[:, 1] = 1.0
+        for k, key in enumerate(_FOOT_KEYS):
+            if key in r.sleep_feet:
+                centre, force = r.sleep_feet[key]
+                out[k, 0] = 1.0
+                out[k, 2:5] = centre
+                out[k, 5:8] = force
+    return out
+
+
+def _unpack_feet(r: _Robot, packed: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]] | None:
+    if not packed[:, 1].any():
+        return None
+    return {key: (packed[k, 2:5].copy(), packed[k, 5:8].copy()) for k, key in enumerate(_FOOT_KEYS) if packed[k, 0]}
 
 
 def _fix_mean_inertia(m: mujoco.MjModel, clock_dofs: list[int]) -> None:
