@@ -105,3 +105,29 @@ def test_genes_walked_before_from_the_same_start_are_not_walked_again(uninterrup
             assert r["worker"] != "repeat"
             first[key] = r
     assert repeats >= 2  # the 2 elites of every later generation at least
+
+
+#: The paper GA's evaluations of a small run (population 4, 2 generations, 1 s trials, seed 3, 2 workers) before the
+#: optimiser interface (issue 16): sha256 of its sorted evaluations.jsonl rows without wall_time_s and worker, and
+#: their fitness. Physics numbers: recorded with MuJoCo 4.1.0 on x86_64 (skipped on another MuJoCo or machine).
+PAPER_GA_BEFORE_SHA256 = "dcd2bdaa2b3a896fcc0a7d1282d6dd6657ce5baed5314e3f1e7543fb7a0d0a50"
+PAPER_GA_BEFORE_FITNESS = [0.39148966940393154, 0.15414927829866606, 0.07901918279759591, -0.010429825022499877,
+                           0.39148966940393154, 0.15414927829866606, 0.3195415544181984, 0.3413911539568658]
+
+
+def test_the_paper_ga_gives_the_evaluations_it_gave_before_the_optimiser_interface(tmp_path: Path) -> None:
+    import hashlib
+    import platform
+
+    import mujoco
+
+    if (mujoco.__version__, platform.machine()) != ("4.1.0", "x86_64"):
+        pytest.skip(f"recorded with MuJoCo 4.1.0 on x86_64, this is {mujoco.__version__} on {platform.machine()}")
+    run_training(TrainConfig(population=4, generations=2, trial_duration_s=1.0, workers=2, final_repeats=1, seed=3),
+                 tmp_path / "r", stream=open(os.devnull, "w"))
+    rows = [json.loads(line) for line in (tmp_path / "r" / "evaluations.jsonl").read_text().splitlines() if line]
+    for row in rows:
+        del row["wall_time_s"], row["worker"]
+    rows.sort(key=lambda r: (r["generation"], r["individual"], r["repeat"]))
+    assert [r["fitness"] for r in rows] == PAPER_GA_BEFORE_FITNESS
+    assert hashlib.sha256(json.dumps(rows, sort_keys=True).encode()).hexdigest() == PAPER_GA_BEFORE_SHA256

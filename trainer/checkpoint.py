@@ -4,11 +4,16 @@ Layout of a tfswalk results folder::
 
     config.yaml         the run's configuration (``format: tfswalk-results/1`` marks the folder)
     evaluations.jsonl   one JSON object per trial (EvaluationRecord), appended and flushed
-    checkpoint.json     GA state after the last completed generation (rng state, config,
+    checkpoint.json     optimiser state after the last completed generation (rng state, config,
                         best so far), replaced atomically (temp file + fsync + os.replace)
 
-Resuming (:meth:`ResultsDir.open_for_resume`) restores the GA from ``checkpoint.json``, so the
-rest of the run draws the same random numbers as an uninterrupted run with the same seed.
+``checkpoint.json`` names its optimiser (``"optimizer": "ga"`` or ``"cmaes"``, see
+:mod:`trainer.optimizers`) and holds its state under that name (``"ga": {...}``), beside
+``best`` and ``extra``; a checkpoint written before optimisers had names has no
+``optimizer`` key and holds the GA's state under ``ga``, so it reads the same.
+
+Resuming (:meth:`ResultsDir.open_for_resume`) restores the optimiser from ``checkpoint.json``, so
+the rest of the run draws the same random numbers as an uninterrupted run with the same seed.
 Trials of the generation that was in progress when the run stopped are still in
 ``evaluations.jsonl``; :meth:`ResultsDir.logged_evaluations` returns them for reuse
 (worthwhile when evaluations are deterministic), and :meth:`ResultsDir.open_for_resume` trims
@@ -32,6 +37,7 @@ import yaml
 
 from trainer.fitness import TrialResult
 from trainer.ga import GAStateError, GeneticAlgorithm
+from trainer.optimizers import Optimizer, OptimizerStateError, as_optimizer, optimizer_from_state
 
 __all__ = [
     "CHECKPOINT_FILE",
@@ -160,13 +166,18 @@ class ResultsDir:
     The evaluation log stays open for appending; call :meth:`close` (or use ``with``).
     """
 
-    def __init__(self, path: Path, config: dict[str, Any], ga: GeneticAlgorithm | None,
+    def __init__(self, path: Path, config: dict[str, Any], optimizer: Optimizer | None,
                  checkpoint: dict[str, Any] | None) -> None:
         self.path = path
         self.config = config
-        self.ga = ga
+        self.optimizer = optimizer
         self.checkpoint_data = checkpoint
         self._log: IO[str] | None = open(path / EVALUATIONS_FILE, "a", encoding="utf-8")
+
+    @property
+    def ga(self) -> Optimizer | None:
+        """The restored optimiser (the name from before optimisers had names): :attr:`optimizer`."""
+        return self.optimizer
 
     # ------------------------------------------------------------ construction
     @classmethod
@@ -194,7 +205,7 @@ class ResultsDir:
     @classmethod
     def open_for_resume(cls, path: str | os.PathLike[str],
                         config: Mapping[str, Any] | None = None) -> ResultsDir:
-        """Open an existing folder; restores :attr:`ga` from its checkpoint (None if the run
+        """Open an existing folder; restores :attr:`optimizer` from its checkpoint (None if the run
         stopped before the first generation finished). With ``config``, it must equal the
         stored one (else :class:`ResultsDirError` listing the differences)."""
         folder = Path(path)
@@ -205,15 +216,17 @@ class ResultsDir:
                 raise ResultsDirError(f"{folder}: the requested configuration differs from the folder's: "
                                       + "; ".join(diffs))
         checkpoint = None
-        ga = None
+        optimizer = None
         ckpt_path = folder / CHECKPOINT_FILE
         if ckpt_path.exists():
             try:
                 checkpoint = json.loads(ckpt_path.read_text(encoding="utf-8"))
-                ga = GeneticAlgorithm.from_state(checkpoint["ga"])
-            except (OSError, json.JSONDecodeError, KeyError, TypeError, GAStateError) as exc:
+                name = checkpoint.get("optimizer", "ga")  # absent: written before optimisers had names (the GA)
+                optimizer = optimizer_from_state(name, checkpoint[name])
+            except (OSError, json.JSONDecodeError, KeyError, TypeError, AttributeError, GAStateError,
+                    OptimizerStateError) as exc:
                 raise ResultsDirError(f"{ckpt_path} is damaged: {exc}") from exc
-        return cls(folder, stored, ga, checkpoint)
+        return cls(folder, stored, optimizer, checkpoint)
 
     @staticmethod
     def holds_results(path: str | os.PathLike[str]) -> bool:
@@ -262,23 +275,25 @@ class ResultsDir:
         self._log.write(record.to_json() + "\n")
         self._log.flush()
 
-    def write_checkpoint(self, ga: GeneticAlgorithm, extra: Mapping[str, Any] | None = None) -> None:
-        """Replace ``checkpoint.json`` atomically with the GA's state (call after every ``tell``)."""
+    def write_checkpoint(self, optimizer: Optimizer | GeneticAlgorithm, extra: Mapping[str, Any] | None = None) -> None:
+        """Replace ``checkpoint.json`` atomically with the optimiser's state (call after every ``tell``)."""
+        opt = as_optimizer(optimizer)
         if self._log is not None:
             self._log.flush()
             os.fsync(self._log.fileno())
         data: dict[str, Any] = {
             "format": FORMAT_TAG,
-            "ga": ga.state_dict(),
+            "optimizer": opt.name,
+            opt.name: opt.state(),
             "best": {
-                "fitness": None if not math.isfinite(ga.best_fitness) else ga.best_fitness,
-                "genes": None if ga.best_genes is None else ga.best_genes.tolist(),
-                "generation": ga.best_generation,
+                "fitness": None if not math.isfinite(opt.best_fitness) else opt.best_fitness,
+                "genes": None if opt.best_genes is None else opt.best_genes.tolist(),
+                "generation": opt.best_generation,
             },
             "extra": _normalise(dict(extra or {})),
         }
         _atomic_write_text(self.path / CHECKPOINT_FILE, json.dumps(data, indent=1))
-        self.ga = ga
+        self.optimizer = opt
         self.checkpoint_data = data
 
     # ---------------------------------------------------------------- reading

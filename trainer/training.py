@@ -1,11 +1,12 @@
-"""The whole optimisation: GA generations evaluated on a worker pool, logged, checkpointed,
+"""The whole optimisation: generations of an optimiser (the paper's GA or CMA-ES, setting
+``optimizer``, :mod:`trainer.optimizers`) evaluated on a worker pool, logged, checkpointed,
 resumable, reported.
 
-``run_training(cfg)`` is what ``tfswalk train`` calls. Per generation: ``ga.ask()``; every
+``run_training(cfg)`` is what ``tfswalk train`` calls. Per generation: ``optimizer.ask()``; every
 individual is walked ``repeats`` times (starts jittered by millimetres and a fraction of a
 degree, the jitter derived from (seed, generation, individual, repeat) so a resumed run
 draws the same starts); each trial is one line of ``evaluations.jsonl``; the mean fitness
-goes to ``ga.tell``; ``checkpoint.json`` is replaced atomically. A killed run resumed with
+goes to ``optimizer.tell``; ``checkpoint.json`` is replaced atomically. A killed run resumed with
 ``--resume DIR`` reuses the logged trials of the generation in progress and continues with
 exactly the results of an uninterrupted run (trials on the stub are deterministic).
 At the end the best gait is re-evaluated over many jittered starts and written as a gait
@@ -33,7 +34,8 @@ from agent.gait.gait_file import GaitFile, gait_to_dict, load_gait, save_gait
 from server_stub.config import check_substep
 from trainer.checkpoint import EvaluationRecord, ResultsDir, ResultsDirError
 from trainer.fitness import TrialResult
-from trainer.ga import GAConfig, GeneticAlgorithm
+from trainer.ga import GAConfig
+from trainer.optimizers import OPTIMIZER_NAMES, Optimizer, make_optimizer
 from trainer.pool import WorkerPool
 from trainer.report import (
     ProgressBar,
@@ -58,6 +60,7 @@ class TrainConfig:
     generations: int = 28
     population: int = 100
     seed: int = 1
+    optimizer: str = "ga"  # trainer.optimizers: 'ga' (the paper's) or 'cmaes'
     trial: str = "paper"
     trial_duration_s: float | None = None  # None = the trial's own (77 s paper, 20 s run)
     repeats: int = 1
@@ -110,6 +113,9 @@ class TrainConfig:
         if self.trial_duration_s is not None and not (math.isfinite(self.trial_duration_s)
                                                       and self.trial_duration_s > 0):
             raise ValueError(f"setting 'trial_duration_s' must be > 0 s, got {self.trial_duration_s!r}")
+        if self.optimizer not in OPTIMIZER_NAMES:
+            raise ValueError(f"setting 'optimizer' must be one of {', '.join(OPTIMIZER_NAMES)}, "
+                             f"got {self.optimizer!r}")
         if self.trial not in TRIALS:
             raise ValueError(f"setting 'trial' must be one of {', '.join(sorted(TRIALS))}, got {self.trial!r}")
         if self.scaling not in ("shift", "rank"):
@@ -237,11 +243,19 @@ _RESUME_NOTES: dict[str, str] = {
 }
 
 
+def check_resume_optimizer(out: Path, stored: TrainConfig, requested: TrainConfig,
+                           given: Collection[str] | None = None) -> None:
+    """``ResultsDirError`` when a resume asks for another optimizer than the run's (when ``given`` names it)."""
+    if (given is None or "optimizer" in given) and requested.optimizer != stored.optimizer:
+        raise ResultsDirError(f"{out}: the run trains with --optimizer {stored.optimizer}: it cannot resume "
+                              f"with {requested.optimizer} (start a new run with --out)")
+
+
 def resume_differences(stored: TrainConfig, requested: TrainConfig, given: Collection[str] | None = None) -> list[str]:
     """The result-affecting settings of ``requested`` (only those in ``given``, when given) that differ
     from a resumed run's ``stored`` ones, as ``"generations 3 (the run has 6: ...)"``."""
     old, new = stored.result_affecting(), requested.result_affecting()
-    keys = [k for k in new if given is None or k in given]
+    keys = [k for k in new if (given is None or k in given) and k != "optimizer"]  # check_resume_optimizer
     out = []
     for key in keys:
         if old[key] != new[key]:
@@ -254,9 +268,9 @@ def finished_summary(results: ResultsDir) -> dict[str, Any] | None:
     """The stored summary of a finished run (last generation checkpointed and reported), else None."""
     import json
 
-    ga = results.ga
+    opt = results.optimizer
     summary_path = results.path / "summary.json"
-    if ga is None or not ga.done or not (results.path / "report.txt").is_file() or not summary_path.is_file():
+    if opt is None or not opt.done or not (results.path / "report.txt").is_file() or not summary_path.is_file():
         return None
     try:
         summary = json.loads(summary_path.read_text(encoding="utf-8"))
@@ -265,7 +279,7 @@ def finished_summary(results: ResultsDir) -> dict[str, Any] | None:
     if not isinstance(summary, dict):
         return None
     summary["finished_before"] = True
-    summary["generations_done"] = ga.generation
+    summary["generations_done"] = opt.generation
     return summary
 
 
@@ -367,6 +381,10 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
         results = ResultsDir.open_for_resume(out)
         try:
             stored = TrainConfig.from_dict(results.config["train"])
+            check_resume_optimizer(out, stored, cfg, given)
+            if results.optimizer is not None and results.optimizer.name != stored.optimizer:
+                raise ResultsDirError(f"{out}: checkpoint.json holds a {results.optimizer.name} state but the "
+                                      f"run's config.yaml says optimizer {stored.optimizer}")
             diffs = resume_differences(stored, cfg, given)
             if diffs:
                 log.warning("resuming %s with its stored settings; ignored: %s", out, "; ".join(diffs))
@@ -386,13 +404,15 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
         template = load_template(cfg)
         results = ResultsDir.create(out, {"train": cfg.to_dict()})
     save_gait(template, out / "template.yaml")
-    ga = results.ga
-    if ga is None:
-        ga = GeneticAlgorithm(cfg.ga_config(), np.random.default_rng(cfg.seed))
+    try:
+        opt = results.optimizer if results.optimizer is not None else make_optimizer(cfg)
+    except BaseException:
+        results.close()
+        raise
     specs = worker_specs(cfg, template, log_dir=str(out))
     total = cfg.generations * cfg.population * cfg.repeats
     progress = ProgressBar(total, stream, label="trials")
-    progress.resume_at(ga.generation * cfg.population * cfg.repeats)
+    progress.resume_at(opt.generation * cfg.population * cfg.repeats)
     from trainer.cluster import make_pool  # cluster back end hook (issue 6): 'local' WorkerPool or 'dask' DaskPool
 
     # Trials on stubs are deterministic: a repeated (genes, start) is not walked again.
@@ -405,47 +425,48 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
                                cfg.jitter_heading_deg)
                 known.setdefault((tuple(rec.genes), j), rec)
     with results, make_pool(backend, specs, cluster_address, task_timeout_s) as pool:
-        while not ga.done:
-            population = ga.ask()
-            gen = ga.generation
+        while not opt.done:
+            population = opt.ask()
+            gen = opt.generation
             # after a resume, the generation in progress may already have logged trials
             reuse = results.reusable_evaluations(gen, population) if resume else {}
             resume = False
             t_gen = time.perf_counter()
             fitness, recs = evaluate_generation(pool, population, gen, cfg, results, progress, reuse, known)
-            stats = ga.tell(fitness)
-            results.write_checkpoint(ga, {"wall_time_s": wall_before_s + time.perf_counter() - t_start})
+            stats = opt.tell(fitness)
+            results.write_checkpoint(opt, {"wall_time_s": wall_before_s + time.perf_counter() - t_start})
             summary = summarize_generation(recs, gen)
             stream.write(("\n" if progress.is_tty else "") + format_generation_line(summary, cfg.generations)
                          + f"  {time.perf_counter() - t_gen:.1f} s\n")
             stream.flush()
             log.info("generation %d: best %.3f", gen + 1, stats.best_fitness)
         train_wall_s = wall_before_s + time.perf_counter() - t_start
-        final = final_evaluation(pool, ga, cfg, template, out)
-    return write_reports(ga, cfg, template, out, final, train_wall_s, total)
+        final = final_evaluation(pool, opt, cfg, template, out)
+    return write_reports(opt, cfg, template, out, final, train_wall_s, total)
 
 
-def final_evaluation(pool: WorkerPool, ga: GeneticAlgorithm, cfg: TrainConfig, template: GaitFile,
+def final_evaluation(pool: WorkerPool, opt: Optimizer, cfg: TrainConfig, template: GaitFile,
                      out: Path) -> list[dict[str, Any]]:
-    """Re-walk the best gait from ``final_repeats`` jittered starts; writes ``best.yaml``."""
-    assert ga.best_genes is not None
-    genes = tuple(float(g) for g in ga.best_genes)
+    """Re-walk the best gait from ``final_repeats`` jittered starts; writes ``best.yaml``
+    (named ``ga-best-...`` / ``cmaes-best-...`` after the optimiser)."""
+    assert opt.best_genes is not None
+    genes = tuple(float(g) for g in opt.best_genes)
     gait = dataclasses.replace(GaitFile.from_genes(list(genes), template),
-                               name=f"ga-best-{cfg.trial}-seed{cfg.seed}-gen{ga.best_generation + 1}")
+                               name=f"{opt.name}-best-{cfg.trial}-seed{cfg.seed}-gen{opt.best_generation + 1}")
     save_gait(gait, out / "best.yaml")
     tasks = [EvalTask(i, -1, 0, i, genes, jitter_for(cfg.seed, 10_000, 0, i, cfg.jitter_xy_mm,
                                                       cfg.jitter_heading_deg)) for i in range(cfg.final_repeats)]
     return [payload for _, payload in pool.evaluate(tasks)]
 
 
-def write_reports(ga: GeneticAlgorithm, cfg: TrainConfig, template: GaitFile, out: Path,
+def write_reports(opt: Optimizer, cfg: TrainConfig, template: GaitFile, out: Path,
                   final: Sequence[dict[str, Any]], train_wall_s: float, trials: int) -> dict[str, Any]:
     ok = [f for f in final if "error" not in f]
     def mean(key: str) -> float:
         vals = [float(f[key]) for f in ok if f.get(key) is not None]
         return float(np.mean(vals)) if vals else float("nan")
     summary = {
-        "best_genes": [float(g) for g in ga.best_genes] if ga.best_genes is not None else None,
+        "best_genes": [float(g) for g in opt.best_genes] if opt.best_genes is not None else None,
         "final_trials": len(final), "final_falls": sum(1 for f in ok if f.get("fell")),
         "fitness": mean("fitness"), "distance_m": mean("distance_m"), "deviation_m": mean("deviation_m"),
         "speed_m_s": mean("mean_speed_m_s"), "walked_s": mean("sim_time_s"), "train_wall_s": train_wall_s,
@@ -453,13 +474,13 @@ def write_reports(ga: GeneticAlgorithm, cfg: TrainConfig, template: GaitFile, ou
         "trials_per_s": trials / train_wall_s if train_wall_s > 0 else float("nan"),
     }
     try:
-        plot_fitness_history(ga.history, out / "fitness.png")
+        plot_fitness_history(opt.history, out / "fitness.png")
     except Exception as exc:  # plotting is optional
         log.warning("no fitness plot: %s", exc)
     report = text_report(summary["best_genes"] or [], fitness=summary["fitness"], distance_m=summary["distance_m"],
                          deviation_m=summary["deviation_m"], speed_m_s=summary["speed_m_s"],
                          fell=summary["final_falls"] > 0, wall_time_s=train_wall_s, trials=trials,
-                         generations=len(ga.history), walked_s=summary["walked_s"], falls=summary["final_falls"],
+                         generations=len(opt.history), walked_s=summary["walked_s"], falls=summary["final_falls"],
                          final_trials=len(ok))
     report += (f"\nfinal re-evaluation: {len(ok)} trials from jittered starts, "
                f"{summary['final_falls']} fell\n")
