@@ -13,6 +13,7 @@ from typing import Any
 import click
 import yaml
 
+from trainer.optimizers import OPTIMIZER_NAMES
 from trainer.trial_spec import TRIALS
 
 
@@ -49,7 +50,7 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
 @click.command("train")
 @click.option("--config", "config_path", type=click.Path(dir_okay=False), help="YAML file of training settings "
               "(keys as TrainConfig: generations, population, seed, trial, repeats, ...); options override it.")
-@click.option("--generations", type=click.IntRange(1), help="GA generations.  [default: 28, the paper's]")
+@click.option("--generations", type=click.IntRange(1), help="Generations of the optimiser.  [default: 28, the paper's]")
 @click.option("--population", type=click.IntRange(2), help="Individuals per generation.  [default: 100, the paper's]")
 @click.option("--workers", type=click.IntRange(1), help="Stub servers to start (default: one per core).")
 @click.option("--server", "servers", multiple=True, metavar="HOST:AGENTPORT:MONITORPORT",
@@ -58,7 +59,10 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
               help="Start N local rcssserver3d servers (sync mode, real time off, trial rules) instead of stubs.")
 @click.option("--rcssserver3d", "rcssserver3d", type=click.Path(exists=True, dir_okay=False), metavar="PATH",
               help="The rcssserver3d executable for --real-servers.  [default: $RCSSSERVER3D, else PATH]")
-@click.option("--seed", type=int, help="Seed of the GA and the start jitter.  [default: 1]")
+@click.option("--seed", type=int, help="Seed of the optimiser and the start jitter.  [default: 1]")
+@click.option("--optimizer", type=click.Choice(OPTIMIZER_NAMES),
+              help="ga: the paper's genetic algorithm; cmaes: CMA-ES (the cma package) on the genes scaled to "
+                   "[0, 1] over Table I, sigma0 0.3, population --population.  [default: ga]")
 @click.option("--repeats", type=click.IntRange(1), help="Trials per individual from jittered starts.  [default: 1]")
 @click.option("--trial", type=click.Choice(sorted(TRIALS)), help=f"paper: {TRIALS['paper'].duration_s:g} s walk, "
               f"fitness x-0.5|y|; run: the league's {TRIALS['run'].duration_s:g} s run challenge.  [default: paper]")
@@ -86,7 +90,7 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
               type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
 def train(config_path: str | None, generations: int | None, population: int | None, workers: int | None,
           servers: tuple[str, ...], real_servers: int | None, rcssserver3d: str | None, seed: int | None,
-          repeats: int | None, trial: str | None,
+          optimizer: str | None, repeats: int | None, trial: str | None,
           trial_duration_s: float | None, template: str | None, out_dir: str, resume_dir: str | None,
           final_repeats: int | None, stub_timestep_s: float | None, backend: str | None,
           cluster_address: str | None, log_level: str) -> None:
@@ -94,7 +98,8 @@ def train(config_path: str | None, generations: int | None, population: int | No
 
     Without options this is the paper's run: 28 generations of 100, 77 s trials, on one stub
     per core. Results (evaluations.jsonl, checkpoint.json, best.yaml, fitness.png, report.txt)
-    go to --out; kill it any time and continue with --resume.
+    go to --out; kill it any time and continue with --resume. --optimizer cmaes trains
+    with CMA-ES instead of the GA on the same budget (generations x population).
     """
     logging.basicConfig(level=log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
     from trainer.checkpoint import ResultsDirError
@@ -103,8 +108,8 @@ def train(config_path: str | None, generations: int | None, population: int | No
 
     settings = _load_config_file(config_path)
     overrides = {"generations": generations, "population": population, "workers": workers, "seed": seed,
-                 "repeats": repeats, "trial": trial, "trial_duration_s": trial_duration_s, "template": template,
-                 "final_repeats": final_repeats, "stub_timestep_s": stub_timestep_s}
+                 "optimizer": optimizer, "repeats": repeats, "trial": trial, "trial_duration_s": trial_duration_s,
+                 "template": template, "final_repeats": final_repeats, "stub_timestep_s": stub_timestep_s}
     settings.update({k: v for k, v in overrides.items() if v is not None})
     if servers:
         settings["servers"] = _check_servers(servers)
