@@ -132,22 +132,27 @@ def test_cmaes_starts_at_the_centre_of_the_box_with_sigma_0_3() -> None:
     assert 0.2 < float(z.std(axis=0).mean()) < 0.3  # sigma0 0.3, narrowed a little by the bounds
 
 
+def _global_numpy_state() -> tuple[np.ndarray, int]:
+    state = np.random.get_state(legacy=False)
+    assert isinstance(state, dict)
+    return np.array(state["state"]["key"]), int(state["state"]["pos"])
+
+
 def test_cmaes_is_reproducible_from_its_seed_and_leaves_numpys_global_generator_alone() -> None:
-    np.random.seed(0)
-    before = np.random.get_state()[1].copy()
-    runs = {}
-    for seed in (1, 1, 2):
+    runs: dict[int, list[np.ndarray]] = {}
+    for i, seed in enumerate((1, 1, 2)):
+        np.random.seed(100 + i)  # a different global state each run
+        key, pos = _global_numpy_state()
         opt = _cmaes(population=6, generations=5, seed=seed)
         pops = []
         while not opt.done:
             pops.append(opt.ask())
-            np.random.rand(3)  # other code drawing from the global generator changes nothing
             opt.tell(_toy_fitness(pops[-1]))
+        after_key, after_pos = _global_numpy_state()
+        assert np.array_equal(after_key, key) and after_pos == pos  # cma drew nothing from np.random
         runs.setdefault(seed, []).append(np.stack(pops))
     np.testing.assert_array_equal(runs[1][0], runs[1][1])
     assert not np.array_equal(runs[1][0], runs[2][0])
-    np.random.seed(0)
-    assert np.array_equal(np.random.get_state()[1], before)
 
 
 def test_cmaes_asks_the_same_population_until_told() -> None:
@@ -212,7 +217,7 @@ def test_the_checkpoint_names_the_optimizer_and_holds_its_state_under_that_name(
             results.write_checkpoint(opt)
         data = json.loads((tmp_path / name / CHECKPOINT_FILE).read_text())
         assert data["optimizer"] == name and data[name]["generation"] == 1
-        assert data["best"]["genes"] == opt.best_genes.tolist()
+        assert opt.best_genes is not None and data["best"]["genes"] == opt.best_genes.tolist()
         with ResultsDir.open_for_resume(tmp_path / name) as resumed:
             assert type(resumed.optimizer) is type(opt)
             np.testing.assert_array_equal(resumed.optimizer.ask(), opt.ask())
@@ -222,6 +227,7 @@ def test_a_checkpoint_from_before_the_optimizer_interface_still_resumes(tmp_path
     cfg = TrainConfig(population=6, generations=4, seed=11)
     plain = GeneticAlgorithm(cfg.ga_config(), np.random.default_rng(cfg.seed))
     plain.tell(_toy_fitness(plain.ask()))
+    assert plain.best_genes is not None
     ResultsDir.create(tmp_path / "old", {"train": {}}).close()
     old = {"format": "tfswalk-results/1", "ga": plain.state_dict(),  # the old layout: no 'optimizer' key
            "best": {"fitness": plain.best_fitness, "genes": plain.best_genes.tolist(),
@@ -275,7 +281,7 @@ def test_run_training_asks_the_ga_what_the_old_driver_asked(tmp_path: Path, monk
         gen = plain.generation
         rows = sorted((r for r in logged if r.generation == gen), key=lambda r: (r.individual, r.repeat))
         assert [r.genes for r in rows] == [tuple(g) for g in plain.ask() for _ in range(repeats)]
-        plain.tell([np.mean([r.fitness for r in rows if r.individual == i]) for i in range(cfg.population)])
+        plain.tell([float(np.mean([r.fitness for r in rows if r.individual == i])) for i in range(cfg.population)])
     ck = json.loads((tmp_path / "run" / CHECKPOINT_FILE).read_text())
     assert ck["optimizer"] == "ga" and ck["ga"] == json.loads(json.dumps(plain.state_dict()))
 

@@ -118,6 +118,10 @@ class GAOptimizer(GeneticAlgorithm):
         return self.state_dict()
 
     @classmethod
+    def from_state(cls, state: dict[str, Any]) -> GAOptimizer:
+        return cls.wrap(GeneticAlgorithm.from_state(state))
+
+    @classmethod
     def wrap(cls, ga: GeneticAlgorithm) -> GAOptimizer:
         """A plain :class:`GeneticAlgorithm` as a :class:`GAOptimizer` (sharing its arrays and generator)."""
         if isinstance(ga, cls):
@@ -187,7 +191,8 @@ class CMAESConfig:
         unknown = set(data) - set(cls.__dataclass_fields__)
         if unknown:
             raise OptimizerStateError(f"unknown CMA-ES config keys: {sorted(unknown)}")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
+        values: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+        return cls(**values)
 
 
 class _GaussianDraws:
