@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+import yaml
 from click.testing import CliRunner
 
 from agent.cli import main
@@ -315,6 +316,37 @@ def test_run_training_with_cmaes_resumes_a_stopped_run_exactly(tmp_path: Path, m
     a, b = (json.loads((tmp_path / d / CHECKPOINT_FILE).read_text()) for d in ("full", "part"))
     assert a["optimizer"] == b["optimizer"] == "cmaes"
     assert a["cmaes"]["history"] == b["cmaes"]["history"] and a["best"] == b["best"]
+
+
+def test_a_run_stopped_before_the_optimizer_interface_resumes_to_the_uninterrupted_result(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr("trainer.cluster.make_pool", _FakePool)
+    cfg = TrainConfig(population=6, generations=3, seed=8, final_repeats=1)
+    full = run_training(cfg, tmp_path / "full", stream=open(os.devnull, "w"))
+    original = ResultsDir.write_checkpoint
+
+    def stop_after_generation_1(self: ResultsDir, optimizer: Any, extra: Any = None) -> None:
+        original(self, optimizer, extra)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(ResultsDir, "write_checkpoint", stop_after_generation_1)
+    with pytest.raises(KeyboardInterrupt):
+        run_training(cfg, tmp_path / "old", stream=open(os.devnull, "w"))
+    monkeypatch.setattr(ResultsDir, "write_checkpoint", original)
+    # the folder as the trainer wrote it before optimisers had names: no 'optimizer' in either file
+    ck_path = tmp_path / "old" / CHECKPOINT_FILE
+    ck = json.loads(ck_path.read_text())
+    del ck["optimizer"]
+    ck_path.write_text(json.dumps(ck, indent=1))
+    config_path = tmp_path / "old" / "config.yaml"
+    config = yaml.safe_load(config_path.read_text())
+    del config["config"]["train"]["optimizer"]
+    config_path.write_text(yaml.safe_dump(config, sort_keys=False))
+    resumed = run_training(cfg, tmp_path / "old", resume=True, stream=open(os.devnull, "w"))
+    assert resumed["best_genes"] == full["best_genes"]
+    with ResultsDir.open_for_resume(tmp_path / "old") as a, ResultsDir.open_for_resume(tmp_path / "full") as b:
+        assert {(r.generation, r.individual): (r.genes, r.fitness) for r in a.evaluations()} == \
+            {(r.generation, r.individual): (r.genes, r.fitness) for r in b.evaluations()}
 
 
 def test_a_resume_refuses_another_optimizer(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -372,7 +372,8 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
     of the template (``template.yaml``); the settings of ``cfg`` named in ``given`` (all when
     None) that differ from the stored ones are named in a warning. Resuming a finished run
     (checkpoint of the last generation and a report) runs nothing and returns the stored
-    summary with ``finished_before: True``.
+    summary with ``finished_before: True``. A resume that asks for another optimizer than the
+    run's (``cfg.optimizer``, when ``given`` names it or is None) is refused (``ResultsDirError``).
     """
     out = Path(out_dir)
     t_start = time.perf_counter()
