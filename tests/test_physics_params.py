@@ -71,3 +71,16 @@ def test_without_auto_disable_a_placed_robot_drops() -> None:
     for _ in range(50):
         w.step_cycle()
     assert w.torso_pos_m(rid)[2] < 0.45
+
+
+def test_the_stop_rule_allowance_lets_a_joint_resting_just_past_its_stop_take_commands() -> None:
+    import math
+
+    for allowance, taken in ((0.0, False), (5.0, True)):
+        w = NaoWorld(physics=DEFAULT_PHYSICS.replace(stop_rule_allowance_deg=allowance))
+        rid = w.add_robot(0, (0.0, 0.0, 1.0))
+        qadr = w.model.jnt_qposadr[w.model.joint(f"r{rid}_hj1").id]
+        w.data.qpos[qadr] = math.radians(122.0)  # 2 deg past the +120 stop
+        w.set_joint_velocity(rid, "hj1", -1.0)
+        w.step_cycle()
+        assert (w.joint_velocity_commands(rid)["hj1"] == -1.0) is taken

@@ -57,7 +57,7 @@ MOTOR_SOLIMP = DEFAULT_PHYSICS.motor_solimp
 #: joint over its stop (no bounce back, so by the 0.7.3 rule it ignores every new command).
 LIMIT_TIMECONST_S = DEFAULT_PHYSICS.limit_timeconst_s
 LIMIT_DAMPRATIO = DEFAULT_PHYSICS.limit_dampratio
-LIMIT_SOLIMP = (0.95, 0.99, 0.001)
+LIMIT_SOLIMP = DEFAULT_PHYSICS.limit_solimp
 
 #: Contact settings robot <-> world (ODE: mu = inf with slip 5e-3, soft ERP 0.4, CFM 1e-4).
 #: mu = 100 on an elliptic cone stands in for mu = inf: a foot that barely touches the floor still
@@ -283,7 +283,7 @@ def _joint_xml(
     return (
         f'<joint name="{prefix}{spec.perceptor}" type="hinge" pos="{_v(pos)}" axis="{_v(spec.axis)}" '
         f'range="{_f(spec.min_rad)} {_f(spec.max_rad)}" limited="true" '
-        f'solreflimit="{_v(limit_solref(timestep_s, physics))}" solimplimit="{_v(LIMIT_SOLIMP)}"/>'
+        f'solreflimit="{_v(limit_solref(timestep_s, physics))}" solimplimit="{_v(physics.limit_solimp)}"/>'
     )
 
 

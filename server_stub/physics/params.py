@@ -27,7 +27,11 @@ class PhysicsParams:
     the frictional rows' stiffness against the normal one (MuJoCo's soft friction creeps in
     proportion to ``1 / impratio``; ODE's FDS creeps in proportion to the force).
     Motor row (ODE angular motor, FMax 10 N*m): ``motor_timeconst_substeps`` (time constant in
-    substeps), ``motor_solimp``. Joint stops: ``limit_timeconst_s``, ``limit_dampratio``.
+    substeps), ``motor_solimp``. Joint stops: ``limit_timeconst_s``, ``limit_dampratio``, ``limit_solimp``;
+    ``stop_rule_allowance_deg``:
+    the 0.7.3 rule (a command is ignored while the joint is at or past a stop) counts a joint as
+    past its stop only beyond this many degrees (a soft stop holds a driven joint a little past
+    the limit, where ODE's hard stop holds it at the limit and keeps taking commands).
     Solver: ``tolerance``, ``noslip_iterations`` (MuJoCo's post-solve that removes friction creep).
     ``auto_disable``: emulate ODE's auto-disable (a robot whose every body moved slower than
     ``auto_disable_speed`` m/s and rad/s for ``auto_disable_cycles`` cycles freezes until one of
@@ -43,6 +47,8 @@ class PhysicsParams:
     motor_solimp: tuple[float, float, float] = (0.9999, 0.9999, 0.001)
     limit_timeconst_s: float = 0.006
     limit_dampratio: float = 0.3
+    limit_solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
+    stop_rule_allowance_deg: float = 0.0
     tolerance: float = 1e-8
     noslip_iterations: int = 0
     auto_disable: bool = True

@@ -404,7 +404,9 @@ class NaoWorld:
         m, d = self.model, self.data
         commands_changed = False
         if self._any_pending:
-            cmd = resolve_commands(self._pending, self._cmd, d.qpos[self._hinge_qadr], self._lo, self._hi)
+            slack = math.radians(self.physics.stop_rule_allowance_deg)
+            cmd = resolve_commands(self._pending, self._cmd, d.qpos[self._hinge_qadr], self._lo - slack,
+                                   self._hi + slack)
             commands_changed = not np.array_equal(cmd, self._cmd)
             self._cmd = cmd
             self._pending.fill(np.nan)
