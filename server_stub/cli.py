@@ -42,6 +42,9 @@ _LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 @click.option("--vision-noise/--no-vision-noise", default=True, show_default=True,
               help="Noise on the See perceptor as the real server adds it (calibration error and polar "
                    "noise); --no-vision-noise gives exact values (the trainer's own stubs use it).")
+@click.option("--vision/--no-vision", default=True, show_default=True,
+              help="Send the See perceptor (every 3rd perception); --no-vision leaves it out (the trainer's own "
+                   "stubs do: the walk never looks, and a trial's result is the same).")
 @click.option("--beam-noise/--no-beam-noise", default=False, show_default=True,
               help="Upstream beam noise (0.05 m, 10 deg).")
 @click.option("--own-half-beam", is_flag=True, default=False,
@@ -60,7 +63,7 @@ _LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 @click.option("--log-level", type=click.Choice(_LOG_LEVELS, case_sensitive=False), default="INFO",
               show_default=True, help="Logging level (stderr).")
 def stub(agent_port: int, monitor_port: int, host: str, sync: bool, free_run: bool, substep_s: float,
-         seed: int | None, vision_noise: bool, beam_noise: bool, own_half_beam: bool, referee: bool,
+         seed: int | None, vision_noise: bool, vision: bool, beam_noise: bool, own_half_beam: bool, referee: bool,
          render_dir: str | None, render_every: int, max_frame_bytes: int | None, physics: tuple[str, ...],
          log_level: str) -> None:
     """Run the MuJoCo stand-in for rcssserver3d 0.7.3 (agent and monitor protocols)."""
@@ -74,7 +77,7 @@ def stub(agent_port: int, monitor_port: int, host: str, sync: bool, free_run: bo
 
         extra["physics"] = parse_physics_overrides(physics)
         config = StubConfig(host=host, agent_port=agent_port, monitor_port=monitor_port, sync=sync,
-                            realtime=not sync, substep_s=substep_s, seed=seed, vision_noise=vision_noise,
+                            realtime=not sync, substep_s=substep_s, seed=seed, vision_noise=vision_noise, vision=vision,
                             beam_noise=beam_noise, start_any_field_position=not own_half_beam, referee=referee,
                             free_run=free_run, render_dir=render_dir, render_every_cycles=render_every,
                             log_level=log_level.upper(), **extra)

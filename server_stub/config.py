@@ -55,6 +55,8 @@ class StubConfig:
     substep_s: float = DEFAULT_TIMESTEP_S
     seed: int | None = None
     vision_noise: bool = True
+    #: send the See perceptor (off for the trainer's own stubs: the walk never looks)
+    vision: bool = True
     beam_noise: bool = False
     beam_noise_xy_m: float = 0.05
     beam_noise_deg: float = 10.0

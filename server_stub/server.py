@@ -135,7 +135,7 @@ class StubServer:
         self._init_slots = {"left": 0, "right": 0}
         self._bound = threading.Event()
         if vision is _DEFAULT:
-            vision = VisionSensor(world, self.rng, noise=config.vision_noise)
+            vision = VisionSensor(world, self.rng, noise=config.vision_noise) if config.vision else None
         #: object with ``see(server, rec) -> str`` (None: no See perceptor)
         self.vision: Any = vision
         #: wall-clock seconds spent in world.step_cycle (for the benchmark)

@@ -211,8 +211,9 @@ def worker_specs(cfg: TrainConfig, template: GaitFile, log_dir: str | None = Non
 
 
 def stub_args(timestep_s: float | None = None) -> tuple[str, ...]:
-    """The ``tfswalk stub`` options of a trainer's own stubs: no vision noise, the MuJoCo step if given."""
-    args: tuple[str, ...] = ("--no-vision-noise",)
+    """The ``tfswalk stub`` options of a trainer's own stubs: no See (the walk never looks; the same results,
+    less work per cycle), the MuJoCo step if given."""
+    args: tuple[str, ...] = ("--no-vision-noise", "--no-vision")
     if timestep_s is not None:
         args += ("--timestep", repr(float(timestep_s)))
     return args

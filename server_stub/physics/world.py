@@ -475,13 +475,21 @@ class NaoWorld:
         if sleepers:
             mujoco.mj_kinematics(m, d)
         limit = self.physics.auto_disable_speed
+        limit2 = limit * limit
+        qvel = d.qvel
         for r in self._robots.values():
             if r.asleep:
+                continue
+            # the torso is one of the bodies: its own speed decides at once while the robot moves
+            # (free joint: world linear velocity of the torso centre, and its angular velocity)
+            a = r.root_dadr
+            vx, vy, vz, wx, wy, wz = qvel[a : a + 6]
+            if vx * vx + vy * vy + vz * vz > limit2 or wx * wx + wy * wy + wz * wz > limit2:
+                r.idle_cycles = 0
                 continue
             ids = r.body_ids
             w = d.cvel[ids, :3]
             lin = d.cvel[ids, 3:] + np.cross(w, d.xipos[ids] - d.subtree_com[m.body_rootid[ids]])
-            limit2 = limit * limit
             idle = float(np.max(np.einsum("ij,ij->i", w, w))) <= limit2 and \
                 float(np.max(np.einsum("ij,ij->i", lin, lin))) <= limit2
             if not idle:
