@@ -76,7 +76,7 @@ def _fmt_walks(rows: list[dict[str, Any]]) -> str:
     dist = statistics.fmean(r["distance_m"] for r in rows)
     dev = statistics.fmean(abs(r["deviation_m"]) for r in rows)
     walked = statistics.fmean(r["sim_time_s"] for r in rows)
-    return (f"{speed:.3f} m/s, {dist:.1f} m in {walked:.1f} s, |sideways| {dev:.2f} m, "
+    return (f"{speed:.3f} m/s, {dist:.1f} m in {walked:.1f} s, sideways (mean abs) {dev:.2f} m, "
             f"falls {falls}/{len(rows)}")
 
 

@@ -402,8 +402,11 @@ def test_the_entry_point_starts_the_server_and_turns_docker_stop_into_sigint(
     home.mkdir()
     env = {k: v for k, v in os.environ.items() if not k.startswith("RCSS_") and k != "LD_LIBRARY_PATH"}
     env |= {"HOME": str(home), "RCSS_PREFIX": str(prefix), "RCSS_AGENT_PORT": "4100"}
+    # a shell started with SIGINT ignored (as children of a test run can be) may not trap it (POSIX):
+    # start it with the default disposition, as docker starts its entry point
     proc = subprocess.Popen([shell, str(ENTRYPOINT), "--extra", "arg"], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         _wait_for(prefix / "bin" / "record.json")
         record = json.loads((prefix / "bin" / "record.json").read_text())

@@ -42,10 +42,11 @@ def test_a_setting_of_the_wrong_type_or_name_is_refused_by_name(settings: dict, 
 
 def test_the_own_stubs_get_the_mujoco_step_asked_for() -> None:
     template = load_template(TrainConfig())
-    assert all(s.stub_args == ("--no-vision-noise",) for s in worker_specs(TrainConfig(workers=2), template))
+    own = ("--no-vision-noise", "--no-vision")
+    assert all(s.stub_args == own for s in worker_specs(TrainConfig(workers=2), template))
     specs = worker_specs(TrainConfig(workers=2, stub_timestep_s=0.004), template)
-    assert [s.stub_args for s in specs] == [("--no-vision-noise", "--timestep", "0.004")] * 2
-    assert stub_args(0.005) == ("--no-vision-noise", "--timestep", "0.005")
+    assert [s.stub_args for s in specs] == [(*own, "--timestep", "0.004")] * 2
+    assert stub_args(0.005) == (*own, "--timestep", "0.005")
 
 
 @pytest.mark.parametrize("step", [0.003, 0.0, -0.002, 0.04, float("nan")])
