@@ -26,7 +26,7 @@ from typing import IO, Any
 from server_stub.config import StubConfig
 
 __all__ = ["InProcessStub", "StubProcess", "StubStartError", "die_with_parent_hook", "find_free_port",
-           "pick_free_ports", "ports_free", "wait_port"]
+           "log_tail", "pick_free_ports", "ports_free", "stop_process", "wait_port"]
 
 log = logging.getLogger(__name__)
 
@@ -115,6 +115,27 @@ def die_with_parent_hook(sig: int = signal.SIGTERM) -> Callable[[], None] | None
             os.kill(os.getpid(), sig)
 
     return hook
+
+
+def stop_process(proc: subprocess.Popen[bytes], sig: int, timeout_s: float, what: str) -> int | None:
+    """Send ``sig`` to ``proc`` (this one process only), wait up to ``timeout_s``, then SIGKILL; the exit code."""
+    if proc.poll() is None:
+        try:
+            proc.send_signal(sig)
+            proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            log.warning("%s pid %d did not stop on %s within %.1f s: SIGKILL", what, proc.pid,
+                        signal.Signals(sig).name, timeout_s)
+            proc.kill()
+            proc.wait()
+        except ProcessLookupError:
+            pass
+    return proc.returncode
+
+
+def log_tail(path: Path, max_bytes: int = 4000) -> str:
+    """The last ``max_bytes`` of a log file as text ("" if it cannot be read)."""
+    return _tail(path, max_bytes)
 
 
 class StubProcess:
@@ -231,19 +252,9 @@ class StubProcess:
 
     def stop(self, timeout_s: float = 5.0) -> int | None:
         """SIGTERM, wait up to ``timeout_s``, then SIGKILL; only this stub's own process. Returns the exit code."""
-        proc = self._proc
-        if proc.poll() is None:
-            try:
-                proc.send_signal(signal.SIGTERM)
-                proc.wait(timeout=timeout_s)
-            except subprocess.TimeoutExpired:
-                log.warning("stub pid %d did not stop on SIGTERM within %.1f s: SIGKILL", proc.pid, timeout_s)
-                proc.kill()
-                proc.wait()
-            except ProcessLookupError:
-                pass
+        code = stop_process(self._proc, signal.SIGTERM, timeout_s, "stub")
         self._cleanup()
-        return proc.returncode
+        return code
 
     def _cleanup(self) -> None:
         if not self._log_file.closed:

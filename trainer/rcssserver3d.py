@@ -46,7 +46,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import IO, Literal
 
-from server_stub.launcher import die_with_parent_hook, pick_free_ports, ports_free
+from server_stub.launcher import die_with_parent_hook, log_tail, pick_free_ports, ports_free, stop_process
 
 __all__ = [
     "Rcssserver3dError",
@@ -221,13 +221,6 @@ def process_listens_on(pid: int, *ports: int) -> bool:
 
 
 # ----------------------------------------------------------------------------- the process
-def _tail(path: Path, max_bytes: int = 3000) -> str:
-    try:
-        return path.read_bytes()[-max_bytes:].decode("utf-8", "replace")
-    except OSError:
-        return ""
-
-
 class RealServer:
     """One rcssserver3d process in its own run directory. Use :meth:`start`; stop by :meth:`stop`."""
 
@@ -313,7 +306,7 @@ class RealServer:
         deadline = time.monotonic() + timeout_s
         while True:
             if proc.poll() is not None:
-                tail = _tail(server.log_path)
+                tail = log_tail(server.log_path)
                 server.stop()
                 raise Rcssserver3dError(f"rcssserver3d exited with code {proc.returncode} during start-up; "
                                         f"log {server.log_path}:\n{tail}")
@@ -322,7 +315,7 @@ class RealServer:
                          host, mp, mode, rules)
                 return server
             if time.monotonic() >= deadline:
-                tail = _tail(server.log_path)
+                tail = log_tail(server.log_path)
                 server.stop()
                 raise Rcssserver3dError(f"rcssserver3d did not listen on {ap}/{mp} within {timeout_s:g} s; "
                                         f"log:\n{tail}")
@@ -335,28 +328,19 @@ class RealServer:
         return self._proc.poll() is None
 
     def log_tail(self, max_bytes: int = 3000) -> str:
+        """The end of the server's log."""
         self._log_file.flush()
-        return _tail(self.log_path, max_bytes)
+        return log_tail(self.log_path, max_bytes)
 
     def stop(self, timeout_s: float = 3.0) -> int | None:
         """SIGINT (rcssserver3d ignores SIGTERM), wait up to ``timeout_s``, then SIGKILL; this process only."""
-        proc = self._proc
-        if proc.poll() is None:
-            try:
-                proc.send_signal(signal.SIGINT)
-                proc.wait(timeout=timeout_s)
-            except subprocess.TimeoutExpired:
-                log.info("rcssserver3d pid %d did not stop on SIGINT within %.1f s: SIGKILL", proc.pid, timeout_s)
-                proc.kill()
-                proc.wait()
-            except ProcessLookupError:
-                pass
+        code = stop_process(self._proc, signal.SIGINT, timeout_s, "rcssserver3d")
         if not self._log_file.closed:
             self._log_file.close()
         if self._owns_run_dir:
             shutil.rmtree(self.run_dir, ignore_errors=True)
             self._owns_run_dir = False
-        return proc.returncode
+        return code
 
     def __enter__(self) -> RealServer:
         return self
