@@ -37,6 +37,9 @@ from typing import Any
 
 import numpy as np
 
+from agent.gait.gait_file import GENE_NAMES as GAIT_GENE_NAMES
+from agent.gait.gait_file import PAPER_BOUNDS
+
 __all__ = [
     "GENE_NAMES",
     "TABLE_I_LOWER",
@@ -57,11 +60,11 @@ __all__ = [
 ]
 
 #: Gene order (Table I): hip offset, knee offset, hip upper/lower amplitude, knee amplitude (deg), omega.
-GENE_NAMES: tuple[str, ...] = ("ch_deg", "ck_deg", "a_deg", "b_deg", "c_deg", "omega")
+GENE_NAMES: tuple[str, ...] = GAIT_GENE_NAMES
 #: Table I lower bounds.
-TABLE_I_LOWER: tuple[float, ...] = (-10.0, -50.0, 0.0, -45.0, -40.0, 0.05)
+TABLE_I_LOWER: tuple[float, ...] = tuple(PAPER_BOUNDS[n][0] for n in GENE_NAMES)
 #: Table I upper bounds.
-TABLE_I_UPPER: tuple[float, ...] = (30.0, 0.0, 45.0, 0.0, 0.0, 1.0)
+TABLE_I_UPPER: tuple[float, ...] = tuple(PAPER_BOUNDS[n][1] for n in GENE_NAMES)
 
 
 class GAStateError(ValueError):

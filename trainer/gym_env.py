@@ -54,6 +54,7 @@ from server_stub.perception import format_gs, template_for_type
 from server_stub.physics.model import DEFAULT_TIMESTEP_S
 from server_stub.physics.world import NaoWorld
 from trainer.fitness import DEVIATION_WEIGHT, STANDARD_ARENA, clearance_m, is_fallen, to_trial_frame
+from trainer.ga import TABLE_I_LOWER, TABLE_I_UPPER
 from trainer.trial_spec import PAPER_TRIAL, TrialSpec
 
 __all__ = [
@@ -70,9 +71,10 @@ __all__ = [
 #: Gymnasium id registered on import.
 ENV_ID = "tfswalk/NaoWalk-v0"
 ACTION_MODES = ("joint_velocity", "tfs")
-#: The paper's Table I bounds of (ch, ck, A, B, C) in deg and omega in rad per 0.02 s cycle.
-TFS_LOW = (-10.0, -50.0, 0.0, -45.0, -40.0, 0.05)
-TFS_HIGH = (30.0, 0.0, 45.0, 0.0, 0.0, 1.0)
+#: The paper's Table I bounds of (ch, ck, A, B, C) in deg and omega in rad per 0.02 s cycle (one table:
+#: ``agent.gait.gait_file.PAPER_BOUNDS``).
+TFS_LOW = TABLE_I_LOWER
+TFS_HIGH = TABLE_I_UPPER
 _PLAY_ON = "PlayOn"
 _BEFORE_KICK_OFF = "BeforeKickOff"
 
