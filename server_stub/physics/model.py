@@ -246,9 +246,8 @@ def _geom_xml(part: Part, prefix: str, contype: int, conaffinity: int,
         size = _v([part.size_m[0], part.size_m[1] * 0.5])
     if part.collides:
         return (
-            f'<geom name="{prefix}{part.name}" type="{part.shape}" size="{size}" contype="{contype}" '
-            f'conaffinity="{conaffinity}" condim="3" friction="{_f(physics.contact_friction)} 0 0" '
-            f'solref="{_v(physics.contact_solref)}" solimp="{_v(physics.contact_solimp)}" rgba="0.8 0.8 0.85 1"/>'
+            f'<geom name="{prefix}{part.name}" class="contact" type="{part.shape}" size="{size}" '
+            f'contype="{contype}" conaffinity="{conaffinity}" rgba="0.8 0.8 0.85 1"/>'
         )
     return (
         f'<geom name="{prefix}{part.name}" type="{part.shape}" size="{size}" contype="0" conaffinity="0" '
@@ -281,9 +280,8 @@ def _joint_xml(
     anchor = joint_anchor_m(robot_type, spec)
     pos = tuple(a - c for a, c in zip(anchor, child_centre, strict=True))
     return (
-        f'<joint name="{prefix}{spec.perceptor}" type="hinge" pos="{_v(pos)}" axis="{_v(spec.axis)}" '
-        f'range="{_f(spec.min_rad)} {_f(spec.max_rad)}" limited="true" '
-        f'solreflimit="{_v(limit_solref(timestep_s, physics))}" solimplimit="{_v(physics.limit_solimp)}"/>'
+        f'<joint name="{prefix}{spec.perceptor}" class="hinge" pos="{_v(pos)}" axis="{_v(spec.axis)}" '
+        f'range="{_f(spec.min_rad)} {_f(spec.max_rad)}"/>'
     )
 
 
@@ -334,8 +332,7 @@ def robot_tendons_xml(placement: RobotPlacement, indent: str = "    ", timestep_
     lines = []
     for j in joints_for_type(placement.robot_type):
         lines.append(
-            f'{indent}<fixed name="{placement.prefix}{j.perceptor}_motor" frictionloss="{_f(MOTOR_FMAX_NM)}" '
-            f'solreffriction="{_v(motor_solref(timestep_s, physics))}" solimpfriction="{_v(physics.motor_solimp)}">'
+            f'{indent}<fixed name="{placement.prefix}{j.perceptor}_motor" class="motor">'
             f'<joint joint="{placement.prefix}{j.perceptor}" coef="1"/>'
             f'<joint joint="{clock_name(placement.prefix)}" coef="-1"/></fixed>'
         )
@@ -357,6 +354,22 @@ def _header(model_name: str, timestep_s: float, physics: PhysicsParams = DEFAULT
         '    <flag energy="disable" midphase="disable"/>\n'
         '  </option>\n'
         '  <visual><global offwidth="1280" offheight="960"/></visual>\n'
+        + _defaults_xml(timestep_s, physics)
+    )
+
+
+def _defaults_xml(timestep_s: float, physics: PhysicsParams) -> str:
+    """The shared settings, once: robot/field contacts, hinges with their stops, motor tendons."""
+    return (
+        '  <default>\n'
+        f'    <default class="contact"><geom condim="3" friction="{_f(physics.contact_friction)} 0 0" '
+        f'solref="{_v(physics.contact_solref)}" solimp="{_v(physics.contact_solimp)}"/></default>\n'
+        f'    <default class="hinge"><joint type="hinge" limited="true" '
+        f'solreflimit="{_v(limit_solref(timestep_s, physics))}" solimplimit="{_v(physics.limit_solimp)}"/></default>\n'
+        f'    <default class="motor"><tendon frictionloss="{_f(MOTOR_FMAX_NM)}" '
+        f'solreffriction="{_v(motor_solref(timestep_s, physics))}" solimpfriction="{_v(physics.motor_solimp)}"/>'
+        '</default>\n'
+        '  </default>\n'
     )
 
 
@@ -413,9 +426,8 @@ def field_xml(physics: PhysicsParams = DEFAULT_PHYSICS) -> str:
     lines = [
         '    <light name="light0" pos="-10 10 10" dir="1 -1 -1" directional="true" diffuse="0.8 0.8 0.8"/>',
         '    <light name="light1" pos="10 -10 10" dir="-1 1 -1" directional="true" diffuse="0.4 0.4 0.4"/>',
-        f'    <geom name="field" type="plane" size="26 26 0.5" contype="{WORLD_BIT}" conaffinity="{ALL_BITS}" '
-        f'condim="3" friction="{_f(physics.contact_friction)} 0 0" solref="{_v(physics.contact_solref)}" '
-        f'solimp="{_v(physics.contact_solimp)}" rgba="0.2 0.5 0.2 1"/>',
+        f'    <geom name="field" class="contact" type="plane" size="26 26 0.5" contype="{WORLD_BIT}" '
+        f'conaffinity="{ALL_BITS}" rgba="0.2 0.5 0.2 1"/>',
     ]
     grey = "0.5 0.5 0.5 1"
     half_len, half_wid = 15.0, 10.0

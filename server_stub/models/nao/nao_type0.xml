@@ -5,6 +5,11 @@
     <flag energy="disable" midphase="disable"/>
   </option>
   <visual><global offwidth="1280" offheight="960"/></visual>
+  <default>
+    <default class="contact"><geom condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001"/></default>
+    <default class="hinge"><joint type="hinge" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/></default>
+    <default class="motor"><tendon frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"/></default>
+  </default>
   <worldbody>
     <body name="motor_clock" pos="0 0 -2">
       <joint name="motor_clock" type="hinge" axis="0 0 1" armature="1000000"/>
@@ -13,82 +18,82 @@
   <body name="torso" pos="0 0 0.385" quat="1 0 0 0">
     <freejoint name="root"/>
     <inertial pos="0 0 0" mass="1.2171" diaginertia="0.00430042 0.00430042 0.0020285"/>
-    <geom name="torso" type="box" size="0.05 0.05 0.09" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+    <geom name="torso" class="contact" type="box" size="0.05 0.05 0.09" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
     <site name="imu" pos="0 0 0" size="0.01"/>
     <body name="neck" pos="0 0 0.09">
-      <joint name="hj1" type="hinge" pos="0 0 0" axis="0 0 1" range="-2.09439510239 2.09439510239" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+      <joint name="hj1" class="hinge" pos="0 0 0" axis="0 0 1" range="-2.09439510239 2.09439510239"/>
       <inertial pos="0 0 0" mass="0.05" diaginertia="4.49833333333e-05 4.49833333333e-05 5.4e-06"/>
-      <geom name="neck" type="capsule" size="0.015 0.04" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+      <geom name="neck" class="contact" type="capsule" size="0.015 0.04" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
       <body name="head" pos="0 0 0.065">
-        <joint name="hj2" type="hinge" pos="0 0 -0.005" axis="1 0 0" range="-0.785398163397 0.785398163397" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+        <joint name="hj2" class="hinge" pos="0 0 -0.005" axis="1 0 0" range="-0.785398163397 0.785398163397"/>
         <inertial pos="0 0 0" mass="0.35" diaginertia="0.0005915 0.0005915 0.0005915"/>
-        <geom name="head" type="sphere" size="0.065" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+        <geom name="head" class="contact" type="sphere" size="0.065" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
       </body>
     </body>
     <body name="rshoulder" pos="0.098 0 0.075">
-      <joint name="raj1" type="hinge" pos="0 0 0" axis="1 0 0" range="-2.09439510239 2.09439510239" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+      <joint name="raj1" class="hinge" pos="0 0 0" axis="1 0 0" range="-2.09439510239 2.09439510239"/>
       <inertial pos="0 0 0" mass="0.07" diaginertia="2.8e-06 2.8e-06 2.8e-06"/>
       <geom name="rshoulder" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
       <body name="rupperarm" pos="0.01 0.02 0">
-        <joint name="raj2" type="hinge" pos="-0.01 -0.02 0" axis="0 0 1" range="-1.65806278939 0.0174532925199" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+        <joint name="raj2" class="hinge" pos="-0.01 -0.02 0" axis="0 0 1" range="-1.65806278939 0.0174532925199"/>
         <inertial pos="0 0 0" mass="0.15" diaginertia="0.000125 0.00010625 0.00014125"/>
-        <geom name="rupperarm" type="box" size="0.035 0.04 0.03" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+        <geom name="rupperarm" class="contact" type="box" size="0.035 0.04 0.03" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
         <body name="relbow" pos="-0.01 0.07 0.009">
-          <joint name="raj3" type="hinge" pos="0 0 1.38777878078e-17" axis="0 1 0" range="-2.09439510239 2.09439510239" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+          <joint name="raj3" class="hinge" pos="0 0 1.38777878078e-17" axis="0 1 0" range="-2.09439510239 2.09439510239"/>
           <inertial pos="0 0 0" mass="0.035" diaginertia="1.4e-06 1.4e-06 1.4e-06"/>
           <geom name="relbow" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
           <body name="rlowerarm" pos="0 0.05 0">
-            <joint name="raj4" type="hinge" pos="0 -0.05 1.38777878078e-17" axis="0 0 1" range="-0.0174532925199 1.57079632679" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+            <joint name="raj4" class="hinge" pos="0 -0.05 1.38777878078e-17" axis="0 0 1" range="-0.0174532925199 1.57079632679"/>
             <inertial pos="0 0 0" mass="0.2" diaginertia="0.000243333333333 8.33333333333e-05 0.000243333333333"/>
-            <geom name="rlowerarm" type="box" size="0.025 0.055 0.025" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+            <geom name="rlowerarm" class="contact" type="box" size="0.025 0.055 0.025" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
           </body>
         </body>
       </body>
     </body>
     <body name="lshoulder" pos="-0.098 0 0.075">
-      <joint name="laj1" type="hinge" pos="0 0 0" axis="1 0 0" range="-2.09439510239 2.09439510239" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+      <joint name="laj1" class="hinge" pos="0 0 0" axis="1 0 0" range="-2.09439510239 2.09439510239"/>
       <inertial pos="0 0 0" mass="0.07" diaginertia="2.8e-06 2.8e-06 2.8e-06"/>
       <geom name="lshoulder" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
       <body name="lupperarm" pos="-0.01 0.02 0">
-        <joint name="laj2" type="hinge" pos="0.01 -0.02 0" axis="0 0 1" range="-0.0174532925199 1.65806278939" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+        <joint name="laj2" class="hinge" pos="0.01 -0.02 0" axis="0 0 1" range="-0.0174532925199 1.65806278939"/>
         <inertial pos="0 0 0" mass="0.15" diaginertia="0.000125 0.00010625 0.00014125"/>
-        <geom name="lupperarm" type="box" size="0.035 0.04 0.03" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+        <geom name="lupperarm" class="contact" type="box" size="0.035 0.04 0.03" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
         <body name="lelbow" pos="0.01 0.07 0.009">
-          <joint name="laj3" type="hinge" pos="0 0 1.38777878078e-17" axis="0 1 0" range="-2.09439510239 2.09439510239" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+          <joint name="laj3" class="hinge" pos="0 0 1.38777878078e-17" axis="0 1 0" range="-2.09439510239 2.09439510239"/>
           <inertial pos="0 0 0" mass="0.035" diaginertia="1.4e-06 1.4e-06 1.4e-06"/>
           <geom name="lelbow" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
           <body name="llowerarm" pos="0 0.05 0">
-            <joint name="laj4" type="hinge" pos="0 -0.05 1.38777878078e-17" axis="0 0 1" range="-1.57079632679 0.0174532925199" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+            <joint name="laj4" class="hinge" pos="0 -0.05 1.38777878078e-17" axis="0 0 1" range="-1.57079632679 0.0174532925199"/>
             <inertial pos="0 0 0" mass="0.2" diaginertia="0.000243333333333 8.33333333333e-05 0.000243333333333"/>
-            <geom name="llowerarm" type="box" size="0.025 0.055 0.025" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+            <geom name="llowerarm" class="contact" type="box" size="0.025 0.055 0.025" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
           </body>
         </body>
       </body>
     </body>
     <body name="rhip1" pos="0.055 -0.01 -0.115">
-      <joint name="rlj1" type="hinge" pos="0 0 0" axis="-0.707106781187 0 0.707106781187" range="-1.57079632679 0.0174532925199" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+      <joint name="rlj1" class="hinge" pos="0 0 0" axis="-0.707106781187 0 0.707106781187" range="-1.57079632679 0.0174532925199"/>
       <inertial pos="0 0 0" mass="0.09" diaginertia="3.6e-06 3.6e-06 3.6e-06"/>
       <geom name="rhip1" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
       <body name="rhip2" pos="0 0 0">
-        <joint name="rlj2" type="hinge" pos="0 0 0" axis="0 1 0" range="-0.785398163397 0.436332312999" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+        <joint name="rlj2" class="hinge" pos="0 0 0" axis="0 1 0" range="-0.785398163397 0.436332312999"/>
         <inertial pos="0 0 0" mass="0.125" diaginertia="5e-06 5e-06 5e-06"/>
         <geom name="rhip2" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
         <body name="rthigh" pos="0 0.01 -0.04">
-          <joint name="rlj3" type="hinge" pos="0 -0.01 0.04" axis="1 0 0" range="-0.436332312999 1.74532925199" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+          <joint name="rlj3" class="hinge" pos="0 -0.01 0.04" axis="1 0 0" range="-0.436332312999 1.74532925199"/>
           <inertial pos="0 0 0" mass="0.275" diaginertia="0.000561458333333 0.000561458333333 0.000224583333333"/>
-          <geom name="rthigh" type="box" size="0.035 0.035 0.07" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+          <geom name="rthigh" class="contact" type="box" size="0.035 0.035 0.07" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
           <body name="rshank" pos="0 0.005 -0.125">
-            <joint name="rlj4" type="hinge" pos="0 -0.01 0.045" axis="1 0 0" range="-2.26892802759 0.0174532925199" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+            <joint name="rlj4" class="hinge" pos="0 -0.01 0.045" axis="1 0 0" range="-2.26892802759 0.0174532925199"/>
             <inertial pos="0 0 0" mass="0.225" diaginertia="0.00031875 0.000346875 0.000211875"/>
-            <geom name="rshank" type="box" size="0.04 0.035 0.055" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+            <geom name="rshank" class="contact" type="box" size="0.04 0.035 0.055" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
             <body name="rankle" pos="0 -0.01 -0.055">
-              <joint name="rlj5" type="hinge" pos="0 0 0" axis="1 0 0" range="-0.785398163397 1.308996939" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+              <joint name="rlj5" class="hinge" pos="0 0 0" axis="1 0 0" range="-0.785398163397 1.308996939"/>
               <inertial pos="0 0 0" mass="0.125" diaginertia="5e-06 5e-06 5e-06"/>
               <geom name="rankle" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
               <body name="rfoot" pos="0 0.03 -0.04">
-                <joint name="rlj6" type="hinge" pos="0 -0.03 0.035" axis="0 1 0" range="-0.436332312999 0.785398163397" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+                <joint name="rlj6" class="hinge" pos="0 -0.03 0.035" axis="0 1 0" range="-0.436332312999 0.785398163397"/>
                 <inertial pos="0 0 0" mass="0.2" diaginertia="0.000433333333333 0.000113333333333 0.000533333333333"/>
-                <geom name="rfoot" type="box" size="0.04 0.08 0.01" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+                <geom name="rfoot" class="contact" type="box" size="0.04 0.08 0.01" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
               </body>
             </body>
           </body>
@@ -96,29 +101,29 @@
       </body>
     </body>
     <body name="lhip1" pos="-0.055 -0.01 -0.115">
-      <joint name="llj1" type="hinge" pos="0 0 0" axis="-0.707106781187 0 -0.707106781187" range="-1.57079632679 0.0174532925199" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+      <joint name="llj1" class="hinge" pos="0 0 0" axis="-0.707106781187 0 -0.707106781187" range="-1.57079632679 0.0174532925199"/>
       <inertial pos="0 0 0" mass="0.09" diaginertia="3.6e-06 3.6e-06 3.6e-06"/>
       <geom name="lhip1" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
       <body name="lhip2" pos="0 0 0">
-        <joint name="llj2" type="hinge" pos="0 0 0" axis="0 1 0" range="-0.436332312999 0.785398163397" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+        <joint name="llj2" class="hinge" pos="0 0 0" axis="0 1 0" range="-0.436332312999 0.785398163397"/>
         <inertial pos="0 0 0" mass="0.125" diaginertia="5e-06 5e-06 5e-06"/>
         <geom name="lhip2" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
         <body name="lthigh" pos="0 0.01 -0.04">
-          <joint name="llj3" type="hinge" pos="0 -0.01 0.04" axis="1 0 0" range="-0.436332312999 1.74532925199" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+          <joint name="llj3" class="hinge" pos="0 -0.01 0.04" axis="1 0 0" range="-0.436332312999 1.74532925199"/>
           <inertial pos="0 0 0" mass="0.275" diaginertia="0.000561458333333 0.000561458333333 0.000224583333333"/>
-          <geom name="lthigh" type="box" size="0.035 0.035 0.07" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+          <geom name="lthigh" class="contact" type="box" size="0.035 0.035 0.07" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
           <body name="lshank" pos="0 0.005 -0.125">
-            <joint name="llj4" type="hinge" pos="0 -0.01 0.045" axis="1 0 0" range="-2.26892802759 0.0174532925199" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+            <joint name="llj4" class="hinge" pos="0 -0.01 0.045" axis="1 0 0" range="-2.26892802759 0.0174532925199"/>
             <inertial pos="0 0 0" mass="0.225" diaginertia="0.00031875 0.000346875 0.000211875"/>
-            <geom name="lshank" type="box" size="0.04 0.035 0.055" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+            <geom name="lshank" class="contact" type="box" size="0.04 0.035 0.055" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
             <body name="lankle" pos="0 -0.01 -0.055">
-              <joint name="llj5" type="hinge" pos="0 0 0" axis="1 0 0" range="-0.785398163397 1.308996939" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+              <joint name="llj5" class="hinge" pos="0 0 0" axis="1 0 0" range="-0.785398163397 1.308996939"/>
               <inertial pos="0 0 0" mass="0.125" diaginertia="5e-06 5e-06 5e-06"/>
               <geom name="lankle" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
               <body name="lfoot" pos="0 0.03 -0.04">
-                <joint name="llj6" type="hinge" pos="0 -0.03 0.035" axis="0 1 0" range="-0.785398163397 0.436332312999" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+                <joint name="llj6" class="hinge" pos="0 -0.03 0.035" axis="0 1 0" range="-0.785398163397 0.436332312999"/>
                 <inertial pos="0 0 0" mass="0.2" diaginertia="0.000433333333333 0.000113333333333 0.000533333333333"/>
-                <geom name="lfoot" type="box" size="0.04 0.08 0.01" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+                <geom name="lfoot" class="contact" type="box" size="0.04 0.08 0.01" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
               </body>
             </body>
           </body>
@@ -128,27 +133,27 @@
   </body>
   </worldbody>
   <tendon>
-    <fixed name="hj1_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="hj1" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="hj2_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="hj2" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="raj1_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="raj1" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="raj2_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="raj2" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="raj3_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="raj3" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="raj4_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="raj4" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="laj1_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="laj1" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="laj2_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="laj2" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="laj3_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="laj3" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="laj4_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="laj4" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="rlj1_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="rlj1" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="rlj2_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="rlj2" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="rlj3_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="rlj3" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="rlj4_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="rlj4" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="rlj5_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="rlj5" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="rlj6_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="rlj6" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="llj1_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="llj1" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="llj2_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="llj2" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="llj3_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="llj3" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="llj4_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="llj4" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="llj5_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="llj5" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
-    <fixed name="llj6_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="llj6" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="hj1_motor" class="motor"><joint joint="hj1" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="hj2_motor" class="motor"><joint joint="hj2" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="raj1_motor" class="motor"><joint joint="raj1" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="raj2_motor" class="motor"><joint joint="raj2" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="raj3_motor" class="motor"><joint joint="raj3" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="raj4_motor" class="motor"><joint joint="raj4" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="laj1_motor" class="motor"><joint joint="laj1" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="laj2_motor" class="motor"><joint joint="laj2" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="laj3_motor" class="motor"><joint joint="laj3" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="laj4_motor" class="motor"><joint joint="laj4" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="rlj1_motor" class="motor"><joint joint="rlj1" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="rlj2_motor" class="motor"><joint joint="rlj2" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="rlj3_motor" class="motor"><joint joint="rlj3" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="rlj4_motor" class="motor"><joint joint="rlj4" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="rlj5_motor" class="motor"><joint joint="rlj5" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="rlj6_motor" class="motor"><joint joint="rlj6" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="llj1_motor" class="motor"><joint joint="llj1" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="llj2_motor" class="motor"><joint joint="llj2" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="llj3_motor" class="motor"><joint joint="llj3" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="llj4_motor" class="motor"><joint joint="llj4" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="llj5_motor" class="motor"><joint joint="llj5" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
+    <fixed name="llj6_motor" class="motor"><joint joint="llj6" coef="1"/><joint joint="motor_clock" coef="-1"/></fixed>
   </tendon>
 </mujoco>

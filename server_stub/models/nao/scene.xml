@@ -5,6 +5,11 @@
     <flag energy="disable" midphase="disable"/>
   </option>
   <visual><global offwidth="1280" offheight="960"/></visual>
+  <default>
+    <default class="contact"><geom condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001"/></default>
+    <default class="hinge"><joint type="hinge" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/></default>
+    <default class="motor"><tendon frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"/></default>
+  </default>
   <worldbody>
     <body name="r0_motor_clock" pos="0 0 -2">
       <joint name="r0_motor_clock" type="hinge" axis="0 0 1" armature="1000000"/>
@@ -12,7 +17,7 @@
     </body>
     <light name="light0" pos="-10 10 10" dir="1 -1 -1" directional="true" diffuse="0.8 0.8 0.8"/>
     <light name="light1" pos="10 -10 10" dir="-1 1 -1" directional="true" diffuse="0.4 0.4 0.4"/>
-    <geom name="field" type="plane" size="26 26 0.5" contype="1" conaffinity="2147483647" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.2 0.5 0.2 1"/>
+    <geom name="field" class="contact" type="plane" size="26 26 0.5" contype="1" conaffinity="2147483647" rgba="0.2 0.5 0.2 1"/>
     <geom name="wall_left" type="box" pos="-24.99 0 0" size="0.5 25.5 0.5" contype="1" conaffinity="2147483647" condim="3" friction="1 0 0" rgba="0.5 0.5 0.5 1"/>
     <geom name="wall_right" type="box" pos="24.99 0 0" size="0.5 25.5 0.5" contype="1" conaffinity="2147483647" condim="3" friction="1 0 0" rgba="0.5 0.5 0.5 1"/>
     <geom name="wall_top" type="box" pos="0 25 0" size="25.49 0.5 0.5" contype="1" conaffinity="2147483647" condim="3" friction="1 0 0" rgba="0.5 0.5 0.5 1"/>
@@ -33,82 +38,82 @@
   <body name="r0_torso" pos="-2 0 0.385" quat="0.707106781187 0 0 -0.707106781187">
     <freejoint name="r0_root"/>
     <inertial pos="0 0 0" mass="1.2171" diaginertia="0.00430042 0.00430042 0.0020285"/>
-    <geom name="r0_torso" type="box" size="0.05 0.05 0.09" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+    <geom name="r0_torso" class="contact" type="box" size="0.05 0.05 0.09" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
     <site name="r0_imu" pos="0 0 0" size="0.01"/>
     <body name="r0_neck" pos="0 0 0.09">
-      <joint name="r0_hj1" type="hinge" pos="0 0 0" axis="0 0 1" range="-2.09439510239 2.09439510239" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+      <joint name="r0_hj1" class="hinge" pos="0 0 0" axis="0 0 1" range="-2.09439510239 2.09439510239"/>
       <inertial pos="0 0 0" mass="0.05" diaginertia="4.49833333333e-05 4.49833333333e-05 5.4e-06"/>
-      <geom name="r0_neck" type="capsule" size="0.015 0.04" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+      <geom name="r0_neck" class="contact" type="capsule" size="0.015 0.04" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
       <body name="r0_head" pos="0 0 0.065">
-        <joint name="r0_hj2" type="hinge" pos="0 0 -0.005" axis="1 0 0" range="-0.785398163397 0.785398163397" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+        <joint name="r0_hj2" class="hinge" pos="0 0 -0.005" axis="1 0 0" range="-0.785398163397 0.785398163397"/>
         <inertial pos="0 0 0" mass="0.35" diaginertia="0.0005915 0.0005915 0.0005915"/>
-        <geom name="r0_head" type="sphere" size="0.065" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+        <geom name="r0_head" class="contact" type="sphere" size="0.065" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
       </body>
     </body>
     <body name="r0_rshoulder" pos="0.098 0 0.075">
-      <joint name="r0_raj1" type="hinge" pos="0 0 0" axis="1 0 0" range="-2.09439510239 2.09439510239" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+      <joint name="r0_raj1" class="hinge" pos="0 0 0" axis="1 0 0" range="-2.09439510239 2.09439510239"/>
       <inertial pos="0 0 0" mass="0.07" diaginertia="2.8e-06 2.8e-06 2.8e-06"/>
       <geom name="r0_rshoulder" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
       <body name="r0_rupperarm" pos="0.01 0.02 0">
-        <joint name="r0_raj2" type="hinge" pos="-0.01 -0.02 0" axis="0 0 1" range="-1.65806278939 0.0174532925199" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+        <joint name="r0_raj2" class="hinge" pos="-0.01 -0.02 0" axis="0 0 1" range="-1.65806278939 0.0174532925199"/>
         <inertial pos="0 0 0" mass="0.15" diaginertia="0.000125 0.00010625 0.00014125"/>
-        <geom name="r0_rupperarm" type="box" size="0.035 0.04 0.03" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+        <geom name="r0_rupperarm" class="contact" type="box" size="0.035 0.04 0.03" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
         <body name="r0_relbow" pos="-0.01 0.07 0.009">
-          <joint name="r0_raj3" type="hinge" pos="0 0 1.38777878078e-17" axis="0 1 0" range="-2.09439510239 2.09439510239" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+          <joint name="r0_raj3" class="hinge" pos="0 0 1.38777878078e-17" axis="0 1 0" range="-2.09439510239 2.09439510239"/>
           <inertial pos="0 0 0" mass="0.035" diaginertia="1.4e-06 1.4e-06 1.4e-06"/>
           <geom name="r0_relbow" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
           <body name="r0_rlowerarm" pos="0 0.05 0">
-            <joint name="r0_raj4" type="hinge" pos="0 -0.05 1.38777878078e-17" axis="0 0 1" range="-0.0174532925199 1.57079632679" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+            <joint name="r0_raj4" class="hinge" pos="0 -0.05 1.38777878078e-17" axis="0 0 1" range="-0.0174532925199 1.57079632679"/>
             <inertial pos="0 0 0" mass="0.2" diaginertia="0.000243333333333 8.33333333333e-05 0.000243333333333"/>
-            <geom name="r0_rlowerarm" type="box" size="0.025 0.055 0.025" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+            <geom name="r0_rlowerarm" class="contact" type="box" size="0.025 0.055 0.025" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
           </body>
         </body>
       </body>
     </body>
     <body name="r0_lshoulder" pos="-0.098 0 0.075">
-      <joint name="r0_laj1" type="hinge" pos="0 0 0" axis="1 0 0" range="-2.09439510239 2.09439510239" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+      <joint name="r0_laj1" class="hinge" pos="0 0 0" axis="1 0 0" range="-2.09439510239 2.09439510239"/>
       <inertial pos="0 0 0" mass="0.07" diaginertia="2.8e-06 2.8e-06 2.8e-06"/>
       <geom name="r0_lshoulder" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
       <body name="r0_lupperarm" pos="-0.01 0.02 0">
-        <joint name="r0_laj2" type="hinge" pos="0.01 -0.02 0" axis="0 0 1" range="-0.0174532925199 1.65806278939" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+        <joint name="r0_laj2" class="hinge" pos="0.01 -0.02 0" axis="0 0 1" range="-0.0174532925199 1.65806278939"/>
         <inertial pos="0 0 0" mass="0.15" diaginertia="0.000125 0.00010625 0.00014125"/>
-        <geom name="r0_lupperarm" type="box" size="0.035 0.04 0.03" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+        <geom name="r0_lupperarm" class="contact" type="box" size="0.035 0.04 0.03" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
         <body name="r0_lelbow" pos="0.01 0.07 0.009">
-          <joint name="r0_laj3" type="hinge" pos="0 0 1.38777878078e-17" axis="0 1 0" range="-2.09439510239 2.09439510239" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+          <joint name="r0_laj3" class="hinge" pos="0 0 1.38777878078e-17" axis="0 1 0" range="-2.09439510239 2.09439510239"/>
           <inertial pos="0 0 0" mass="0.035" diaginertia="1.4e-06 1.4e-06 1.4e-06"/>
           <geom name="r0_lelbow" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
           <body name="r0_llowerarm" pos="0 0.05 0">
-            <joint name="r0_laj4" type="hinge" pos="0 -0.05 1.38777878078e-17" axis="0 0 1" range="-1.57079632679 0.0174532925199" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+            <joint name="r0_laj4" class="hinge" pos="0 -0.05 1.38777878078e-17" axis="0 0 1" range="-1.57079632679 0.0174532925199"/>
             <inertial pos="0 0 0" mass="0.2" diaginertia="0.000243333333333 8.33333333333e-05 0.000243333333333"/>
-            <geom name="r0_llowerarm" type="box" size="0.025 0.055 0.025" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+            <geom name="r0_llowerarm" class="contact" type="box" size="0.025 0.055 0.025" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
           </body>
         </body>
       </body>
     </body>
     <body name="r0_rhip1" pos="0.055 -0.01 -0.115">
-      <joint name="r0_rlj1" type="hinge" pos="0 0 0" axis="-0.707106781187 0 0.707106781187" range="-1.57079632679 0.0174532925199" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+      <joint name="r0_rlj1" class="hinge" pos="0 0 0" axis="-0.707106781187 0 0.707106781187" range="-1.57079632679 0.0174532925199"/>
       <inertial pos="0 0 0" mass="0.09" diaginertia="3.6e-06 3.6e-06 3.6e-06"/>
       <geom name="r0_rhip1" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
       <body name="r0_rhip2" pos="0 0 0">
-        <joint name="r0_rlj2" type="hinge" pos="0 0 0" axis="0 1 0" range="-0.785398163397 0.436332312999" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+        <joint name="r0_rlj2" class="hinge" pos="0 0 0" axis="0 1 0" range="-0.785398163397 0.436332312999"/>
         <inertial pos="0 0 0" mass="0.125" diaginertia="5e-06 5e-06 5e-06"/>
         <geom name="r0_rhip2" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
         <body name="r0_rthigh" pos="0 0.01 -0.04">
-          <joint name="r0_rlj3" type="hinge" pos="0 -0.01 0.04" axis="1 0 0" range="-0.436332312999 1.74532925199" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+          <joint name="r0_rlj3" class="hinge" pos="0 -0.01 0.04" axis="1 0 0" range="-0.436332312999 1.74532925199"/>
           <inertial pos="0 0 0" mass="0.275" diaginertia="0.000561458333333 0.000561458333333 0.000224583333333"/>
-          <geom name="r0_rthigh" type="box" size="0.035 0.035 0.07" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+          <geom name="r0_rthigh" class="contact" type="box" size="0.035 0.035 0.07" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
           <body name="r0_rshank" pos="0 0.005 -0.125">
-            <joint name="r0_rlj4" type="hinge" pos="0 -0.01 0.045" axis="1 0 0" range="-2.26892802759 0.0174532925199" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+            <joint name="r0_rlj4" class="hinge" pos="0 -0.01 0.045" axis="1 0 0" range="-2.26892802759 0.0174532925199"/>
             <inertial pos="0 0 0" mass="0.225" diaginertia="0.00031875 0.000346875 0.000211875"/>
-            <geom name="r0_rshank" type="box" size="0.04 0.035 0.055" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+            <geom name="r0_rshank" class="contact" type="box" size="0.04 0.035 0.055" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
             <body name="r0_rankle" pos="0 -0.01 -0.055">
-              <joint name="r0_rlj5" type="hinge" pos="0 0 0" axis="1 0 0" range="-0.785398163397 1.308996939" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+              <joint name="r0_rlj5" class="hinge" pos="0 0 0" axis="1 0 0" range="-0.785398163397 1.308996939"/>
               <inertial pos="0 0 0" mass="0.125" diaginertia="5e-06 5e-06 5e-06"/>
               <geom name="r0_rankle" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
               <body name="r0_rfoot" pos="0 0.03 -0.04">
-                <joint name="r0_rlj6" type="hinge" pos="0 -0.03 0.035" axis="0 1 0" range="-0.436332312999 0.785398163397" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+                <joint name="r0_rlj6" class="hinge" pos="0 -0.03 0.035" axis="0 1 0" range="-0.436332312999 0.785398163397"/>
                 <inertial pos="0 0 0" mass="0.2" diaginertia="0.000433333333333 0.000113333333333 0.000533333333333"/>
-                <geom name="r0_rfoot" type="box" size="0.04 0.08 0.01" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+                <geom name="r0_rfoot" class="contact" type="box" size="0.04 0.08 0.01" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
               </body>
             </body>
           </body>
@@ -116,29 +121,29 @@
       </body>
     </body>
     <body name="r0_lhip1" pos="-0.055 -0.01 -0.115">
-      <joint name="r0_llj1" type="hinge" pos="0 0 0" axis="-0.707106781187 0 -0.707106781187" range="-1.57079632679 0.0174532925199" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+      <joint name="r0_llj1" class="hinge" pos="0 0 0" axis="-0.707106781187 0 -0.707106781187" range="-1.57079632679 0.0174532925199"/>
       <inertial pos="0 0 0" mass="0.09" diaginertia="3.6e-06 3.6e-06 3.6e-06"/>
       <geom name="r0_lhip1" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
       <body name="r0_lhip2" pos="0 0 0">
-        <joint name="r0_llj2" type="hinge" pos="0 0 0" axis="0 1 0" range="-0.436332312999 0.785398163397" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+        <joint name="r0_llj2" class="hinge" pos="0 0 0" axis="0 1 0" range="-0.436332312999 0.785398163397"/>
         <inertial pos="0 0 0" mass="0.125" diaginertia="5e-06 5e-06 5e-06"/>
         <geom name="r0_lhip2" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
         <body name="r0_lthigh" pos="0 0.01 -0.04">
-          <joint name="r0_llj3" type="hinge" pos="0 -0.01 0.04" axis="1 0 0" range="-0.436332312999 1.74532925199" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+          <joint name="r0_llj3" class="hinge" pos="0 -0.01 0.04" axis="1 0 0" range="-0.436332312999 1.74532925199"/>
           <inertial pos="0 0 0" mass="0.275" diaginertia="0.000561458333333 0.000561458333333 0.000224583333333"/>
-          <geom name="r0_lthigh" type="box" size="0.035 0.035 0.07" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+          <geom name="r0_lthigh" class="contact" type="box" size="0.035 0.035 0.07" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
           <body name="r0_lshank" pos="0 0.005 -0.125">
-            <joint name="r0_llj4" type="hinge" pos="0 -0.01 0.045" axis="1 0 0" range="-2.26892802759 0.0174532925199" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+            <joint name="r0_llj4" class="hinge" pos="0 -0.01 0.045" axis="1 0 0" range="-2.26892802759 0.0174532925199"/>
             <inertial pos="0 0 0" mass="0.225" diaginertia="0.00031875 0.000346875 0.000211875"/>
-            <geom name="r0_lshank" type="box" size="0.04 0.035 0.055" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+            <geom name="r0_lshank" class="contact" type="box" size="0.04 0.035 0.055" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
             <body name="r0_lankle" pos="0 -0.01 -0.055">
-              <joint name="r0_llj5" type="hinge" pos="0 0 0" axis="1 0 0" range="-0.785398163397 1.308996939" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+              <joint name="r0_llj5" class="hinge" pos="0 0 0" axis="1 0 0" range="-0.785398163397 1.308996939"/>
               <inertial pos="0 0 0" mass="0.125" diaginertia="5e-06 5e-06 5e-06"/>
               <geom name="r0_lankle" type="sphere" size="0.01" contype="0" conaffinity="0" group="1" rgba="0.9 0.8 0.2 1"/>
               <body name="r0_lfoot" pos="0 0.03 -0.04">
-                <joint name="r0_llj6" type="hinge" pos="0 -0.03 0.035" axis="0 1 0" range="-0.785398163397 0.436332312999" limited="true" solreflimit="0.04 0.3" solimplimit="0.95 0.99 0.001"/>
+                <joint name="r0_llj6" class="hinge" pos="0 -0.03 0.035" axis="0 1 0" range="-0.785398163397 0.436332312999"/>
                 <inertial pos="0 0 0" mass="0.2" diaginertia="0.000433333333333 0.000113333333333 0.000533333333333"/>
-                <geom name="r0_lfoot" type="box" size="0.04 0.08 0.01" contype="2" conaffinity="2147483645" condim="3" friction="100 0 0" solref="0.04 1.5" solimp="0.95 0.99 0.001" rgba="0.8 0.8 0.85 1"/>
+                <geom name="r0_lfoot" class="contact" type="box" size="0.04 0.08 0.01" contype="2" conaffinity="2147483645" rgba="0.8 0.8 0.85 1"/>
               </body>
             </body>
           </body>
@@ -148,27 +153,27 @@
   </body>
   </worldbody>
   <tendon>
-    <fixed name="r0_hj1_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_hj1" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_hj2_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_hj2" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_raj1_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_raj1" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_raj2_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_raj2" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_raj3_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_raj3" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_raj4_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_raj4" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_laj1_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_laj1" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_laj2_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_laj2" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_laj3_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_laj3" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_laj4_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_laj4" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_rlj1_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_rlj1" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_rlj2_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_rlj2" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_rlj3_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_rlj3" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_rlj4_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_rlj4" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_rlj5_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_rlj5" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_rlj6_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_rlj6" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_llj1_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_llj1" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_llj2_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_llj2" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_llj3_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_llj3" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_llj4_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_llj4" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_llj5_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_llj5" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
-    <fixed name="r0_llj6_motor" frictionloss="10" solreffriction="0.04 1" solimpfriction="0.9999 0.9999 0.001"><joint joint="r0_llj6" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_hj1_motor" class="motor"><joint joint="r0_hj1" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_hj2_motor" class="motor"><joint joint="r0_hj2" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_raj1_motor" class="motor"><joint joint="r0_raj1" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_raj2_motor" class="motor"><joint joint="r0_raj2" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_raj3_motor" class="motor"><joint joint="r0_raj3" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_raj4_motor" class="motor"><joint joint="r0_raj4" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_laj1_motor" class="motor"><joint joint="r0_laj1" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_laj2_motor" class="motor"><joint joint="r0_laj2" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_laj3_motor" class="motor"><joint joint="r0_laj3" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_laj4_motor" class="motor"><joint joint="r0_laj4" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_rlj1_motor" class="motor"><joint joint="r0_rlj1" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_rlj2_motor" class="motor"><joint joint="r0_rlj2" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_rlj3_motor" class="motor"><joint joint="r0_rlj3" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_rlj4_motor" class="motor"><joint joint="r0_rlj4" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_rlj5_motor" class="motor"><joint joint="r0_rlj5" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_rlj6_motor" class="motor"><joint joint="r0_rlj6" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_llj1_motor" class="motor"><joint joint="r0_llj1" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_llj2_motor" class="motor"><joint joint="r0_llj2" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_llj3_motor" class="motor"><joint joint="r0_llj3" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_llj4_motor" class="motor"><joint joint="r0_llj4" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_llj5_motor" class="motor"><joint joint="r0_llj5" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
+    <fixed name="r0_llj6_motor" class="motor"><joint joint="r0_llj6" coef="1"/><joint joint="r0_motor_clock" coef="-1"/></fixed>
   </tendon>
 </mujoco>
