@@ -14,6 +14,7 @@ Without an rcssserver3d the real half is skipped and only cached results are use
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import multiprocessing as mp
 import sys
@@ -105,8 +106,8 @@ def main() -> int:
             if ("real", gs.name) not in results:
                 continue
             r, s = results[("real", gs.name)], results[(side, gs.name)]
-            pooled_r += [GaitOutcome(f"{gs.name}/{o.name}", *list(vars_of(o))[1:]) for o in r]
-            pooled_s += [GaitOutcome(f"{gs.name}/{o.name}", *list(vars_of(o))[1:]) for o in s]
+            pooled_r += [dataclasses.replace(o, name=f"{gs.name}/{o.name}") for o in r]
+            pooled_s += [dataclasses.replace(o, name=f"{gs.name}/{o.name}") for o in s]
             _row(v, gs.name, agreement(s, r))
         if pooled_r:
             _row(v, "**all**", agreement(pooled_s, pooled_r))
@@ -114,10 +115,6 @@ def main() -> int:
         Path(a.out).write_text(json.dumps({f"{k[0]}|{k[1]}": outcomes_to_json(x) for k, x in results.items()}))
     print("\nwall s per server:", {k: round(x, 1) for k, x in wall.items()})
     return 0
-
-
-def vars_of(o: GaitOutcome) -> tuple:
-    return (o.name, o.genes, o.fitness, o.fell, o.fall_time_s, o.distance_m, o.sim_time_s)
 
 
 def _row(variant: str, name: str, ag) -> None:  # noqa: ANN001

@@ -25,37 +25,19 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from trainer.compare import GaitOutcome, SideSpec, run_side  # noqa: E402
+from trainer.gait_set import load_gait_set  # noqa: E402
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _walk(server: str, gait: str, trial: str, duration: float | None, repeats: int, seed: int) -> list[dict[str, Any]]:
-    from agent.gait.gait_file import gait_to_dict, load_gait
-    from trainer.rcssserver3d import RealServer, find_rcssserver3d
-    from trainer.session import TrialSession
-    from trainer.training import jitter_for, stub_args
-    from trainer.trial_spec import trial_by_name
-    from trainer.worker import ServerAddress, WorkerSpec
-
-    g = load_gait(ROOT / gait)
-    spec_trial = trial_by_name(trial)
-    if duration is not None:
-        spec_trial = spec_trial.with_duration(duration)
-    real = RealServer.start(find_rcssserver3d()) if server == "real" else None
-    spec = WorkerSpec(trial=spec_trial, gait_template=gait_to_dict(g),
-                      server=ServerAddress.parse(real.address) if real else None, stub_args=stub_args())
-    session = TrialSession(spec)
-    try:
-        return [session.evaluate(g.genes, jitter_for(seed, 0, 0, r, 5.0, 0.5)).as_dict() for r in range(repeats)]
-    finally:
-        session.close()
-        if real is not None:
-            real.stop()
+def _walk(server: str, gait: str, trial: str, duration: float | None, repeats: int, seed: int) -> GaitOutcome:
+    """``gait`` walked ``repeats`` times from the starts ``tfswalk evaluate --seed`` uses."""
+    gs = load_gait_set(ROOT / gait)
+    return run_side(SideSpec(server=server, trial=trial, trial_duration_s=duration, repeats=repeats, seed=seed), gs)[0]
 
 
 def _random_falls(server: str, duration: float) -> tuple[int, int]:
-    from trainer.compare import SideSpec, run_side
-    from trainer.gait_set import load_gait_set
-
     res = run_side(SideSpec(server=server, trial_duration_s=duration), load_gait_set(ROOT / "gaits/sets/random40.yaml"))
     return sum(o.falls for o in res), len(res)
 
@@ -70,14 +52,11 @@ def _side(server: str, quick: bool) -> dict[str, Any]:
     }
 
 
-def _fmt_walks(rows: list[dict[str, Any]]) -> str:
-    falls = sum(bool(r["fell"]) for r in rows)
-    speed = statistics.fmean(r["mean_speed_m_s"] for r in rows)
-    dist = statistics.fmean(r["distance_m"] for r in rows)
-    dev = statistics.fmean(abs(r["deviation_m"]) for r in rows)
-    walked = statistics.fmean(r["sim_time_s"] for r in rows)
-    return (f"{speed:.3f} m/s, {dist:.1f} m in {walked:.1f} s, sideways (mean abs) {dev:.2f} m, "
-            f"falls {falls}/{len(rows)}")
+def _fmt_walks(o: GaitOutcome) -> str:
+    dev = statistics.fmean(abs(d) for d in o.deviation_m)
+    return (f"{o.mean_speed_m_s:.3f} m/s, {statistics.fmean(o.distance_m):.1f} m in "
+            f"{statistics.fmean(o.sim_time_s):.1f} s, sideways (mean abs) {dev:.2f} m, "
+            f"falls {sum(o.fell)}/{len(o.fell)}")
 
 
 def main() -> int:
@@ -100,8 +79,8 @@ def main() -> int:
     rows = [
         ("`gaits/paper-ga.yaml`, 77 s, 10 jittered starts", lambda r: _fmt_walks(r["paper"])),
         ("`gaits/starter.yaml`, 20 s, 5 starts", lambda r: _fmt_walks(r["starter"])),
-        ("run challenge (`--trial run`), paper-run gait", lambda r: f"{r['run'][0]['distance_m']:.2f} m in "
-         f"{r['run'][0]['sim_time_s']:.1f} s, score {r['run'][0]['fitness']:.2f}"),
+        ("run challenge (`--trial run`), paper-run gait", lambda r: f"{r['run'].distance_m[0]:.2f} m in "
+         f"{r['run'].sim_time_s[0]:.1f} s, score {r['run'].fitness[0]:.2f}"),
         ("random Table I gaits that fall within 20 s", lambda r: f"{r['random'][0]} of {r['random'][1]}"),
     ]
     for label, fn in rows:

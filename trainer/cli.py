@@ -115,8 +115,8 @@ def train(config_path: str | None, generations: int | None, population: int | No
         settings["servers"] = _check_servers(servers)
     if real_servers is not None and servers:
         raise click.UsageError("--real-servers starts its own servers: it cannot go with --server")
-    if real_servers is not None:
-        settings["servers"] = ["127.0.0.1:1:2"] * real_servers  # checked now, the real addresses come at start
+    if real_servers is not None and settings.get("stub_timestep_s") is not None:
+        raise click.UsageError("--stub-timestep sets the trainer's own stubs: it cannot go with --real-servers")
     if stub_timestep_s is not None:
         from server_stub.config import check_substep
 
@@ -138,8 +138,8 @@ def train(config_path: str | None, generations: int | None, population: int | No
     if cluster_address is not None and backend == "local":
         raise click.UsageError("--cluster runs the trials on Dask: it cannot go with --backend local")
     backend = "dask" if cluster_address is not None else (backend or "local")
-    if backend == "dask" and cfg.servers:
-        raise click.UsageError("--server needs the local back end (Dask workers start their own stubs)")
+    if backend == "dask" and (cfg.servers or real_servers):
+        raise click.UsageError("--server and --real-servers need the local back end (Dask workers start their own stubs)")
     target = resume_dir or out_dir
     signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM like Ctrl-C: the pool stops its workers and stubs
     group = _start_real_servers(real_servers, rcssserver3d) if real_servers else None

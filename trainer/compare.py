@@ -22,16 +22,17 @@ import logging
 import math
 import multiprocessing as mp
 import statistics
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
 from trainer.gait_set import GaitSet
 
 log = logging.getLogger(__name__)
+T = TypeVar("T")
 
 
 # ----------------------------------------------------------------------------- statistics (pure)
@@ -74,6 +75,8 @@ class GaitOutcome:
     fall_time_s: tuple[float | None, ...]
     distance_m: tuple[float, ...]
     sim_time_s: tuple[float, ...]
+    #: sideways end position per trial (trial frame, m); empty in results saved before it was kept
+    deviation_m: tuple[float, ...] = ()
 
     @property
     def mean_fitness(self) -> float:
@@ -221,7 +224,7 @@ def run_side(spec: SideSpec, gait_set: GaitSet) -> list[GaitOutcome]:
                 res.append(session.evaluate(g.genes, jitter_for(spec.seed, 0, gi, r, 5.0, 0.5)))
             out.append(GaitOutcome(g.name, g.genes, tuple(x.fitness for x in res), tuple(x.fell for x in res),
                                    tuple(x.fall_time_s for x in res), tuple(x.distance_m for x in res),
-                                   tuple(x.sim_time_s for x in res)))
+                                   tuple(x.sim_time_s for x in res), tuple(x.deviation_m for x in res)))
             log.info("%s %s: fitness %.2f, %d/%d fell", spec.label, g.name, out[-1].mean_fitness, sum(out[-1].fell),
                      spec.repeats)
     finally:
@@ -236,16 +239,21 @@ def _side_main(spec: SideSpec, gait_set: GaitSet) -> list[GaitOutcome]:
     return run_side(spec, gait_set)
 
 
+def run_pair(fn: Callable[..., T], args_a: tuple[Any, ...], args_b: tuple[Any, ...], parallel: bool = True
+             ) -> tuple[T, T]:
+    """``fn(*args_a)`` and ``fn(*args_b)``: in two spawned processes at once, or one after the other."""
+    if not parallel:
+        return fn(*args_a), fn(*args_b)
+    with mp.get_context("spawn").Pool(2) as pool:
+        fa = pool.apply_async(fn, args_a)
+        fb = pool.apply_async(fn, args_b)
+        return fa.get(), fb.get()
+
+
 def run_both(a: SideSpec, b: SideSpec, gait_set: GaitSet, parallel: bool = True
              ) -> tuple[list[GaitOutcome], list[GaitOutcome]]:
     """Both sides of a comparison, in two processes at once unless ``parallel`` is False."""
-    if not parallel:
-        return run_side(a, gait_set), run_side(b, gait_set)
-    ctx = mp.get_context("spawn")
-    with ctx.Pool(2) as pool:
-        fa = pool.apply_async(_side_main, (a, gait_set))
-        fb = pool.apply_async(_side_main, (b, gait_set))
-        return fa.get(), fb.get()
+    return run_pair(_side_main if parallel else run_side, (a, gait_set), (b, gait_set), parallel)
 
 
 def outcomes_to_json(outcomes: Sequence[GaitOutcome]) -> list[dict[str, Any]]:
@@ -254,7 +262,8 @@ def outcomes_to_json(outcomes: Sequence[GaitOutcome]) -> list[dict[str, Any]]:
 
 def outcomes_from_json(rows: Sequence[dict[str, Any]]) -> list[GaitOutcome]:
     return [GaitOutcome(r["name"], tuple(r["genes"]), tuple(r["fitness"]), tuple(r["fell"]),
-                        tuple(r["fall_time_s"]), tuple(r["distance_m"]), tuple(r["sim_time_s"])) for r in rows]
+                        tuple(r["fall_time_s"]), tuple(r["distance_m"]), tuple(r["sim_time_s"]),
+                        tuple(r.get("deviation_m", ()))) for r in rows]
 
 
 def save_comparison(path: str | Path, a: SideSpec, b: SideSpec, gait_set: GaitSet, ra: Sequence[GaitOutcome],

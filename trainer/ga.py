@@ -71,8 +71,45 @@ class GAStateError(ValueError):
     """Inconsistent GA input/state (wrong shapes, tell before ask, bad checkpoint data)."""
 
 
+class GeneBounds:
+    """Gene bounds of an optimiser config (fields ``lower``, ``upper``, ``gene_names``): checks and arrays."""
+
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    gene_names: tuple[str, ...]
+
+    def _normalise_bounds(self, error: type[Exception], strict: bool) -> None:
+        """Coerce the bounds to float tuples and check them; ``strict``: every lower < upper (else <=)."""
+        object.__setattr__(self, "lower", tuple(float(v) for v in self.lower))
+        object.__setattr__(self, "upper", tuple(float(v) for v in self.upper))
+        object.__setattr__(self, "gene_names", tuple(self.gene_names))
+        n = len(self.lower)
+        if n == 0 or len(self.upper) != n or len(self.gene_names) != n:
+            raise error("lower, upper and gene_names must have the same non-zero length")
+        ok = (lo < hi if strict else lo <= hi for lo, hi in zip(self.lower, self.upper, strict=True))
+        if not all(ok):
+            raise error(f"every lower bound must be {'<' if strict else '<='} its upper bound: "
+                        f"{self.lower} / {self.upper}")
+
+    @property
+    def n_genes(self) -> int:
+        return len(self.lower)
+
+    @property
+    def lower_array(self) -> np.ndarray:
+        return np.asarray(self.lower, dtype=np.float64)
+
+    @property
+    def upper_array(self) -> np.ndarray:
+        return np.asarray(self.upper, dtype=np.float64)
+
+    @property
+    def span_array(self) -> np.ndarray:
+        return self.upper_array - self.lower_array
+
+
 @dataclass(frozen=True)
-class GAConfig:
+class GAConfig(GeneBounds):
     """Every constant of the GA (defaults = the paper)."""
 
     population_size: int = 100
@@ -89,14 +126,7 @@ class GAConfig:
     repeats: int = 1  # trials per individual; fitness = their mean (the evaluator runs them)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "lower", tuple(float(v) for v in self.lower))
-        object.__setattr__(self, "upper", tuple(float(v) for v in self.upper))
-        object.__setattr__(self, "gene_names", tuple(self.gene_names))
-        n = len(self.lower)
-        if n == 0 or len(self.upper) != n or len(self.gene_names) != n:
-            raise GAStateError("lower, upper and gene_names must have the same non-zero length")
-        if any(not (lo <= hi) for lo, hi in zip(self.lower, self.upper, strict=True)):
-            raise GAStateError(f"every lower bound must be <= its upper bound: {self.lower} / {self.upper}")
+        self._normalise_bounds(GAStateError, strict=False)
         if self.population_size < 1:
             raise GAStateError(f"population_size must be >= 1, got {self.population_size!r}")
         if self.generations < 1:
@@ -113,18 +143,6 @@ class GAConfig:
             raise GAStateError(f"unknown scaling {self.scaling!r} ('shift' or 'rank')")
         if self.repeats < 1:
             raise GAStateError("repeats must be >= 1")
-
-    @property
-    def n_genes(self) -> int:
-        return len(self.lower)
-
-    @property
-    def lower_array(self) -> np.ndarray:
-        return np.asarray(self.lower, dtype=np.float64)
-
-    @property
-    def upper_array(self) -> np.ndarray:
-        return np.asarray(self.upper, dtype=np.float64)
 
     def to_dict(self) -> dict[str, Any]:
         data = asdict(self)

@@ -42,7 +42,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol, Self
 
 import numpy as np
 
-from trainer.ga import GENE_NAMES, TABLE_I_LOWER, TABLE_I_UPPER, GenerationStats, GeneticAlgorithm
+from trainer.ga import GENE_NAMES, TABLE_I_LOWER, TABLE_I_UPPER, GeneBounds, GenerationStats, GeneticAlgorithm
 
 if TYPE_CHECKING:
     from trainer.training import TrainConfig
@@ -133,7 +133,7 @@ class GAOptimizer(GeneticAlgorithm):
 
 
 @dataclass(frozen=True)
-class CMAESConfig:
+class CMAESConfig(GeneBounds):
     """Every constant of the CMA-ES run (in normalised coordinates: each gene scaled to [0, 1])."""
 
     population_size: int = 100
@@ -145,14 +145,7 @@ class CMAESConfig:
     gene_names: tuple[str, ...] = GENE_NAMES
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "lower", tuple(float(v) for v in self.lower))
-        object.__setattr__(self, "upper", tuple(float(v) for v in self.upper))
-        object.__setattr__(self, "gene_names", tuple(self.gene_names))
-        n = len(self.lower)
-        if n == 0 or len(self.upper) != n or len(self.gene_names) != n:
-            raise OptimizerStateError("lower, upper and gene_names must have the same non-zero length")
-        if any(not lo < hi for lo, hi in zip(self.lower, self.upper, strict=True)):
-            raise OptimizerStateError(f"every lower bound must be < its upper bound: {self.lower} / {self.upper}")
+        self._normalise_bounds(OptimizerStateError, strict=True)
         if self.population_size < 2:
             raise OptimizerStateError(f"population_size must be >= 2, got {self.population_size!r}")
         if self.generations < 1:
@@ -160,22 +153,10 @@ class CMAESConfig:
         if not (math.isfinite(self.sigma0) and 0.0 < self.sigma0 <= 1.0):
             raise OptimizerStateError(f"sigma0 must be in (0, 1], got {self.sigma0!r}")
 
-    @property
-    def n_genes(self) -> int:
-        return len(self.lower)
-
-    @property
-    def lower_array(self) -> np.ndarray:
-        return np.asarray(self.lower, dtype=np.float64)
-
-    @property
-    def span_array(self) -> np.ndarray:
-        return np.asarray(self.upper, dtype=np.float64) - self.lower_array
-
     def to_genes(self, normalised: np.ndarray) -> np.ndarray:
         """Genes of points in [0, 1]^n (clipped to the bounds against float noise)."""
         genes = self.lower_array + np.asarray(normalised, dtype=np.float64) * self.span_array
-        return np.clip(genes, self.lower_array, np.asarray(self.upper, dtype=np.float64))
+        return np.clip(genes, self.lower_array, self.upper_array)
 
     def to_normalised(self, genes: np.ndarray) -> np.ndarray:
         return (np.asarray(genes, dtype=np.float64) - self.lower_array) / self.span_array

@@ -27,7 +27,6 @@ standing for 2 s under a P hold of its stand pose):
 from __future__ import annotations
 
 import math
-import multiprocessing as mp
 import statistics
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -116,6 +115,7 @@ class ProbeRig:
         return lambda w: p_hold_speeds_rad_s(goal, w.joint_angles_deg)
 
     def commands(self, speeds: Mapping[str, float]) -> Callable[[WorldModel], Mapping[str, float]]:
+        """``speeds`` (rad/s) and 0 for every other joint: the motors hold where they are."""
         out = {**self.zero, **speeds}
         return lambda w: out
 
@@ -145,8 +145,8 @@ def probe_hip_pitch_hold(rig: ProbeRig) -> dict[str, float]:
 def probe_arm_track(rig: ProbeRig) -> dict[str, float]:
     rig.place_standing()
     a0 = rig.world.joint_angles_deg["laj1"]
-    rig.run(0.5, rig.commands({**_held(rig), "laj1": 1.0}))
-    rig.run(0.04, rig.commands(_held(rig)))
+    rig.run(0.5, rig.commands({"laj1": 1.0}))
+    rig.run(0.04, rig.commands({}))
     return {"laj1_change_deg": rig.world.joint_angles_deg["laj1"] - a0}
 
 
@@ -215,10 +215,9 @@ def probe_move_hang(rig: ProbeRig) -> dict[str, float]:
 def probe_foot_slip(rig: ProbeRig) -> dict[str, float]:
     rig.place_standing()
     p0 = rig.pose()
-    held = _held(rig)
     for k in range(8):
         sign = 1.0 if k % 2 == 0 else -1.0
-        rig.run(0.5, rig.commands({**held, "llj2": 0.6 * sign, "rlj2": 0.6 * sign}))
+        rig.run(0.5, rig.commands({"llj2": 0.6 * sign, "rlj2": 0.6 * sign}))
     rig.run(1.0, rig.commands({}))
     p1 = rig.pose()
     if p0 is None or p1 is None:
@@ -226,11 +225,6 @@ def probe_foot_slip(rig: ProbeRig) -> dict[str, float]:
     d_yaw = (p1.yaw_deg - p0.yaw_deg + 180.0) % 360.0 - 180.0
     return {"drift_m": math.hypot(p1.pos_m[0] - p0.pos_m[0], p1.pos_m[1] - p0.pos_m[1]), "yaw_change_deg": d_yaw,
             "torso_z_m": float(p1.pos_m[2])}
-
-
-def _held(rig: ProbeRig) -> dict[str, float]:
-    """Zero speeds for every joint (the motors hold where they are)."""
-    return dict(rig.zero)
 
 
 PROBES: dict[str, Callable[[ProbeRig], dict[str, float]]] = {
@@ -287,13 +281,9 @@ def run_probes_on(server: str, rcssserver3d: str | None = None) -> dict[str, dic
 
 def run_probes_both(a: Any, b: Any, parallel: bool = True) -> tuple[dict[str, Any], dict[str, Any]]:
     """The probes on both sides of a comparison (``trainer.compare.SideSpec``)."""
-    if not parallel:
-        return run_probes_on(a.server, a.rcssserver3d), run_probes_on(b.server, b.rcssserver3d)
-    ctx = mp.get_context("spawn")
-    with ctx.Pool(2) as pool:
-        fa = pool.apply_async(run_probes_on, (a.server, a.rcssserver3d))
-        fb = pool.apply_async(run_probes_on, (b.server, b.rcssserver3d))
-        return fa.get(), fb.get()
+    from trainer.compare import run_pair
+
+    return run_pair(run_probes_on, (a.server, a.rcssserver3d), (b.server, b.rcssserver3d), parallel)
 
 
 def probe_table_text(a_label: str, b_label: str, pa: Mapping[str, Mapping[str, float]],

@@ -228,7 +228,6 @@ class NaoWorld:
         self._geom_robot = {g: r.rid for r in self._robots.values() for g in range(m.ngeom)
                             if int(m.body_rootid[m.geom_bodyid[g]]) == r.torso_body}
         self._ball_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "ball")
-        self._world_geoms = tuple(g for g in range(m.ngeom) if int(m.geom_bodyid[g]) == 0)
         self._hinge_qadr = np.concatenate(qadr) if qadr else np.zeros(0, dtype=np.intp)
         hinge_dofs = [r.dof_adrs[6:] for r in self._robots.values()]
         self._hinge_dadr = np.concatenate(hinge_dofs) if hinge_dofs else np.zeros(0, dtype=np.intp)
@@ -236,6 +235,9 @@ class NaoWorld:
         self._hinge_mdiag = (m.M_rowadr + m.M_rownnz - 1)[self._hinge_dadr]
         self._wrap_idx = np.array(wrap, dtype=np.intp)
         self._lo, self._hi, self._vmax = np.array(lo), np.array(hi), np.array(vmax)
+        #: the stop rule's limits (the joint limits widened by ``physics.stop_rule_allowance_deg``)
+        slack = math.radians(self.physics.stop_rule_allowance_deg)
+        self._rule_lo, self._rule_hi = self._lo - slack, self._hi + slack
         self._vmax_list: list[float] = [float(x) for x in vmax]
         self._cmd = np.concatenate(cmd) if cmd else np.zeros(0)
         self._pending = np.concatenate(pend) if pend else np.zeros(0)
@@ -404,9 +406,7 @@ class NaoWorld:
         m, d = self.model, self.data
         commands_changed = False
         if self._any_pending:
-            slack = math.radians(self.physics.stop_rule_allowance_deg)
-            cmd = resolve_commands(self._pending, self._cmd, d.qpos[self._hinge_qadr], self._lo - slack,
-                                   self._hi + slack)
+            cmd = resolve_commands(self._pending, self._cmd, d.qpos[self._hinge_qadr], self._rule_lo, self._rule_hi)
             commands_changed = not np.array_equal(cmd, self._cmd)
             self._cmd = cmd
             self._pending.fill(np.nan)
@@ -511,11 +511,10 @@ class NaoWorld:
             r1, r2 = owner.get(g1), owner.get(g2)
             if r1 is None and r2 is None:
                 continue
-            other = {g1, g2} - set(self._world_geoms)
             if r1 is not None and r2 is not None and r1 != r2:
                 out.update((r1, r2))
-            elif self._ball_geom in other:
-                out.update(x for x in (r1, r2) if x is not None)
+            elif self._ball_geom in (g1, g2):
+                out.add(r1 if r1 is not None else r2)  # type: ignore[arg-type]
         return out
 
     @property
