@@ -139,7 +139,8 @@ def train(config_path: str | None, generations: int | None, population: int | No
         raise click.UsageError("--cluster runs the trials on Dask: it cannot go with --backend local")
     backend = "dask" if cluster_address is not None else (backend or "local")
     if backend == "dask" and (cfg.servers or real_servers):
-        raise click.UsageError("--server and --real-servers need the local back end (Dask workers start their own stubs)")
+        raise click.UsageError("--server and --real-servers need the local back end "
+                               "(Dask workers start their own stubs)")
     target = resume_dir or out_dir
     signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM like Ctrl-C: the pool stops its workers and stubs
     group = _start_real_servers(real_servers, rcssserver3d) if real_servers else None

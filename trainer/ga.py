@@ -195,7 +195,8 @@ def uniform_mutation(genes: np.ndarray, cfg: GAConfig, rng: np.random.Generator)
     return child
 
 
-def _clean_fitness(fitness: np.ndarray) -> np.ndarray:
+def clean_fitness(fitness: np.ndarray) -> np.ndarray:
+    """A copy in which a non-finite fitness counts as the worst finite one (all non-finite: zeros)."""
     f = np.asarray(fitness, dtype=np.float64).copy()
     bad = ~np.isfinite(f)
     if bad.all():
@@ -208,7 +209,7 @@ def _clean_fitness(fitness: np.ndarray) -> np.ndarray:
 def selection_weights(fitness: Sequence[float] | np.ndarray, scaling: str = "shift",
                       epsilon: float = 1e-6) -> np.ndarray:
     """Roulette weights (sum 1) of each individual; see the module docstring for the scalings."""
-    f = _clean_fitness(np.asarray(fitness, dtype=np.float64))
+    f = clean_fitness(np.asarray(fitness, dtype=np.float64))
     if f.size == 0:
         raise GAStateError("no fitness values")
     if scaling == "shift":

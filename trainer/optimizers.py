@@ -42,7 +42,15 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol, Self
 
 import numpy as np
 
-from trainer.ga import GENE_NAMES, TABLE_I_LOWER, TABLE_I_UPPER, GeneBounds, GenerationStats, GeneticAlgorithm
+from trainer.ga import (
+    GENE_NAMES,
+    TABLE_I_LOWER,
+    TABLE_I_UPPER,
+    GeneBounds,
+    GenerationStats,
+    GeneticAlgorithm,
+    clean_fitness,
+)
 
 if TYPE_CHECKING:
     from trainer.training import TrainConfig
@@ -197,12 +205,7 @@ def _cma_module() -> Any:
 
 def _clean_for_minimising(fitness: np.ndarray) -> np.ndarray:
     """``-fitness`` for cma; a non-finite fitness counts as the worst finite one (all non-finite: zeros)."""
-    f = np.asarray(fitness, dtype=np.float64).copy()
-    bad = ~np.isfinite(f)
-    if bad.all():
-        return np.zeros_like(f)
-    f[bad] = f[~bad].min()
-    return -f
+    return -clean_fitness(fitness)
 
 
 @dataclass
