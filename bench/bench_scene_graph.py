@@ -12,8 +12,8 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+from agent.protocol.scene_graph.reader import SceneGraph
 from agent.protocol.sexp import parse
-from trainer.scene_graph import SceneGraph
 
 FIXTURE = Path(__file__).resolve().parent.parent / "tests" / "fixtures" / "monitor_stream.txt"
 

@@ -27,8 +27,8 @@ import numpy as np
 
 from agent.protocol.errors import FrameError
 from agent.protocol.framing import DEFAULT_MAX_FRAME_BYTES, ConnectionClosed, FramedConnection, encode_frame
+from agent.protocol.scene_graph.writer import AgentSceneInfo, PredicateWriter, SceneGraphWriter
 from server_stub.listen import listen_socket
-from server_stub.scene_graph_writer import AgentSceneInfo, PredicateWriter, SceneGraphWriter
 from server_stub.trainer_commands import TrainerCommands
 
 __all__ = ["MonitorPort", "scene_agents"]

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from agent.protocol.framing import FramedConnection
+from agent.protocol.scene_graph.writer import body_part_names
 from agent.protocol.sexp import parse
 from server_stub.game_state import GameState
 from server_stub.monitor_port import MonitorPort
-from server_stub.scene_graph_writer import body_part_names
 
 
 class _Rec:

@@ -8,7 +8,7 @@ import pytest
 from captures import monitor_stream  # noqa: E402
 
 from agent.protocol.errors import ProtocolError
-from trainer.scene_graph import PLAY_MODES_073, SceneGraph, SceneGraphError, SceneNode
+from agent.protocol.scene_graph.reader import PLAY_MODES_073, SceneGraph, SceneGraphError, SceneNode
 
 # README example: torso SLT after (beam -2 1 0) (forward = +x with 3.3 deg of beam noise)
 BEAM_SLT = "-0.05784 -0.9983 0 0 0.9983 -0.05784 4e-05 0 -4e-05 2e-06 1 0 -2.003 0.9571 0.3829 1"

@@ -8,8 +8,8 @@ import pytest
 from captures import monitor_stream  # noqa: E402
 
 from agent.protocol.errors import ProtocolError
+from agent.protocol.scene_graph.reader import SceneGraph, SceneNode
 from agent.protocol.sexp import parse
-from trainer.scene_graph import SceneGraph, SceneNode
 
 
 def _stream() -> list[str]:

@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 from captures import monitor_frames  # noqa: E402
 
-from agent.protocol.sexp import parse
-from server_stub import static_scene
-from server_stub.scene_graph_writer import (
+from agent.protocol.scene_graph import static_scene
+from agent.protocol.scene_graph.writer import (
     SLT_CHANGE_THRESHOLD,
     AgentSceneInfo,
     PredicateWriter,
     SceneGraphWriter,
     body_part_names,
 )
+from agent.protocol.sexp import parse
 
 
 def _frames() -> dict[int, str]:

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from agent.protocol.scene_graph.writer import body_part_names
 from agent.protocol.sexp import parse
-from server_stub.scene_graph_writer import body_part_names
 from server_stub.vision import LANDMARKS_M, VisionSensor, clip_segments, see_text
 
 FIXTURES = Path(__file__).parent / "fixtures"

@@ -2,8 +2,8 @@
 
 Reference: ``rcssserver3d-protocol.md`` §8 (stream) and §9 (trainer commands). Frames use
 the 4-byte big-endian length prefix (:mod:`agent.protocol.framing`). The client keeps a
-:class:`trainer.scene_graph.SceneGraph` up to date, produces one
-:class:`~trainer.scene_graph.MonitorSnapshot` per frame and sends ``(reqfullstate)`` by
+:class:`agent.protocol.scene_graph.reader.SceneGraph` up to date, produces one
+:class:`~agent.protocol.scene_graph.reader.MonitorSnapshot` per frame and sends ``(reqfullstate)`` by
 itself when a partial update does not fit the model.
 
 Timing facts that matter to callers (§7, README of the captures): the server sends a
@@ -28,8 +28,8 @@ from collections.abc import Callable, Iterable, Sequence
 
 from agent.protocol.errors import ParseError, ProtocolError
 from agent.protocol.framing import DEFAULT_MAX_FRAME_BYTES, ConnectionClosed, FramedConnection
+from agent.protocol.scene_graph.reader import MONITOR_FRAME_S, PLAY_MODES_073, AgentPose, MonitorSnapshot, SceneGraph
 from agent.protocol.sexp import parse
-from trainer.scene_graph import MONITOR_FRAME_S, PLAY_MODES_073, AgentPose, MonitorSnapshot, SceneGraph
 
 __all__ = [
     "DEFAULT_MONITOR_PORT",

@@ -54,6 +54,7 @@ def play(host: str, monitor_port: int, mode: str, places: tuple[tuple[int, str, 
     """Start play (and place robots) on a running stub or rcssserver3d, over its monitor port."""
     logging.basicConfig(level=log_level.upper(), stream=sys.stderr,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    from agent.protocol.scene_graph.reader import MONITOR_FRAME_S
     from trainer.monitor_client import (
         MonitorClient,
         MonitorConnectError,
@@ -64,7 +65,6 @@ def play(host: str, monitor_port: int, mode: str, places: tuple[tuple[int, str, 
         normalize_team,
         play_mode_command,
     )
-    from trainer.scene_graph import MONITOR_FRAME_S
 
     moves: list[tuple[int, str, float, float, float]] = []
     for unum, team, x, y, heading in places:

@@ -1,7 +1,8 @@
-"""Monitor scene-graph text of the stub: full states (``RSG``) and partial states (``RDS``).
+"""Monitor scene-graph text as the real server writes it: full states (``RSG``) and partial states
+(``RDS``); the stub's monitor port sends it.
 
 Writes the third expression of a monitor frame (reference §8.3/§8.4) in the real 0.7.3 node
-order: the 35 static top-level nodes (recorded data, :mod:`server_stub.static_scene`), the ball
+order: the 35 static top-level nodes (recorded data, :mod:`agent.protocol.scene_graph.static_scene`), the ball
 transform (top-level node 35), then one subtree per agent that has a robot, in connection order.
 An agent's top node has an identity SLT; its children are the body parts in the real order
 (:func:`body_part_names`), each a transform whose SLT is the part's **world** pose, column-major
@@ -24,8 +25,8 @@ from typing import Protocol
 
 import numpy as np
 
+from agent.protocol.scene_graph import static_scene
 from agent.protocol.sexp import format_g  # C++ default ostream formatting (%g), re-exported
-from server_stub import static_scene
 
 __all__ = [
     "SLT_CHANGE_THRESHOLD",

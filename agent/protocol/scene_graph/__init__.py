@@ -1,0 +1,13 @@
+"""The monitor stream's scene graph (reference §8), both directions in one place.
+
+* :mod:`~agent.protocol.scene_graph.static_scene`: the real 0.7.3 server's recorded static text
+  (game parameters, play-mode list, the 35 static top-level nodes, the ball mesh and the NAO
+  body-part children);
+* :mod:`~agent.protocol.scene_graph.writer`: writes full (``RSG``) and partial (``RDS``) scene
+  expressions and the game-state predicate lists (used by the stub's monitor port);
+* :mod:`~agent.protocol.scene_graph.reader`: the model a monitor keeps from those frames, with
+  the ball and the agents found by content (used by the trainer's monitor client).
+
+The modules are imported by name; this package re-exports nothing, so ``import agent.protocol``
+stays light for the agent.
+"""
