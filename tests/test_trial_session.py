@@ -98,17 +98,17 @@ def test_the_run_challenge_trial_scores_speed_from_the_start_line() -> None:
 
 def test_the_run_challenge_counts_feet_off_the_ground_over_every_perception_of_the_run(monkeypatch) -> None:
     """One FRP sample per agent cycle up to the last judged frame, however monitor frames interleave."""
-    import trainer.session as session_module
+    import trainer.judges as judges_module
 
     counted: list[int] = []
-    real = session_module.feet_off_ground_fraction
+    real = judges_module.feet_off_ground_fraction
 
     def spy(feet):  # type: ignore[no-untyped-def]
         feet = list(feet)
         counted.append(len(feet))
         return real(feet)
 
-    monkeypatch.setattr(session_module, "feet_off_ground_fraction", spy)
+    monkeypatch.setattr(judges_module, "feet_off_ground_fraction", spy)
     s = TrialSession(_spec(2.0, RUN_TRIAL))
     try:
         first = s.evaluate(STARTER.genes)

@@ -14,7 +14,7 @@ magnitude: ``fitness = x - 0.5 * |y|`` in the trial frame.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 
 __all__ = [
@@ -205,6 +205,13 @@ class PaperTrialJudge:
         elif self.arena is not None and clearance_m(self.last_xy, self.arena) < self.wall_margin_m:
             self._end("limit")
         return self.done
+
+    def perceive(self, game_time_s: float, foot_forces: Mapping[str, object]) -> None:
+        """The paper's fitness does not score the feet (part of the ``trainer.judges.Judge`` protocol)."""
+
+    def wants_perceptions(self) -> bool:
+        """Never: the monitor samples alone decide (part of the ``trainer.judges.Judge`` protocol)."""
+        return False
 
     def _end(self, reason: str) -> None:
         self.done = True

@@ -39,14 +39,8 @@ from agent.behaviours.walk import WalkBehaviour
 from agent.gait.gait_file import GaitFile, gait_from_dict
 from agent.loop import AgentConfig, AgentSession
 from agent.protocol.timing import CYCLE_S
-from trainer.fitness import (
-    PaperTrialJudge,
-    TrackSample,
-    TrialResult,
-    feet_off_ground_fraction,
-    is_fallen,
-    run_challenge_score,
-)
+from trainer.fitness import TrialResult
+from trainer.judges import MAX_EXTRA_PERCEPTIONS, make_judge
 from trainer.monitor_client import (
     MonitorClient,
     MonitorSnapshot,
@@ -261,20 +255,32 @@ class TrialSession:
         self._monitor.pop_snapshots()  # type: ignore[union-attr]  # frames of earlier trials are no samples
         self._send(*pre, time_command(0.0), play_mode_command("PlayOn"), ball_command(trial.ball_park_m, (0, 0, 0)))
         self._run_until(lambda: world.play_mode == "PlayOn", max_cycles=20, what="PlayOn")
-        result = self._walk_run_challenge() if trial.name == "run" else self._walk_paper()
+        result = self._walk()
         self._send(play_mode_command("BeforeKickOff"))
         # the walk behaviour resets (and takes the next gait) when it sees the mode leave PlayOn
         self._run_until(lambda: world.play_mode != "PlayOn", max_cycles=20, what="the end of PlayOn")
         self.trials_run += 1
         return dataclasses.replace(result, wall_time_s=time.perf_counter() - t_wall)
 
-    def _walk_paper(self) -> TrialResult:
+    def _walk(self) -> TrialResult:
+        """Walk until the trial's judge (``trial.judge``, see ``trainer.judges``) calls the end."""
         trial = self.spec.trial
-        judge = PaperTrialJudge(start_xy=self._settled_xy, start_heading_deg=self._settled_heading_deg,
-                                duration_s=trial.duration_s, wall_margin_m=trial.wall_margin_m)
-        for t_s, pose in self._walk_samples(trial.duration_s):
+        judge = make_judge(trial, self._settled_xy, self._settled_heading_deg)
+        world = self._agent.world  # type: ignore[union-attr]
+
+        def perceive() -> None:
+            if world.play_mode == "PlayOn" and world.game_time_s is not None:
+                judge.perceive(world.game_time_s, world.foot_forces)
+
+        perceive()  # the first PlayOn perception (the one that ended the wait for PlayOn)
+        for t_s, pose in self._walk_samples(trial.duration_s, on_cycle=perceive):
             if judge.update(t_s, pose.pos_m, pose.up_z):
                 break
+        for _ in range(MAX_EXTRA_PERCEPTIONS):  # the perceptions up to the last judged frame lag it
+            if not judge.wants_perceptions():
+                break
+            self._cycle()
+            perceive()
         return judge.result()
 
     def _walk_samples(self, duration_s: float,
@@ -299,45 +305,6 @@ class TrialSession:
                 pose = snap.agents.get((self._team, self._unum))
                 if pose is not None:
                     yield float(snap.game_time_s), pose
-
-    def _walk_run_challenge(self) -> TrialResult:
-        trial = self.spec.trial
-        world = self._agent.world  # type: ignore[union-attr]
-        track: list[TrackSample] = []
-        # FRP force norms (lf, rf) of every perception of the walk, keyed by its game time: the
-        # agent's own cycles, so the count does not depend on how monitor frames interleave
-        feet_by_time: dict[float, tuple[float | None, float | None]] = {}
-
-        def sample_feet() -> None:
-            if world.play_mode == "PlayOn" and world.game_time_s is not None:
-                forces = world.foot_forces
-                lf, rf = (math.hypot(*forces[k].force_n) if k in forces else None for k in ("lf", "rf"))
-                feet_by_time[round(world.game_time_s, 3)] = (lf, rf)
-
-        sample_feet()  # the first PlayOn perception (the one that ended the wait for PlayOn)
-        fell = False
-        for t, p in self._walk_samples(trial.duration_s, on_cycle=sample_feet):
-            track.append(TrackSample(t, float(p.pos_m[0]), float(p.pos_m[1]), float(p.pos_m[2]), float(p.up_z)))
-            if is_fallen(p.up_z, p.pos_m[2]):
-                fell = True
-                break
-            if t >= trial.duration_s or (trial.finish_x_m is not None and p.pos_m[0] >= trial.finish_x_m):
-                break
-        end_s = track[-1].t_s if track else 0.0
-        for _ in range(4):  # the perceptions up to the last judged frame lag it by a cycle or two
-            if max(feet_by_time, default=end_s) >= end_s - 1e-6:
-                break
-            self._cycle()
-            sample_feet()
-        feet = [f for gt, f in sorted(feet_by_time.items()) if 0.0 < gt <= end_s + 1e-6]
-        score = run_challenge_score(track, feet_off_ground_fraction(feet))
-        last = track[-1] if track else TrackSample(0.0, *self._settled_xy, 0.0, 1.0)
-        distance = last.x_m - self._settled_xy[0]
-        return TrialResult(
-            fitness=float(score.score), distance_m=distance, deviation_m=last.y_m - self._settled_xy[1], fell=fell,
-            fall_time_s=last.t_s if fell else None, sim_time_s=last.t_s, wall_time_s=0.0, extrapolated=False,
-            mean_speed_m_s=distance / last.t_s if last.t_s > 0 else 0.0, end_reason="fell" if fell else "time",
-        )
 
 
 def check_sync_and_fast(agent: AgentSession, probe_cycles: int = 100) -> None:

@@ -28,7 +28,8 @@ class TrialSpec:
 
     ``duration_s``: walking time after PlayOn. ``settle_s``: standing time after the robot is
     placed, before PlayOn. ``wall_margin_m``: the trial ends when the torso comes this close
-    to a wall (or, for ``run``, passes ``finish_x_m``).
+    to a wall (or, for ``run``, passes ``finish_x_m``). ``judge``: the name of the trial's
+    referee in ``trainer.judges.JUDGES`` (``paper`` or ``run``).
     """
 
     name: str
@@ -39,6 +40,7 @@ class TrialSpec:
     wall_margin_m: float = 1.5
     finish_x_m: float | None = None
     ball_park_m: tuple[float, float, float] = (14.0, -9.0, 0.042)
+    judge: str = "paper"
 
     @property
     def heading_rad(self) -> float:
@@ -51,7 +53,7 @@ class TrialSpec:
 PAPER_TRIAL = TrialSpec(name="paper", start_xy_m=(-21.0, -21.0), heading_deg=45.0, duration_s=77.0)
 RUN_TRIAL = TrialSpec(
     name="run", start_xy_m=(-13.5, 0.0), heading_deg=0.0, duration_s=20.0, settle_s=4.0, finish_x_m=14.5,
-    ball_park_m=(0.0, -9.0, 0.042),
+    ball_park_m=(0.0, -9.0, 0.042), judge="run",
 )
 TRIALS: dict[str, TrialSpec] = {"paper": PAPER_TRIAL, "run": RUN_TRIAL}
 
