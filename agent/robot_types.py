@@ -18,7 +18,8 @@ from functools import cache
 
 #: Default motor speed clamp, rad/s (351.77 deg/s; ``MaxAbsSpeed`` in ``hingejoint.rsg``).
 DEFAULT_MAX_SPEED_RAD_S = math.pi * 351.77 / 180.0
-#: Maximum motor torque of every hinge (ODE ``FMax``), N*m.
+#: Maximum motor torque of every hinge, N*m: the ODE angular motor's ``FMax`` that
+#: ``hingejoint.rsg`` sets (the stub's motor rows are capped at this).
 MOTOR_MAX_TORQUE_NM = 10.0
 #: Torso height the server places a robot at on beam/init (``AgentRadius``), m.
 AGENT_RADIUS_M = 0.4

@@ -14,14 +14,17 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+from agent.field import (
+    BALL_RADIUS_M,
+    FIELD_HALF_LENGTH_M,
+    FIELD_HALF_WIDTH_M,
+    GOAL_HALF_WIDTH_M,
+    GOAL_HEIGHT_M,
+    GOAL_KICK_DIST_M,
+)
 from agent.protocol.perceptors import PLAY_MODES as _PLAY_MODES
 
 __all__ = [
-    "BALL_RADIUS_M",
-    "FIELD_LENGTH_M",
-    "FIELD_WIDTH_M",
-    "GOAL_HEIGHT_M",
-    "GOAL_WIDTH_M",
     "PLAY_MODES",
     "GameState",
     "Referee",
@@ -32,13 +35,6 @@ log = logging.getLogger(__name__)
 #: rcssserver3d 0.7.3 play modes; tuple index = monitor ``play_mode`` index (reference §3.3).
 PLAY_MODES: tuple[str, ...] = tuple(_PLAY_MODES)
 _PLAY_MODE_INDEX = {name: i for i, name in enumerate(PLAY_MODES)}
-
-#: Field geometry, m (reference §10.1).
-FIELD_LENGTH_M = 30.0
-FIELD_WIDTH_M = 20.0
-GOAL_WIDTH_M = 2.1
-GOAL_HEIGHT_M = 0.8
-BALL_RADIUS_M = 0.042
 
 #: Play modes in which game time is frozen.
 _TIME_FROZEN = frozenset({"BeforeKickOff", "GameOver"})
@@ -194,9 +190,9 @@ class Referee:
                 log.info("referee: drop ball after %.0f s in %s", self.drop_ball_time_s, mode)
                 game.set_play_mode("PlayOn")
             return None
-        half_l, half_w = FIELD_LENGTH_M / 2, FIELD_WIDTH_M / 2
+        half_l, half_w = FIELD_HALF_LENGTH_M, FIELD_HALF_WIDTH_M
         # Goal: the whole ball behind the goal line, between the posts, under the bar.
-        if abs(bx) > half_l + BALL_RADIUS_M and abs(by) < GOAL_WIDTH_M / 2 and bz < GOAL_HEIGHT_M:
+        if abs(bx) > half_l + BALL_RADIUS_M and abs(by) < GOAL_HALF_WIDTH_M and bz < GOAL_HEIGHT_M:
             if bx > 0:
                 game.score_left += 1
                 game.set_play_mode("Goal_Left")
@@ -217,7 +213,7 @@ class Referee:
             corner_x = math.copysign(half_l, bx)
             if self.last_toucher != defending:
                 game.set_play_mode(f"goal_kick_{defending}")
-                return (math.copysign(half_l - 1.0, bx), 0.0, BALL_RADIUS_M)
+                return (math.copysign(half_l - GOAL_KICK_DIST_M, bx), 0.0, BALL_RADIUS_M)
             game.set_play_mode(f"corner_kick_{'right' if defending == 'left' else 'left'}")
             return (corner_x, math.copysign(half_w, by), BALL_RADIUS_M)
         return None

@@ -34,12 +34,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from agent.field import BALL_RADIUS_M, FIELD_HALF_LENGTH_M, FIELD_HALF_WIDTH_M, heading_to_yaw_deg
 from agent.protocol.errors import FrameError
 from agent.protocol.framing import encode_frame
 from agent.robot_types import AGENT_RADIUS_M
 from server_stub.agent_port import AgentConnection, AgentListener, BeamRequest, InitRequest
 from server_stub.config import CYCLE_S, MONITOR_EVERY_CYCLES, VISION_EVERY_PERCEPTIONS, StubConfig
-from server_stub.game_state import BALL_RADIUS_M, FIELD_LENGTH_M, FIELD_WIDTH_M, GameState, Referee, RobotView
+from server_stub.game_state import GameState, Referee, RobotView
 from server_stub.monitor_port import MonitorPort
 from server_stub.perception import format_gs, format_hear, template_for_type
 from server_stub.vision import VisionSensor
@@ -93,9 +94,9 @@ def init_position(side: str, slot: int) -> tuple[float, float, float]:
     column, 1.2 m further towards the centre. Right team: mirrored in x.
     """
     step = 3 * AGENT_RADIUS_M
-    x0 = -FIELD_LENGTH_M / 2 + 2 * AGENT_RADIUS_M
-    y0 = FIELD_WIDTH_M / 2 - 2 * AGENT_RADIUS_M
-    per_column = int((y0 + FIELD_WIDTH_M / 2) // step) + 1
+    x0 = -FIELD_HALF_LENGTH_M + 2 * AGENT_RADIUS_M
+    y0 = FIELD_HALF_WIDTH_M - 2 * AGENT_RADIUS_M
+    per_column = int((y0 + FIELD_HALF_WIDTH_M) // step) + 1
     col, row = divmod(slot, per_column)
     x = x0 + col * step
     y = y0 - row * step
@@ -548,12 +549,12 @@ class StubServer:
             y += cfg.beam_noise_xy_m * self.rng.uniform(-1.0, 1.0)
             rot += cfg.beam_noise_deg * self.rng.uniform(-1.0, 1.0)
         if not cfg.start_any_field_position:
-            x = min(max(x, -FIELD_LENGTH_M / 2), 0.0)
-            y = min(max(y, -FIELD_WIDTH_M / 2), FIELD_WIDTH_M / 2)
+            x = min(max(x, -FIELD_HALF_LENGTH_M), 0.0)
+            y = min(max(y, -FIELD_HALF_WIDTH_M), FIELD_HALF_WIDTH_M)
         if rec.team_side == "right":
-            x, y, yaw = -x, -y, rot + 90.0
+            x, y, yaw = -x, -y, rot + 90.0  # the right team's frame is turned by 180 deg
         else:
-            yaw = rot - 90.0
+            yaw = heading_to_yaw_deg(rot)
         self.world.place_robot(rec.robot_id, (x, y, AGENT_RADIUS_M), yaw_deg=yaw)
 
     def _game_update(self) -> None:

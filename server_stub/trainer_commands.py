@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from agent import field
 from agent.protocol.errors import ProtocolError
 from agent.protocol.sexp import SExpr, parse
 
@@ -33,14 +34,15 @@ __all__ = ["DROP_BALL_CLEAR_RADIUS_M", "TrainerCommands"]
 log = logging.getLogger(__name__)
 
 #: dropBall: robots with a body part closer than this to the ball are moved away (FreeKickDistance).
-DROP_BALL_CLEAR_RADIUS_M = 2.0
-#: dropBall: distance in x behind the ball at which a moved robot's torso is put (observed: 2.5 m).
-DROP_BALL_MOVE_BACK_M = 2.5
-_HALF_LENGTH_M = 15.0
-_HALF_WIDTH_M = 10.0
-_PENALTY_DEPTH_M = 1.8
-_PENALTY_HALF_WIDTH_M = 3.0
-_BALL_RADIUS_M = 0.042
+DROP_BALL_CLEAR_RADIUS_M = field.FREE_KICK_DISTANCE_M
+#: dropBall: distance in x behind the ball at which a moved robot's torso is put
+#: (FreeKickMoveDist; observed: 2.5 m).
+DROP_BALL_MOVE_BACK_M = field.FREE_KICK_MOVE_DIST_M
+_HALF_LENGTH_M = field.FIELD_HALF_LENGTH_M
+_HALF_WIDTH_M = field.FIELD_HALF_WIDTH_M
+_PENALTY_DEPTH_M = field.PENALTY_LENGTH_M
+_PENALTY_HALF_WIDTH_M = field.PENALTY_AREA_HALF_WIDTH_M
+_BALL_RADIUS_M = field.BALL_RADIUS_M
 
 
 class _BadCommand(ValueError):

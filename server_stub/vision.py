@@ -24,6 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from agent import field
+
 __all__ = [
     "BALL_NAME",
     "CALIBRATION_ERROR_M",
@@ -52,24 +54,15 @@ BALL_NAME = "B"
 PLAYER_PARTS = ("head", "rlowerarm", "llowerarm", "rfoot", "lfoot")
 
 #: Flags and goal-post tops, world frame (m). Names are absolute (no team flip).
-LANDMARKS_M: dict[str, tuple[float, float, float]] = {
-    "F1L": (-15.0, 10.0, 0.0),
-    "F2L": (-15.0, -10.0, 0.0),
-    "F1R": (15.0, 10.0, 0.0),
-    "F2R": (15.0, -10.0, 0.0),
-    "G1L": (-15.0, 1.05, 0.8),
-    "G2L": (-15.0, -1.05, 0.8),
-    "G1R": (15.0, 1.05, 0.8),
-    "G2R": (15.0, -1.05, 0.8),
-}
+LANDMARKS_M: dict[str, tuple[float, float, float]] = {**field.CORNER_FLAGS_M, **field.GOAL_FLAGS_M}
 _LANDMARK_NAMES = tuple(LANDMARKS_M)
 _LANDMARK_POS = np.array(list(LANDMARKS_M.values()))
 
 
 def _field_lines() -> np.ndarray:
     """The 21 line segments (world, z = 0): centre line, goal lines, touch lines, penalty areas, circle."""
-    hl, hw = 15.0, 10.0
-    pd, phw = 1.8, 3.0  # penalty area depth, half width (2.1 + 3.9 = 6.0 wide)
+    hl, hw = field.FIELD_HALF_LENGTH_M, field.FIELD_HALF_WIDTH_M
+    pd, phw = field.PENALTY_LENGTH_M, field.PENALTY_AREA_HALF_WIDTH_M  # penalty area depth, half width
     segs = [
         ((0, -hw), (0, hw)),  # centre line
         ((-hl, -hw), (-hl, hw)), ((hl, -hw), (hl, hw)),  # goal lines
@@ -77,7 +70,7 @@ def _field_lines() -> np.ndarray:
         ((-hl, phw), (-hl + pd, phw)), ((-hl, -phw), (-hl + pd, -phw)), ((-hl + pd, -phw), (-hl + pd, phw)),
         ((hl, phw), (hl - pd, phw)), ((hl, -phw), (hl - pd, -phw)), ((hl - pd, -phw), (hl - pd, phw)),
     ]
-    radius, n = 2.0, 10
+    radius, n = field.CENTRE_CIRCLE_RADIUS_M, 10
     for k in range(n):
         a0, a1 = 2 * math.pi * k / n, 2 * math.pi * (k + 1) / n
         segs.append(((radius * math.cos(a0), radius * math.sin(a0)), (radius * math.cos(a1), radius * math.sin(a1))))

@@ -17,6 +17,14 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 
+from agent.field import (
+    FIELD_HALF_LENGTH_M,
+    GOAL_OUTER_HALF_WIDTH_M,
+    GOAL_OUTER_X_M,
+    WALL_INNER_X_M,
+    WALL_INNER_Y_M,
+)
+
 __all__ = [
     "DEVIATION_WEIGHT",
     "FALL_TORSO_Z_MIN_M",
@@ -92,18 +100,18 @@ class Arena:
     """Where a walking robot is stopped: inside the rectangle, outside every obstacle rectangle.
 
     Rectangles are ``(x_min, x_max, y_min, y_max)`` in world metres. The default is the
-    standard 0.7.3 scene: the inner faces of the 1 m border walls (boxes centred at
-    x = ±24.99, y = ±25) and the two goals (x from ±15.0 to ±15.62, |y| <= 1.09: back net,
-    posts and bars, §10.1).
+    standard 0.7.3 scene (:mod:`agent.field`): the inner faces of the 1 m border walls (boxes
+    centred at x = ±24.99, y = ±25) and the two goals' collision boxes (x from ±15.0 to ±15.6,
+    |y| <= 1.09: the posts' outer faces; back wall, posts and top plate).
     """
 
-    x_min: float = -24.49
-    x_max: float = 24.49
-    y_min: float = -24.5
-    y_max: float = 24.5
+    x_min: float = -WALL_INNER_X_M
+    x_max: float = WALL_INNER_X_M
+    y_min: float = -WALL_INNER_Y_M
+    y_max: float = WALL_INNER_Y_M
     obstacles: tuple[tuple[float, float, float, float], ...] = (
-        (15.0, 15.62, -1.09, 1.09),
-        (-15.62, -15.0, -1.09, 1.09),
+        (FIELD_HALF_LENGTH_M, GOAL_OUTER_X_M, -GOAL_OUTER_HALF_WIDTH_M, GOAL_OUTER_HALF_WIDTH_M),
+        (-GOAL_OUTER_X_M, -FIELD_HALF_LENGTH_M, -GOAL_OUTER_HALF_WIDTH_M, GOAL_OUTER_HALF_WIDTH_M),
     )
 
 

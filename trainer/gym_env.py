@@ -44,6 +44,7 @@ from agent.behaviours.walk import (
     walk_clock_s,
     walk_targets,
 )
+from agent.field import heading_to_yaw_deg
 from agent.gait.gait_file import GaitFile, load_gait, starter_gait_path
 from agent.gait.tfs import TfsParams
 from agent.protocol.perceptors import Perception, parse_perception
@@ -245,7 +246,7 @@ class NaoWalkEnv(gym.Env[np.ndarray, np.ndarray]):
         self._world = NaoWorld(substep_s=substep_s, cycle_s=CYCLE_S)
         heading = float(trial.heading_deg)
         sx, sy = trial.start_xy_m
-        self._rid = self._world.add_robot(robot_type, (sx, sy, AGENT_RADIUS_M), yaw_deg=heading - 90.0)
+        self._rid = self._world.add_robot(robot_type, (sx, sy, AGENT_RADIUS_M), yaw_deg=heading_to_yaw_deg(heading))
         self._start = self._settle(trial.settle_s)
         self._wm = WorldModel(robot_type)
         self._walker = TfsWalker(self.template, robot_type)
@@ -334,7 +335,7 @@ class NaoWalkEnv(gym.Env[np.ndarray, np.ndarray]):
         dh = float(rng.uniform(-self.start_jitter_deg, self.start_jitter_deg)) if self.start_jitter_deg else 0.0
         if dx or dy or dh:
             self._world.place_robot(self._rid, (st.pos_m[0] + dx, st.pos_m[1] + dy, st.pos_m[2]),
-                                    yaw_deg=st.heading_deg + dh - 90.0)
+                                    yaw_deg=heading_to_yaw_deg(st.heading_deg + dh))
         self._origin_xy = (st.pos_m[0] + float(dx), st.pos_m[1] + float(dy))
         self._heading_deg = st.heading_deg + dh
         self._wm = WorldModel(self.robot_type)

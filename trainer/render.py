@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from agent.behaviours.walk import WalkBehaviour
+from agent.field import heading_to_yaw_deg
 from agent.gait.gait_file import GaitFile
 from agent.protocol.timing import CYCLE_S
 from agent.robot_types import TYPE_GEOMETRY
@@ -126,7 +127,7 @@ class TrialSimulation:
         self.world = NaoWorld(substep_s=substep_s, cycle_s=CYCLE_S)
         x, y = trial.start_xy_m
         z = TYPE_GEOMETRY[robot_type].standing_torso_height_m
-        self.robot_id = self.world.add_robot(robot_type, (x, y, z), yaw_deg=trial.heading_deg - 90.0)
+        self.robot_id = self.world.add_robot(robot_type, (x, y, z), yaw_deg=heading_to_yaw_deg(trial.heading_deg))
         self.behaviour = WalkBehaviour(gait, robot_type)
         self.perceived = _PerceivedWorld()
         self._in_flight: dict[str, float] = {}

@@ -10,8 +10,9 @@ Two trials:
   (trial frame). The paper starts at the field centre; the real field's walls at ±25 m leave
   too little room for a fast 77 s walk along x, so the trial runs along the field's diagonal:
   from (−21, −21) heading 45°, which leaves about 63 m of free floor before the margin at the
-  far walls (the goals at x = ±15.3, |y| < 1.05 are off that line). A gait that reaches the
-  margin before 77 s ends early and is scored by its progress rate × 77 s (``extrapolated``).
+  far walls (the goals, x from ±15 to ±15.6 and |y| <= 1.09 (:mod:`agent.field`), are off that
+  line). A gait that reaches the margin before 77 s ends early and is scored by its progress
+  rate × 77 s (``extrapolated``).
 * ``run`` — the league's run challenge (magmaChallenge): start (−13.5, 0) heading 0, 20 s,
   stop at x ≥ 14.5, fall costs 2 m.
 """
@@ -20,6 +21,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+
+from agent.field import BALL_RADIUS_M
 
 
 @dataclass(frozen=True, slots=True)
@@ -39,7 +42,7 @@ class TrialSpec:
     settle_s: float = 1.0
     wall_margin_m: float = 1.5
     finish_x_m: float | None = None
-    ball_park_m: tuple[float, float, float] = (14.0, -9.0, 0.042)
+    ball_park_m: tuple[float, float, float] = (14.0, -9.0, BALL_RADIUS_M)
     judge: str = "paper"
 
     @property
@@ -53,7 +56,7 @@ class TrialSpec:
 PAPER_TRIAL = TrialSpec(name="paper", start_xy_m=(-21.0, -21.0), heading_deg=45.0, duration_s=77.0)
 RUN_TRIAL = TrialSpec(
     name="run", start_xy_m=(-13.5, 0.0), heading_deg=0.0, duration_s=20.0, settle_s=4.0, finish_x_m=14.5,
-    ball_park_m=(0.0, -9.0, 0.042), judge="run",
+    ball_park_m=(0.0, -9.0, BALL_RADIUS_M), judge="run",
 )
 TRIALS: dict[str, TrialSpec] = {"paper": PAPER_TRIAL, "run": RUN_TRIAL}
 

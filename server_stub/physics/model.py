@@ -29,7 +29,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from agent.robot_types import TYPE_GEOMETRY, JointSpec, joints_for_type
+from agent import field
+from agent.robot_types import MOTOR_MAX_TORQUE_NM, TYPE_GEOMETRY, JointSpec, joints_for_type
 from server_stub.physics.params import DEFAULT_PHYSICS, PhysicsParams
 
 #: Directory of the committed MJCF files.
@@ -40,8 +41,6 @@ CLOCK_NAME = "motor_clock"
 #: Armature of the clock hinge (kg*m^2): large, so motor reaction torques do not slow it.
 CLOCK_ARMATURE = 1e6
 
-#: ODE angular-motor FMax, N*m (``hingejoint.rsg``).
-MOTOR_FMAX_NM = 10.0
 #: Motor friction-row solver settings: a stiff, nearly hard velocity constraint (impedance 0.999
 #: was measured too: 2x less solver work but 7 deg creep in 5 s of standing, so it stays 0.9999).
 #: Time constant two substeps (MuJoCo's minimum: the row is met within the step, as ODE's is);
@@ -67,10 +66,6 @@ CONTACT_FRICTION = DEFAULT_PHYSICS.contact_friction
 CONTACT_CONE = DEFAULT_PHYSICS.contact_cone
 CONTACT_SOLREF = DEFAULT_PHYSICS.contact_solref
 CONTACT_SOLIMP = DEFAULT_PHYSICS.contact_solimp
-
-#: Ball (``ball.rsg``, ``naosoccersim.rb``).
-BALL_RADIUS_M = 0.042
-BALL_MASS_KG = 0.026
 
 #: Collision bit of the world (field, walls, goals) and the ball.
 WORLD_BIT = 1
@@ -366,7 +361,7 @@ def _defaults_xml(timestep_s: float, physics: PhysicsParams) -> str:
         f'solref="{_v(physics.contact_solref)}" solimp="{_v(physics.contact_solimp)}"/></default>\n'
         f'    <default class="hinge"><joint type="hinge" limited="true" '
         f'solreflimit="{_v(limit_solref(timestep_s, physics))}" solimplimit="{_v(physics.limit_solimp)}"/></default>\n'
-        f'    <default class="motor"><tendon frictionloss="{_f(MOTOR_FMAX_NM)}" '
+        f'    <default class="motor"><tendon frictionloss="{_f(MOTOR_MAX_TORQUE_NM)}" '
         f'solreffriction="{_v(motor_solref(timestep_s, physics))}" solimpfriction="{_v(physics.motor_solimp)}"/>'
         '</default>\n'
         '  </default>\n'
@@ -418,9 +413,10 @@ def _box(name: str, pos: Sequence[float], full_size: Sequence[float], rgba: str)
 def field_xml(physics: PhysicsParams = DEFAULT_PHYSICS) -> str:
     """World geoms: ground plane, four border walls, goal posts/back walls/top plates, lights.
 
-    Walls (``soccer.rsg``): 1 m boxes centred at z = 0, x = ±(15 + 0.333*30) = ±24.99 (51 m long)
-    and y = ±(10 + 0.75*20) = ±25 (50.98 m long). Goals (``goal.rsg``, centre (±15.3, 0, 0.4)):
-    side posts 0.6 x 0.04 x 0.8 at y = ±1.07, back wall 0.04 x 2.1 x 0.8 at 0.28 m behind the
+    Every number is in :mod:`agent.field` (which cites the real server's scripts). Walls
+    (``soccer.rsg``): 1 m boxes centred at z = 0, x = ±24.99 (51 m long) and y = ±25 (50.98 m
+    long). Goals (``goal.rsg``, centre (±15.3, 0, 0.4)): side posts 0.6 x 0.04 x 0.8 centred at
+    y = ±1.07 (inner faces at the mouth's ±1.05), back wall 0.04 x 2.1 x 0.8 at 0.28 m behind the
     centre (x = ∓15.58), top plate 0.6 x 2.18 x 0.04 at z = 0.82.
     """
     lines = [
@@ -430,38 +426,36 @@ def field_xml(physics: PhysicsParams = DEFAULT_PHYSICS) -> str:
         f'conaffinity="{ALL_BITS}" rgba="0.2 0.5 0.2 1"/>',
     ]
     grey = "0.5 0.5 0.5 1"
-    half_len, half_wid = 15.0, 10.0
-    border_len, border_wid = 30.0 * 0.333, 20.0 * 0.75
-    side_len = 1 + 30.0 + 2 * border_len
-    side_wid = 1 + 20.0 + 2 * border_wid
-    wx = half_len + border_len
-    wy = half_wid + border_wid
+    wx, wy, t = field.WALL_CENTRE_X_M, field.WALL_CENTRE_Y_M, field.WALL_THICKNESS_M
     lines += [
-        _box("wall_left", (-wx, 0, 0), (1, side_wid, 1), grey),
-        _box("wall_right", (wx, 0, 0), (1, side_wid, 1), grey),
-        _box("wall_top", (0, wy, 0), (side_len, 1, 1), grey),
-        _box("wall_bottom", (0, -wy, 0), (side_len, 1, 1), grey),
+        _box("wall_left", (-wx, 0, 0), (t, field.WALL_LENGTH_Y_M, t), grey),
+        _box("wall_right", (wx, 0, 0), (t, field.WALL_LENGTH_Y_M, t), grey),
+        _box("wall_top", (0, wy, 0), (field.WALL_LENGTH_X_M, t, t), grey),
+        _box("wall_bottom", (0, -wy, 0), (field.WALL_LENGTH_X_M, t, t), grey),
     ]
-    gw, gd, gh, bar = 2.1, 0.6, 0.8, 0.04
-    for name, gx, sign, rgba in (("goal_left", -15.3, 1.0, "1 1 0 1"), ("goal_right", 15.3, -1.0, "0 0.6 1 1")):
+    gw, gd, gh, bar = field.GOAL_WIDTH_M, field.GOAL_DEPTH_M, field.GOAL_HEIGHT_M, field.GOAL_BAR_DIAMETER_M
+    post_y, back_dx = field.GOAL_POST_CENTRE_Y_M, field.GOAL_BACK_WALL_OFFSET_M
+    goals = (("goal_left", -field.GOAL_CENTRE_X_M, 1.0, "1 1 0 1"),
+             ("goal_right", field.GOAL_CENTRE_X_M, -1.0, "0 0.6 1 1"))
+    for name, gx, sign, rgba in goals:
         cz = gh / 2
         lines += [
-            _box(f"{name}_post_m", (gx, -(gw / 2 + bar / 2), cz), (gd, bar, gh), rgba),
-            _box(f"{name}_post_p", (gx, gw / 2 + bar / 2, cz), (gd, bar, gh), rgba),
-            _box(f"{name}_back", (gx - sign * (gd / 2 - bar / 2), 0, cz), (bar, gw, gh), rgba),
+            _box(f"{name}_post_m", (gx, -post_y, cz), (gd, bar, gh), rgba),
+            _box(f"{name}_post_p", (gx, post_y, cz), (gd, bar, gh), rgba),
+            _box(f"{name}_back", (gx - sign * back_dx, 0, cz), (bar, gw, gh), rgba),
             _box(f"{name}_top", (gx, 0, cz + gh / 2 + bar / 2), (gd, gw + 2 * bar, bar), rgba),
         ]
     return "\n".join(lines)
 
 
-def ball_xml(pos_m: Sequence[float] = (0.0, 0.0, BALL_RADIUS_M)) -> str:
+def ball_xml(pos_m: Sequence[float] = (0.0, 0.0, field.BALL_RADIUS_M)) -> str:
     """The ball: sphere r 0.042 m, 0.026 kg, free joint ``ball``."""
-    i = 0.4 * BALL_MASS_KG * BALL_RADIUS_M**2
+    i = 0.4 * field.BALL_MASS_KG * field.BALL_RADIUS_M**2
     return (
         f'    <body name="ball" pos="{_v(pos_m)}">\n'
         '      <freejoint name="ball"/>\n'
-        f'      <inertial pos="0 0 0" mass="{_f(BALL_MASS_KG)}" diaginertia="{_v((i, i, i))}"/>\n'
-        f'      <geom name="ball" type="sphere" size="{_f(BALL_RADIUS_M)}" contype="{WORLD_BIT}" '
+        f'      <inertial pos="0 0 0" mass="{_f(field.BALL_MASS_KG)}" diaginertia="{_v((i, i, i))}"/>\n'
+        f'      <geom name="ball" type="sphere" size="{_f(field.BALL_RADIUS_M)}" contype="{WORLD_BIT}" '
         f'conaffinity="{ALL_BITS}" condim="3" friction="1 0 0" solref="0.02 0.3" rgba="1 1 1 1"/>\n'
         "    </body>"
     )

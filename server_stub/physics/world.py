@@ -21,12 +21,10 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from agent.robot_types import TYPE_GEOMETRY, joints_for_type
+from agent.robot_types import MOTOR_MAX_TORQUE_NM, TYPE_GEOMETRY, joints_for_type
 from server_stub.physics.model import (
-    BALL_RADIUS_M,
     DEFAULT_TIMESTEP_S,
     MAX_ROBOT_SLOTS,
-    MOTOR_FMAX_NM,
     RobotPlacement,
     build_scene,
     clock_name,
@@ -454,7 +452,7 @@ class NaoWorld:
         m, d = self.model, self.data
         dadr = self._hinge_dadr
         reach = (self._cmd - d.qvel[dadr]) / m.opt.timestep
-        limit = MOTOR_FMAX_NM / d.M[self._hinge_mdiag]
+        limit = MOTOR_MAX_TORQUE_NM / d.M[self._hinge_mdiag]
         d.qacc_warmstart[dadr] = np.clip(reach, -limit, limit)
         mujoco.mj_step(m, d, 1)
         if self._nsub > 1:
@@ -991,4 +989,4 @@ def _joint_sizes(jtype: int) -> tuple[int, int]:
     return 1, 1
 
 
-__all__ = ["NaoWorld", "yaw_quat_wxyz", "BALL_RADIUS_M"]
+__all__ = ["NaoWorld", "yaw_quat_wxyz"]
