@@ -52,6 +52,7 @@ class _Server:
         self.killed: list[int] = []
         self.repositioned: list[int] = []
         self.stopped = False
+        self.discards = 0
 
     def find_agent(self, unum: int, team: str) -> _Rec | None:
         side = team.lower()
@@ -65,6 +66,9 @@ class _Server:
 
     def request_stop(self) -> None:
         self.stopped = True
+
+    def discard_pre_restore_replies(self) -> None:
+        self.discards += 1
 
 
 @pytest.fixture
@@ -165,6 +169,7 @@ def test_tfswalk_state_extension_saves_and_restores_by_name(setup) -> None:
     assert tc.saved_state_names == ("start",)
     tc.apply_frame("(tfswalkRestoreState nope)(tfswalkRestoreState start)")
     assert server.world.calls == [("restore", b"state")]
+    assert server.discards == 1  # the agents' replies to the old state are dropped
 
 
 def test_tfswalk_restore_gives_a_bit_identical_world() -> None:
@@ -188,3 +193,17 @@ def test_tfswalk_restore_gives_a_bit_identical_world() -> None:
         world.step_cycle()
     again = world.body_poses(rid)
     assert all(np.array_equal(after_first[k], again[k]) for k in after_first)
+
+
+def test_a_malformed_agent_part_is_ignored_after_the_valid_parts_before_it_applied(setup) -> None:
+    server, tc, _ = setup
+    assert tc.apply_frame("(agent (unum 1)(team Left)(pos 1 2 0.4)(move a b c d))") == 0
+    assert server.world.calls == [("place", 5, (1.0, 2.0, 0.4), None)]
+
+
+def test_a_bad_select_clears_the_selection(setup) -> None:
+    server, tc, _ = setup
+    tc.apply_frame("(select (unum 2)(team Right))")
+    assert tc.selected_agent_id == 1
+    tc.apply_frame("(select (unum 2))")
+    assert tc.selected_agent_id is None

@@ -8,7 +8,7 @@ from __future__ import annotations
 import pytest
 
 from agent.gait.gait_file import gait_to_dict, load_gait
-from trainer.session import TrialSession, stand_reset_command
+from trainer.session import TrialSession
 from trainer.trial_spec import PAPER_TRIAL, RUN_TRIAL
 from trainer.worker import WorkerSpec
 
@@ -117,12 +117,6 @@ def test_the_run_challenge_counts_feet_off_the_ground_over_every_perception_of_t
         s.close()
     assert first.fitness == second.fitness
     assert counted == [round(first.sim_time_s / 0.02)] * 2
-
-
-def test_the_stand_reset_command_carries_every_value_at_full_precision() -> None:
-    cmd = stand_reset_command("s", 1, "Left", -21.0, -21.000000123, 135.0, {"llj3": 10.1234567891}, 50,
-                              (14.0, -9.0, 0.042))
-    assert "(pos -21.0 -21.000000123)" in cmd and "(llj3 10.1234567891)" in cmd and "(settle 50)" in cmd
 
 
 def _served_stub(*args: str):

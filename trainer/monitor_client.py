@@ -11,10 +11,9 @@ monitor frame every 2nd cycle (0.04 s) and reads trainer commands only every 2nd
 an effect shows up a few frames after the command. Wait for the effect with
 :meth:`MonitorClient.wait_until` (conditions on frames), never with sleeps.
 
-Yaw conventions: the server's ``(agent … (move X Y Z ROT))`` sets the torso rotation to
-Rz(ROT): **ROT = 0 faces world +y, ROT = -90 faces +x** (no offset applied by the server).
-The snapshots' ``yaw_deg`` and this module's ``heading_deg`` use 0 = facing +x
-(counter-clockwise), so ``ROT = heading_deg - 90`` (:func:`heading_to_move_rot`).
+The commands are built by :mod:`agent.protocol.trainer_commands` (the wire format, with its yaw
+conventions: ``move`` ROT 0 faces +y, headings 0 face +x, ``ROT = heading_deg - 90``); this
+module sends them and waits for their effects.
 """
 
 from __future__ import annotations
@@ -28,49 +27,41 @@ from collections.abc import Callable, Iterable, Sequence
 
 from agent.protocol.errors import ParseError, ProtocolError
 from agent.protocol.framing import DEFAULT_MAX_FRAME_BYTES, ConnectionClosed, FramedConnection
-from agent.protocol.scene_graph.reader import MONITOR_FRAME_S, PLAY_MODES_073, AgentPose, MonitorSnapshot, SceneGraph
+from agent.protocol.scene_graph.reader import MONITOR_FRAME_S, AgentPose, MonitorSnapshot, SceneGraph
 from agent.protocol.sexp import parse
+from agent.protocol.trainer_commands import (
+    DROP_BALL,
+    KILL_SIM,
+    REQ_FULL_STATE,
+    TrainerCommandError,
+    agent_move_command,
+    agent_pos_command,
+    ball_command,
+    heading_to_move_rot,
+    kick_off_command,
+    kill_command,
+    normalize_team,
+    play_mode_command,
+    repos_command,
+    score_command,
+    select_command,
+    time_command,
+    wrap_deg,
+)
 
 __all__ = [
     "DEFAULT_MONITOR_PORT",
-    "DROP_BALL",
-    "KILL_SIM",
-    "REQ_FULL_STATE",
-    "AgentPose",
     "MonitorClient",
     "MonitorConnectError",
-    "MonitorSnapshot",
-    "TrainerCommandError",
     "WaitTimeout",
-    "agent_move_command",
-    "agent_pos_command",
-    "ball_command",
-    "format_value",
-    "heading_to_move_rot",
-    "kick_off_command",
-    "kill_command",
-    "move_rot_to_heading",
-    "normalize_team",
     "pose_matches",
-    "play_mode_command",
-    "repos_command",
-    "score_command",
-    "select_command",
-    "time_command",
 ]
 
 _log = logging.getLogger(__name__)
 
 DEFAULT_MONITOR_PORT = 3200
-REQ_FULL_STATE = "(reqfullstate)"
-DROP_BALL = "(dropBall)"
-KILL_SIM = "(killsim)"
 #: Frames to wait for a requested full state before asking again (1 s of sim time).
 FULL_STATE_RETRY_FRAMES = 25
-
-
-class TrainerCommandError(ValueError):
-    """A trainer command the server would ignore or misread (unknown play mode, bad team, NaN, …)."""
 
 
 class MonitorConnectError(ConnectionError):
@@ -83,133 +74,6 @@ class WaitTimeout(TimeoutError):
     def __init__(self, message: str, last: MonitorSnapshot | None) -> None:
         super().__init__(message)
         self.last = last
-
-
-# ----------------------------------------------------------------- pure command builders
-def format_value(x: float) -> str:
-    """A number as the trainer parser reads it: fixed point, at most 6 decimals, no exponent."""
-    value = float(x)
-    if not math.isfinite(value):
-        raise TrainerCommandError(f"non-finite number {x!r} in a trainer command")
-    text = f"{value:.6f}".rstrip("0").rstrip(".")
-    return "0" if text in ("-0", "", "-") else text
-
-
-def normalize_team(team: str, allow_none: bool = False) -> str:
-    """``Left``/``Right`` (also accepts ``left``, ``l``, …); ``None`` too where ``allow_none``."""
-    key = str(team).strip().lower()
-    if key in ("left", "l"):
-        return "Left"
-    if key in ("right", "r"):
-        return "Right"
-    if allow_none and key == "none":
-        return "None"
-    raise TrainerCommandError(f"team must be Left or Right{' or None' if allow_none else ''}, got {team!r}")
-
-
-def _unum(unum: int) -> int:
-    if isinstance(unum, bool) or not isinstance(unum, int) or not 1 <= unum <= 11:
-        raise TrainerCommandError(f"unum must be an int in 1..11, got {unum!r}")
-    return unum
-
-
-def _agent_id(unum: int, team: str) -> str:
-    return f"(unum {_unum(unum)})(team {normalize_team(team)})"
-
-
-def heading_to_move_rot(heading_deg: float) -> float:
-    """Trainer ``move`` ROT for a heading (0 = facing +x): ``heading - 90``, wrapped to (-180, 180]."""
-    return _wrap_deg(heading_deg - 90.0)
-
-
-def move_rot_to_heading(rot_deg: float) -> float:
-    """Inverse of :func:`heading_to_move_rot`."""
-    return _wrap_deg(rot_deg + 90.0)
-
-
-def _wrap_deg(angle_deg: float) -> float:
-    wrapped = math.fmod(angle_deg + 180.0, 360.0)
-    if wrapped <= 0.0:
-        wrapped += 360.0
-    return wrapped - 180.0
-
-
-def agent_pos_command(unum: int, team: str, x_m: float, y_m: float, z_m: float) -> str:
-    """``(agent (unum N)(team T)(pos X Y Z))``: torso to world (X, Y, Z), orientation kept."""
-    return f"(agent {_agent_id(unum, team)}(pos {format_value(x_m)} {format_value(y_m)} {format_value(z_m)}))"
-
-
-def agent_move_command(unum: int, team: str, x_m: float, y_m: float, z_m: float, rot_deg: float) -> str:
-    """``(agent (unum N)(team T)(move X Y Z ROT))``: torso to (X, Y, Z), rotation Rz(ROT) (ROT 0 = +y)."""
-    coords = " ".join(format_value(v) for v in (x_m, y_m, z_m, rot_deg))
-    return f"(agent {_agent_id(unum, team)}(move {coords}))"
-
-
-def ball_command(pos_m: Sequence[float] | None = None, vel_m_s: Sequence[float] | None = None) -> str:
-    """``(ball (pos X Y Z)(vel VX VY VZ))``; either part optional (pos alone keeps the velocity!)."""
-    if pos_m is None and vel_m_s is None:
-        raise TrainerCommandError("ball command needs pos and/or vel")
-    parts = []
-    for name, vec in (("pos", pos_m), ("vel", vel_m_s)):
-        if vec is None:
-            continue
-        values = list(vec)
-        if len(values) != 3:
-            raise TrainerCommandError(f"ball {name} needs 3 values, got {len(values)}")
-        parts.append(f"({name} {' '.join(format_value(v) for v in values)})")
-    return f"(ball {''.join(parts)})"
-
-
-def play_mode_command(name: str, play_modes: Sequence[str] = PLAY_MODES_073) -> str:
-    """``(playMode NAME)``; NAME must be one of ``play_modes`` exactly (the server ignores others)."""
-    if name not in play_modes:
-        raise TrainerCommandError(f"unknown play mode {name!r}; known: {', '.join(play_modes)}")
-    return f"(playMode {name})"
-
-
-def kick_off_command(team: str) -> str:
-    """``(kickOff Left|Right|None)`` (None = coin toss)."""
-    return f"(kickOff {normalize_team(team, allow_none=True)})"
-
-
-def time_command(game_time_s: float) -> str:
-    """``(time T)``: set the game time (T >= 0)."""
-    if not game_time_s >= 0:
-        raise TrainerCommandError(f"game time must be >= 0, got {game_time_s!r}")
-    return f"(time {format_value(game_time_s)})"
-
-
-def score_command(left: int, right: int) -> str:
-    """``(score (left L)(right R))``; both >= 0."""
-    for v in (left, right):
-        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-            raise TrainerCommandError(f"scores must be ints >= 0, got {left!r}, {right!r}")
-    return f"(score (left {left})(right {right}))"
-
-
-def _targeted(verb: str, unum: int | None, team: str | None) -> str:
-    if unum is None and team is None:
-        return f"({verb})"
-    if unum is None or team is None:
-        raise TrainerCommandError(f"{verb}: give both unum and team, or neither")
-    return f"({verb} {_agent_id(unum, team)})"
-
-
-def select_command(unum: int | None = None, team: str | None = None) -> str:
-    """``(select (unum N)(team T))``; ``unum=-1`` clears the selection; no args = select next."""
-    if unum == -1 and team is None:
-        return "(select (unum -1))"
-    return _targeted("select", unum, team)
-
-
-def kill_command(unum: int | None = None, team: str | None = None) -> str:
-    """``(kill (unum N)(team T))`` or ``(kill)`` (the selected agent). The agent socket stays open."""
-    return _targeted("kill", unum, team)
-
-
-def repos_command(unum: int | None = None, team: str | None = None) -> str:
-    """``(repos (unum N)(team T))`` or ``(repos)``: move to the referee's outside position."""
-    return _targeted("repos", unum, team)
 
 
 # --------------------------------------------------------------------------- the client
@@ -516,4 +380,4 @@ def pose_matches(pose: AgentPose, x_m: float, y_m: float, tol_m: float = 0.05,
         return False
     if heading_deg is None:
         return True
-    return abs(_wrap_deg(pose.yaw_deg - heading_deg)) <= tol_deg
+    return abs(wrap_deg(pose.yaw_deg - heading_deg)) <= tol_deg

@@ -55,16 +55,14 @@ def play(host: str, monitor_port: int, mode: str, places: tuple[tuple[int, str, 
     logging.basicConfig(level=log_level.upper(), stream=sys.stderr,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     from agent.protocol.scene_graph.reader import MONITOR_FRAME_S
-    from trainer.monitor_client import (
-        MonitorClient,
-        MonitorConnectError,
+    from agent.protocol.trainer_commands import (
         TrainerCommandError,
-        WaitTimeout,
         agent_move_command,
         heading_to_move_rot,
         normalize_team,
         play_mode_command,
     )
+    from trainer.monitor_client import MonitorClient, MonitorConnectError, WaitTimeout
 
     moves: list[tuple[int, str, float, float, float]] = []
     for unum, team, x, y, heading in places:

@@ -121,7 +121,7 @@ class ProbeRig:
 
     def place_standing(self, x_m: float = PROBE_XY_M[0], y_m: float = PROBE_XY_M[1]) -> None:
         """Move the robot upright to (x, y, 0.4) facing +x and stand 2 s holding the stand pose."""
-        from trainer.monitor_client import agent_move_command, play_mode_command
+        from agent.protocol.trainer_commands import agent_move_command, play_mode_command
 
         self.behaviour.script = self.hold()
         self.send(play_mode_command("BeforeKickOff"), agent_move_command(self.unum, self.team, x_m, y_m, PLACE_Z_M,
@@ -164,7 +164,7 @@ def probe_speed_clamp(rig: ProbeRig) -> dict[str, float]:
 
 
 def probe_drop(rig: ProbeRig) -> dict[str, float]:
-    from trainer.monitor_client import agent_move_command, play_mode_command
+    from agent.protocol.trainer_commands import agent_move_command, play_mode_command
 
     rig.place_standing()
     rig.send(play_mode_command("BeforeKickOff"),
@@ -199,7 +199,7 @@ def probe_knock_over(rig: ProbeRig) -> dict[str, float]:
 
 
 def probe_move_hang(rig: ProbeRig) -> dict[str, float]:
-    from trainer.monitor_client import agent_move_command, play_mode_command
+    from agent.protocol.trainer_commands import agent_move_command, play_mode_command
 
     _knock_over(rig)
     rig.run(2.0, rig.commands({}))

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import math
 import time
 from collections.abc import Callable, Iterator
 from typing import Any
@@ -38,18 +37,19 @@ from typing import Any
 from agent.behaviours.walk import WalkBehaviour
 from agent.gait.gait_file import GaitFile, gait_from_dict
 from agent.loop import AgentConfig, AgentSession
+from agent.protocol.scene_graph.reader import AgentPose, MonitorSnapshot
 from agent.protocol.timing import CYCLE_S
-from trainer.fitness import TrialResult
-from trainer.judges import MAX_EXTRA_PERCEPTIONS, make_judge
-from trainer.monitor_client import (
-    MonitorClient,
-    MonitorSnapshot,
+from agent.protocol.trainer_commands import (
     agent_move_command,
     ball_command,
     heading_to_move_rot,
     play_mode_command,
+    stand_reset_command,
     time_command,
 )
+from trainer.fitness import TrialResult
+from trainer.judges import MAX_EXTRA_PERCEPTIONS, make_judge
+from trainer.monitor_client import MonitorClient, pose_matches
 from trainer.worker import ServerAddress, WorkerSpec
 
 log = logging.getLogger(__name__)
@@ -63,15 +63,6 @@ STEP_TIMEOUT_S = 10.0
 PLACE_Z_M = 0.4
 #: Name of the saved start state on a stub.
 START_STATE = "tfswalk_trial_start"
-
-
-def stand_reset_command(name: str, unum: int, team: str, x_m: float, y_m: float, rot_deg: float,
-                        joints_deg: dict[str, float], settle_cycles: int,
-                        ball_m: tuple[float, float, float]) -> str:
-    """The stub's ``(tfswalkStandReset ...)`` (see ``server_stub.trainer_commands``); full precision."""
-    joints = "".join(f"({n} {v!r})" for n, v in sorted(joints_deg.items()))
-    return (f"(tfswalkStandReset {name} (unum {unum})(team {team})(pos {x_m!r} {y_m!r})(rot {rot_deg!r})"
-            f"(settle {int(settle_cycles)})(ball {ball_m[0]!r} {ball_m[1]!r} {ball_m[2]!r})(joints {joints}))")
 
 
 class ServerSettingsError(RuntimeError):
@@ -177,7 +168,7 @@ class TrialSession:
             return max_cycles
         raise TimeoutError(f"gave up after {max_cycles} cycles waiting for {what}")
 
-    def _pose(self) -> Any:
+    def _pose(self) -> AgentPose | None:
         snap: MonitorSnapshot | None = self._monitor.latest if self._monitor else None
         if snap is None:
             return None
@@ -232,11 +223,9 @@ class TrialSession:
                                     round(trial.settle_s / CYCLE_S), trial.ball_park_m)]
 
     def _pose_near(self, x_m: float, y_m: float, heading_deg: float) -> bool:
+        """The placement check of :meth:`MonitorClient.place_agent`, on the frames this session's cycles read."""
         p = self._pose()
-        if p is None:
-            return False
-        d_heading = (p.yaw_deg - heading_deg + 180.0) % 360.0 - 180.0
-        return math.hypot(p.pos_m[0] - x_m, p.pos_m[1] - y_m) <= PLACE_TOL_M and abs(d_heading) <= PLACE_TOL_DEG
+        return p is not None and pose_matches(p, x_m, y_m, PLACE_TOL_M, heading_deg, PLACE_TOL_DEG)
 
     # -- one trial -------------------------------------------------------------------------
     def evaluate(self, genes: tuple[float, ...] | list[float], jitter: tuple[float, float, float] = (0.0, 0.0, 0.0)

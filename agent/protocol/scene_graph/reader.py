@@ -24,7 +24,7 @@ for the torso), m4..m6 = local y axis (robot's forward), m8..m10 = local z axis 
 m12..m14 = translation. ``yaw_deg`` of an agent = heading of the torso's forward (+y body)
 axis in the world xy plane, ``atan2(fy, fx)``: 0 = facing world +x, +90 = facing +y,
 range (-180, 180]. (The trainer ``move`` command's ROT differs by 90°, see
-:mod:`trainer.monitor_client`.)
+:mod:`agent.protocol.trainer_commands`.)
 
 Numbers arrive in C++ ``%g`` style (``-4.37114e-08``, ``-0``); a ``nan``/``inf`` or an
 unparsable number keeps the previous value and is counted in :attr:`SceneGraph.nan_count`
