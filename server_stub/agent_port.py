@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from functools import cache
 from typing import TYPE_CHECKING, Any
 
+from agent.protocol.effectors import SAY_MAX_CHARS, is_valid_say_message
 from agent.protocol.errors import ParseError
 from agent.protocol.framing import FrameDecoder, encode_frame
 from agent.robot_types import ROBOT_TYPES, joint_by_effector
@@ -43,7 +44,6 @@ __all__ = [
     "BeamRequest",
     "InitRequest",
     "parse_agent_frame",
-    "valid_say_message",
 ]
 
 log = logging.getLogger(__name__)
@@ -51,8 +51,6 @@ log = logging.getLogger(__name__)
 #: ``scene`` file names accepted (reference §2.1).
 SCENE_HETERO = "rsg/agent/nao/nao_hetero.rsg"
 SCENE_PLAIN = "rsg/agent/nao/nao.rsg"
-#: Longest ``say`` message (reference §3.2).
-MAX_SAY_CHARS = 20
 #: Bytes taken from one socket per cycle before the others get their turn.
 _MAX_READ_PER_POLL_BYTES = 16 * 1024 * 1024
 _RECV_CHUNK_BYTES = 256 * 1024
@@ -124,11 +122,6 @@ def parse_agent_frame(data: bytes) -> tuple[list[Command], str | None]:
         else:
             problem = problem or f"ignored expression {sexp.dumps(expr)!r} without a predicate name"
     return commands, problem
-
-
-def valid_say_message(msg: str) -> bool:
-    """<= 20 chars of printable ASCII 0x20-0x7E without space and parentheses (reference §3.2)."""
-    return 0 < len(msg) <= MAX_SAY_CHARS and all(0x20 < ord(c) <= 0x7E and c not in "()" for c in msg)
 
 
 def _to_float(atom: Any) -> float | None:
@@ -381,9 +374,9 @@ class AgentConnection:
             self.pending_beam = BeamRequest(vals[0], vals[1], vals[2])  # type: ignore[arg-type]
         elif name == "say":
             msg = args[0] if len(args) == 1 and isinstance(args[0], str) else None
-            if msg is None or not valid_say_message(msg):
+            if msg is None or not is_valid_say_message(msg):
                 log.warning("agent %s: say message %r rejected (<= %d printable chars, no space/parens)",
-                            rec.agent_id, args, MAX_SAY_CHARS)
+                            rec.agent_id, args, SAY_MAX_CHARS)
                 return
             self.pending_say = msg
         elif name == "pass":

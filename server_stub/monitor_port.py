@@ -30,6 +30,7 @@ from agent.protocol.framing import DEFAULT_MAX_FRAME_BYTES, ConnectionClosed, Fr
 from agent.protocol.scene_graph.writer import AgentSceneInfo, PredicateWriter, SceneGraphWriter
 from server_stub.listen import listen_socket
 from server_stub.trainer_commands import TrainerCommands
+from server_stub.world_protocol import World
 
 __all__ = ["MonitorPort", "scene_agents"]
 
@@ -53,16 +54,6 @@ def scene_agents(server: Any) -> list[AgentSceneInfo]:
     recs = [r for r in server.agents if r.robot_id is not None and not r.killed]
     recs.sort(key=lambda r: r.connected_order)
     return [AgentSceneInfo(int(r.robot_id), int(r.robot_type), r.team_side, r.unum) for r in recs]
-
-
-def _ball_pose(world: Any) -> np.ndarray:
-    """4x4 world pose of the ball: the world's ``ball_pose()`` if it has one, else translation only."""
-    getter = getattr(world, "ball_pose", None)
-    if callable(getter):
-        return np.asarray(getter(), dtype=float)
-    pose = np.eye(4)
-    pose[:3, 3] = np.asarray(world.ball_pos_m, dtype=float)[:3]
-    return pose
 
 
 class MonitorPort:
@@ -193,19 +184,18 @@ class MonitorPort:
         return True
 
     def _matrices(self) -> np.ndarray:
-        world = self._server.world
+        """The dynamic transforms: the ball's pose (rotation included, as the real server sends
+        it) and every shown agent's body parts, in the writer's order."""
+        world: World = self._server.world
         writer = self._writer
-        if hasattr(world, "body_pose_array"):
-            arrays = []
-            for k, a in enumerate(writer.agents):
-                order = self._part_order(world, a.robot_id, writer.part_names(k))
-                arr = world.body_pose_array(a.robot_id)
-                arrays.append(arr if order is None else arr[order])
-            return writer.collect_arrays(_ball_pose(world), arrays)
-        poses = [world.body_poses(a.robot_id) for a in writer.agents]
-        return writer.collect_matrices(_ball_pose(world), poses)
+        arrays = []
+        for k, a in enumerate(writer.agents):
+            order = self._part_order(world, a.robot_id, writer.part_names(k))
+            arr = world.body_pose_array(a.robot_id)
+            arrays.append(arr if order is None else arr[order])
+        return writer.collect_arrays(world.ball_pose(), arrays)
 
-    def _part_order(self, world: Any, rid: int, names: tuple[str, ...]) -> np.ndarray | None:
+    def _part_order(self, world: World, rid: int, names: tuple[str, ...]) -> np.ndarray | None:
         """Index of each scene part in the world's ``body_pose_array`` order (None: same order)."""
         world_names = tuple(world.body_part_names(rid))
         key = (world_names, names)

@@ -30,23 +30,21 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from agent.field import BALL_RADIUS_M, FIELD_HALF_LENGTH_M, FIELD_HALF_WIDTH_M, heading_to_yaw_deg
 from agent.protocol.errors import FrameError
 from agent.protocol.framing import encode_frame
+from agent.protocol.perception_text import format_gs, format_hear, template_for_type
 from agent.robot_types import AGENT_RADIUS_M
 from server_stub.agent_port import AgentConnection, AgentListener, BeamRequest, InitRequest
 from server_stub.config import CYCLE_S, MONITOR_EVERY_CYCLES, VISION_EVERY_PERCEPTIONS, StubConfig
 from server_stub.game_state import GameState, Referee, RobotView
 from server_stub.monitor_port import MonitorPort
-from server_stub.perception import format_gs, format_hear, template_for_type
 from server_stub.vision import VisionSensor
-
-if TYPE_CHECKING:
-    from server_stub.physics.world import NaoWorld
+from server_stub.world_protocol import World
 
 __all__ = ["BUILD_POS_M", "AgentRecord", "StubServer", "init_position"]
 
@@ -106,20 +104,20 @@ def init_position(side: str, slot: int) -> tuple[float, float, float]:
 class StubServer:
     """rcssserver3d 0.7.3 stand-in: agent port, monitor port, game state, the cycle loop.
 
-    ``world``: a :class:`NaoWorld` (built from the config when None; tests may pass a fake with
-    the same API). ``vision``: an object with ``see(server, rec) -> str`` (default: a
+    ``world``: a :class:`server_stub.world_protocol.World` (a :class:`NaoWorld` built from the
+    config when None; tests pass the kinematic fake). ``vision``: an object with ``see(server, rec) -> str`` (default: a
     :class:`server_stub.vision.VisionSensor`; None = no ``See``). Sockets are bound by
     :meth:`bind` (called by :meth:`run` if needed) and closed when :meth:`run` returns or by
     :meth:`close`.
     """
 
-    def __init__(self, config: StubConfig, world: NaoWorld | None = None, vision: Any = _DEFAULT) -> None:
+    def __init__(self, config: StubConfig, world: World | None = None, vision: Any = _DEFAULT) -> None:
         self.config = config
         if world is None:
             from server_stub.physics.world import NaoWorld
 
             world = NaoWorld(substep_s=config.substep_s, cycle_s=CYCLE_S, physics=config.physics)
-        self.world = world
+        self.world: World = world
         self.game = GameState(referee_enabled=config.referee)
         self.referee: Referee | None = Referee(half_time_s=config.half_time_s) if config.referee else None
         self.rng = np.random.default_rng(config.seed)
@@ -409,17 +407,12 @@ class StubServer:
                 self._disconnect(conn)
                 continue
             if frames:
-                conn.handle_frames(frames, self._set_joint_velocity, self._set_joint_velocities)
+                conn.handle_frames(frames, self._set_joint_velocity, self.world.set_joint_velocities)
             if conn.eof:
                 self._disconnect(conn)
 
     def _set_joint_velocity(self, rid: int, perceptor: str, speed_rad_s: float) -> None:
         self.world.set_joint_velocity(rid, perceptor, speed_rad_s)
-
-    @property
-    def _set_joint_velocities(self) -> Callable[[int, dict[str, float]], None] | None:
-        """The world's batch setter (None for a world without one: then one call per command)."""
-        return getattr(self.world, "set_joint_velocities", None)
 
     def _add_connection(self, sock: Any, peer: str) -> int:
         assert self._selector is not None
@@ -661,7 +654,7 @@ class StubServer:
     def _angles_deg(self, rid: int, names: tuple[str, ...]) -> list[float]:
         """Hinge angles (deg) of robot ``rid`` in the order ``names``."""
         world = self.world
-        if hasattr(world, "joint_angles_rad") and world.joint_names(rid) == names:
+        if world.joint_names(rid) == names:
             return np.degrees(world.joint_angles_rad(rid)).tolist()
         angles = world.joint_angles_deg(rid)
         return [angles[n] for n in names]

@@ -301,9 +301,7 @@ class TrainerCommands:
         if state is None:
             raise _Refused("tfswalkRestoreState", f"no saved state named {name!r}")
         self._server.world.restore_state(state)
-        discard = getattr(self._server, "discard_pre_restore_replies", None)
-        if discard is not None:
-            discard()
+        self._server.discard_pre_restore_replies()
         self._request_full_state()  # a fresh cache: the next deltas depend on the restored state alone
 
     def _stand_reset(self, command: StandResetCommand) -> None:
@@ -326,9 +324,7 @@ class TrainerCommands:
         world.stand_reset(rid, command.joints_deg, (command.x_m, command.y_m), command.rot_deg,
                           settle_cycles=command.settle_cycles, ball_pos_m=command.ball_m)
         self._saved_states[command.name] = world.save_state()
-        discard = getattr(self._server, "discard_pre_restore_replies", None)
-        if discard is not None:
-            discard()
+        self._server.discard_pre_restore_replies()
         self._request_full_state()
 
 def _drop_ball_position(x_m: float, y_m: float) -> tuple[float, float]:

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from agent import field
+from server_stub.world_protocol import World
 
 __all__ = [
     "BALL_NAME",
@@ -213,7 +214,7 @@ _ZERO3 = np.zeros(3)
 class VisionSensor:
     """``See`` for the agents of one server; one calibration error per agent, drawn on first use."""
 
-    def __init__(self, world: Any, rng: np.random.Generator, noise: bool = True) -> None:
+    def __init__(self, world: World, rng: np.random.Generator, noise: bool = True) -> None:
         self._world = world
         self._rng = rng
         self.noise = noise
@@ -237,15 +238,13 @@ class VisionSensor:
         if rec.robot_id is None or rec.killed:
             return ""
         world = self._world
-        if not hasattr(world, "body_pose_array"):
-            return self._see_from_dicts(server, rec)
         own = world.body_pose_array(rec.robot_id)
         players, positions = self._players(server, world)
         head = own[self._part_rows(world, rec.robot_id)[2]]
         return _see(head, world.ball_pos_m, players, positions,
                     self.calibration_m(rec.agent_id), self._rng if self.noise else None)
 
-    def _players(self, server: Any, world: Any) -> tuple[list[tuple[str, int, list[str]]], np.ndarray | None]:
+    def _players(self, server: Any, world: World) -> tuple[list[tuple[str, int, list[str]]], np.ndarray | None]:
         """(team, unum, seen part names) of every player and their parts' world positions, in order.
 
         The same for every viewer of one cycle: kept for the cycle (keyed by the server's cycle and
@@ -266,7 +265,7 @@ class VisionSensor:
         self._players_key, self._players_value = key, value
         return value
 
-    def _part_rows(self, world: Any, rid: int) -> tuple[list[str], np.ndarray, int]:
+    def _part_rows(self, world: World, rid: int) -> tuple[list[str], np.ndarray, int]:
         """(seen parts present on the robot, their rows in ``body_pose_array``, the head's row)."""
         names = tuple(world.body_part_names(rid))
         entry = self._rows.get(names)
@@ -276,15 +275,3 @@ class VisionSensor:
             entry = (parts, np.array([index[p] for p in parts], dtype=np.intp), index["head"])
             self._rows[names] = entry
         return entry
-
-    def _see_from_dicts(self, server: Any, rec: Any) -> str:
-        world = self._world
-        own = world.body_poses(rec.robot_id)
-        players: list[tuple[str, int, dict[str, np.ndarray]]] = []
-        for other in server.agents:
-            if other.robot_id is None or other.killed or other.unum is None or not other.team_name:
-                continue
-            poses = own if other.robot_id == rec.robot_id else world.body_poses(other.robot_id)
-            players.append((other.team_name, int(other.unum), poses))
-        return see_text(own["head"], world.ball_pos_m, players, self.calibration_m(rec.agent_id),
-                        self._rng if self.noise else None)

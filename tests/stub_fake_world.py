@@ -1,16 +1,21 @@
-"""A kinematic stand-in with the ``NaoWorld`` API, for fast protocol tests of the stub server.
+"""A kinematic stand-in implementing :class:`server_stub.world_protocol.World`, for fast protocol tests.
 
 Joints integrate their commanded speed (clamped to the joint's max speed, stopped at the limits);
 no dynamics. Sensors: gyro 0, accelerometer (0, 0, 9.81), both feet in contact below z 0.5 m.
+Body parts sit rigidly at their zero-pose offsets from the torso; the ball never rolls (its
+pose is a pure translation). ``save_state`` / ``restore_state`` copy the whole fake state.
 """
 
 from __future__ import annotations
 
+import copy
 import math
-from collections.abc import Sequence
+import pickle
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from agent.field import BALL_RADIUS_M
 from agent.robot_types import joint_by_perceptor, joints_for_type
 from server_stub.physics.model import robot_parts
 
@@ -21,7 +26,7 @@ class FakeWorld:
         self._robots: dict[int, dict] = {}
         self._next = 0
         self.cycle = 0
-        self._ball = np.array([0.0, 0.0, 0.042])
+        self._ball = np.array([0.0, 0.0, BALL_RADIUS_M])
         self._ball_vel = np.zeros(3)
         self.calls: list[tuple] = []
 
@@ -46,11 +51,21 @@ class FakeWorld:
     def robot_ids(self) -> tuple[int, ...]:
         return tuple(self._robots)
 
+    def joint_names(self, rid: int) -> tuple[str, ...]:
+        return tuple(self._robots[rid]["q"])
+
+    def body_part_names(self, rid: int) -> tuple[str, ...]:
+        return tuple(part.name for part in robot_parts(self._robots[rid]["type"]))
+
     def set_joint_velocity(self, rid: int, perceptor_name: str, speed_rad_s: float) -> None:
         r = self._robots[rid]
         spec = joint_by_perceptor(r["type"])[perceptor_name]
         v = max(-spec.max_speed_rad_s, min(spec.max_speed_rad_s, float(speed_rad_s)))
         r["pending"][perceptor_name] = v
+
+    def set_joint_velocities(self, rid: int, speeds_rad_s: Mapping[str, float]) -> None:
+        for name, speed in speeds_rad_s.items():
+            self.set_joint_velocity(rid, name, speed)
 
     def step_cycle(self) -> None:
         for r in self._robots.values():
@@ -65,6 +80,9 @@ class FakeWorld:
 
     def joint_angles_deg(self, rid: int) -> dict[str, float]:
         return dict(self._robots[rid]["q"])
+
+    def joint_angles_rad(self, rid: int) -> np.ndarray:
+        return np.radians(np.array(list(self._robots[rid]["q"].values()), dtype=float))
 
     def gyro_deg_s(self, rid: int) -> np.ndarray:
         return np.zeros(3)
@@ -95,6 +113,10 @@ class FakeWorld:
             out[part.name] = m
         return out
 
+    def body_pose_array(self, rid: int) -> np.ndarray:
+        poses = self.body_poses(rid)
+        return np.array([poses[name] for name in self.body_part_names(rid)])
+
     def torso_yaw_deg(self, rid: int) -> float:
         return float(self._robots[rid]["yaw"])
 
@@ -105,9 +127,37 @@ class FakeWorld:
             r["yaw"] = float(yaw_deg)
         self.calls.append(("place_robot", rid, tuple(float(x) for x in pos_m), yaw_deg))
 
+    def stand_reset(self, rid: int, joint_angles_deg: Mapping[str, float], pos_xy_m: Sequence[float],
+                    yaw_deg: float, settle_cycles: int = 50,
+                    ball_pos_m: Sequence[float] | None = None) -> None:
+        r = self._robots[rid]
+        r["q"] = {name: float(joint_angles_deg.get(name, 0.0)) for name in r["q"]}
+        r["cmd"] = dict.fromkeys(r["q"], 0.0)
+        r["pending"] = {}
+        self.place_robot(rid, (float(pos_xy_m[0]), float(pos_xy_m[1]), 0.385), yaw_deg)
+        if ball_pos_m is not None:
+            self.set_ball(pos_m=ball_pos_m, vel_m_s=(0.0, 0.0, 0.0))
+        for _ in range(max(0, int(settle_cycles))):
+            self.step_cycle()
+
+    def save_state(self) -> bytes:
+        return pickle.dumps((self.cycle, self._robots, self._ball, self._ball_vel))
+
+    def restore_state(self, state: bytes) -> None:
+        cycle, robots, ball, ball_vel = pickle.loads(state)
+        if set(robots) != set(self._robots):
+            raise ValueError("state belongs to a world with different robots")
+        self.cycle, self._robots = cycle, copy.deepcopy(robots)
+        self._ball, self._ball_vel = ball.copy(), ball_vel.copy()
+
     @property
     def ball_pos_m(self) -> np.ndarray:
         return self._ball.copy()
+
+    def ball_pose(self) -> np.ndarray:
+        pose = np.eye(4)
+        pose[:3, 3] = self._ball
+        return pose
 
     def set_ball(self, pos_m: Sequence[float] | None = None, vel_m_s: Sequence[float] | None = None) -> None:
         if pos_m is not None:

@@ -14,6 +14,7 @@ from agent.protocol.effectors import (
     compact_fixed,
     hinge_commands,
     init_command,
+    is_valid_say_message,
     joint_speed_limits,
     say_command,
     scene_command,
@@ -99,3 +100,15 @@ def test_say_validation() -> None:
     for bad in ("", "x" * 21, "two words", "a(b", "a)b", "tab\t", "caf\u00e9"):
         with pytest.raises(EffectorError):
             say_command(bad)
+
+
+@pytest.mark.parametrize(("msg", "ok"), [("hello", True), ("a" * 20, True), ("a" * 21, False), ("a b", False),
+                                         ("a(b", False), ("", False), ("caf\u00e9", False), ("~!'*", True)])
+def test_one_say_rule_for_the_agent_and_the_server(msg: str, ok: bool) -> None:
+    """The agent refuses to build what the stub's agent port drops: both use is_valid_say_message."""
+    assert is_valid_say_message(msg) is ok
+    if ok:
+        assert say_command(msg) == f"(say {msg})"
+    else:
+        with pytest.raises(EffectorError):
+            say_command(msg)

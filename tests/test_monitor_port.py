@@ -29,8 +29,16 @@ class _World:
         self.ball_pos_m = np.array([0.0, 0.0, 0.042])
         self.poses = {n: np.eye(4) for n in body_part_names(0)}
 
-    def body_poses(self, rid: int) -> dict[str, np.ndarray]:
-        return self.poses
+    def body_part_names(self, rid: int) -> tuple[str, ...]:
+        return tuple(self.poses)
+
+    def body_pose_array(self, rid: int) -> np.ndarray:
+        return np.array(list(self.poses.values()))
+
+    def ball_pose(self) -> np.ndarray:
+        pose = np.eye(4)
+        pose[:3, 3] = self.ball_pos_m
+        return pose
 
     def set_ball(self, pos_m=None, vel_m_s=None) -> None:
         if pos_m is not None:
@@ -205,3 +213,18 @@ def test_a_monitor_that_stops_reading_is_dropped_after_the_send_timeout_and_the_
         if live is not None:
             live.close()
         mp.close()
+
+
+def test_the_ball_node_carries_the_balls_rotation_as_the_real_server_sends_it(port) -> None:
+    """The real stream's ball transform is a full SLT (``tests/fixtures/monitor_stream.txt``)."""
+    server, mp = port
+    turn = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # 90 deg about +y
+    server.world.ball_pose = lambda: np.block([[turn, np.array([[1.0], [2.0], [0.042]])],
+                                                [np.zeros((1, 3)), np.ones((1, 1))]])
+    conn = _connect(mp)
+    try:
+        full = conn.recv_frame(5).decode()
+        assert "(nd TRF (SLT 0 0 -1 0 0 1 0 0 1 0 0 0 1 2 0.042 1)(nd StaticMesh (setVisible 1) " \
+               "(load models/soccerball.obj)" in full
+    finally:
+        conn.close()

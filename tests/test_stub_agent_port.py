@@ -11,7 +11,7 @@ import pytest
 from stub_client import NUMBER, Client, Harness, fake_stub, hj, now_of, top_names
 
 from agent.protocol import sexp
-from server_stub.agent_port import parse_agent_frame, valid_say_message
+from server_stub.agent_port import parse_agent_frame
 
 FIXTURES = Path(__file__).parent / "fixtures"
 
@@ -58,12 +58,6 @@ def test_parse_agent_frame_binary_junk_is_ignored() -> None:
 def test_parse_agent_frame_nested_init() -> None:
     cmds, _ = parse_agent_frame(b"(init (unum 7)(teamname Foo))")
     assert cmds == [("init", [["unum", "7"], ["teamname", "Foo"]])]
-
-
-@pytest.mark.parametrize(("msg", "ok"), [("hello", True), ("a" * 20, True), ("a" * 21, False), ("a b", False),
-                                         ("a(b", False), ("", False), ("caf\u00e9", False)])
-def test_say_message_validation(msg: str, ok: bool) -> None:
-    assert valid_say_message(msg) is ok
 
 
 # --- handshake and format -------------------------------------------------------------------

@@ -136,8 +136,16 @@ class _World:
         self.poses = {n: np.eye(4) for n in body_part_names(0)}
         self.poses["head"] = _head_pose((0.0, 0.0, 0.5), -90.0)
 
-    def body_poses(self, rid: int) -> dict[str, np.ndarray]:
-        return self.poses
+    def body_part_names(self, rid: int) -> tuple[str, ...]:
+        return tuple(self.poses)
+
+    def body_pose_array(self, rid: int) -> np.ndarray:
+        return np.array(list(self.poses.values()))
+
+    def ball_pose(self) -> np.ndarray:
+        pose = np.eye(4)
+        pose[:3, 3] = self.ball_pos_m
+        return pose
 
 
 class _Server:

@@ -11,7 +11,7 @@ physics, no sockets, no server process) with the real server's timing reproduced
   applied in the physics step of cycle ``k + 2`` (rcssserver3d-protocol.md §7.2); the step in
   between still runs the previous command. Motor commands stay in force until replaced.
 * **protocol-equivalent observations** — every cycle the perception text is built by the stub's
-  own :mod:`server_stub.perception` (``%.2f`` numbers) and parsed back with
+  own :mod:`agent.protocol.perception_text` (``%.2f`` numbers) and parsed back with
   :func:`agent.protocol.perceptors.parse_perception`; the agent's :class:`agent.world_model.WorldModel`
   gives the joint rates. So an observation holds exactly the numbers an agent reads on the stub.
 
@@ -47,11 +47,11 @@ from agent.behaviours.walk import (
 from agent.field import heading_to_yaw_deg
 from agent.gait.gait_file import GaitFile, load_gait, starter_gait_path
 from agent.gait.tfs import TfsParams
+from agent.protocol.perception_text import format_gs, template_for_type
 from agent.protocol.perceptors import Perception, parse_perception
 from agent.protocol.timing import CYCLE_S
 from agent.robot_types import AGENT_RADIUS_M, joints_for_type
 from agent.world_model import WorldModel
-from server_stub.perception import format_gs, template_for_type
 from server_stub.physics.model import DEFAULT_TIMESTEP_S
 from server_stub.physics.world import NaoWorld
 from trainer.fitness import DEVIATION_WEIGHT, STANDARD_ARENA, clearance_m, is_fallen, to_trial_frame

@@ -18,11 +18,13 @@ from agent.robot_types import ROBOT_TYPES, joints_for_type, scene_path
 
 __all__ = [
     "HINGE_DECIMALS",
+    "SAY_MAX_CHARS",
     "SYN",
     "beam_command",
     "compact_fixed",
     "hinge_commands",
     "init_command",
+    "is_valid_say_message",
     "joint_speed_limits",
     "say_command",
     "scene_command",
@@ -81,9 +83,17 @@ def beam_command(x_m: float, y_m: float, rot_deg: float) -> str:
     return f"(beam {compact_fixed(x_m)} {compact_fixed(y_m)} {compact_fixed(rot_deg)})"
 
 
+def is_valid_say_message(message: str) -> bool:
+    """The ``say`` rule (reference §3.2): 1-20 chars of printable ASCII 0x21-0x7E except '(' and ')'.
+
+    The server drops any other message; :func:`say_command` refuses it.
+    """
+    return isinstance(message, str) and _SAY_RE.fullmatch(message) is not None
+
+
 def say_command(message: str) -> str:
-    """``(say MSG)``: 1-20 chars of printable ASCII 0x21-0x7E except '(' and ')', else EffectorError."""
-    if not isinstance(message, str) or _SAY_RE.fullmatch(message) is None:
+    """``(say MSG)`` for a message that passes :func:`is_valid_say_message`, else EffectorError."""
+    if not is_valid_say_message(message):
         raise EffectorError(
             f"say message must be 1-{SAY_MAX_CHARS} printable ASCII characters without space or "
             f"parentheses, got {message!r}"

@@ -870,6 +870,16 @@ class NaoWorld:
         """World linear velocity of the ball, m/s."""
         return self.data.qvel[self._ball_dadr : self._ball_dadr + 3].copy()
 
+    def ball_pose(self) -> np.ndarray:
+        """World 4x4 pose of the ball: rotation from its free joint's quaternion, translation its centre (m)."""
+        q = self.data.qpos[self._ball_qadr : self._ball_qadr + 7]
+        pose = np.eye(4)
+        rot = np.empty(9)
+        mujoco.mju_quat2Mat(rot, q[3:7])
+        pose[:3, :3] = rot.reshape(3, 3)
+        pose[:3, 3] = q[:3]
+        return pose
+
     def set_ball(self, pos_m: Sequence[float] | None = None, vel_m_s: Sequence[float] | None = None) -> None:
         """Trainer ``ball``: ``pos_m`` moves the ball (velocity kept); ``vel_m_s`` sets its velocity, zeroing spin."""
         d = self.data
