@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 
-from server_stub.game_state import GameState
+from server_stub.game_state import StubGameState
 from server_stub.monitor_port import MonitorPort
 from server_stub.physics.world import NaoWorld
 from server_stub.vision import VisionSensor
@@ -27,7 +27,7 @@ class _Server:
         self.world = NaoWorld()
         self.rec = _Rec(self.world.add_robot(0, (-3.0, 0.0, 0.4), yaw_deg=-90.0))
         self.agents = [self.rec]
-        self.game = GameState()
+        self.game = StubGameState()
         self.structure_version = 0
 
 

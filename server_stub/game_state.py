@@ -26,7 +26,7 @@ from agent.protocol.perceptors import PLAY_MODES as _PLAY_MODES
 
 __all__ = [
     "PLAY_MODES",
-    "GameState",
+    "StubGameState",
     "Referee",
 ]
 
@@ -41,8 +41,9 @@ _TIME_FROZEN = frozenset({"BeforeKickOff", "GameOver"})
 
 
 @dataclass
-class GameState:
-    """Mutable game state. Team names: ``team_left``/``team_right`` (None until an agent claims the side).
+class StubGameState:
+    """The stub's own game state (what it sends), mutable. Team names: ``team_left``/``team_right`` (None until
+    an agent claims the side).
 
     ``fouls``: (index, type, team 1 = left / 2 = right, unum), appended by the referee (none
     are produced while it is off). ``kickoff_side`` remembers who kicked off the first half
@@ -160,7 +161,7 @@ class Referee:
     last_toucher: str | None = None
     _goal_kickoff: str | None = None
 
-    def update(self, game: GameState, ball_pos_m: Sequence[float], robots: Sequence[RobotView]
+    def update(self, game: StubGameState, ball_pos_m: Sequence[float], robots: Sequence[RobotView]
                ) -> tuple[float, float, float] | None:
         """Apply the rules after a physics step. Returns a new ball position to set, or None."""
         bx, by, bz = float(ball_pos_m[0]), float(ball_pos_m[1]), float(ball_pos_m[2])

@@ -41,7 +41,7 @@ from agent.protocol.perception_text import format_gs, format_hear, template_for_
 from agent.robot_types import AGENT_RADIUS_M
 from server_stub.agent_port import AgentConnection, AgentListener, BeamRequest, InitRequest
 from server_stub.config import CYCLE_S, MONITOR_EVERY_CYCLES, VISION_EVERY_PERCEPTIONS, StubConfig
-from server_stub.game_state import GameState, Referee, RobotView
+from server_stub.game_state import Referee, RobotView, StubGameState
 from server_stub.monitor_port import MonitorPort
 from server_stub.vision import VisionSensor
 from server_stub.world_protocol import World
@@ -118,7 +118,7 @@ class StubServer:
 
             world = NaoWorld(substep_s=config.substep_s, cycle_s=CYCLE_S, physics=config.physics)
         self.world: World = world
-        self.game = GameState(referee_enabled=config.referee)
+        self.game = StubGameState(referee_enabled=config.referee)
         self.referee: Referee | None = Referee(half_time_s=config.half_time_s) if config.referee else None
         self.rng = np.random.default_rng(config.seed)
         self.agents: list[AgentRecord] = []

@@ -14,7 +14,7 @@ import pytest
 from agent.protocol.framing import FramedConnection
 from agent.protocol.scene_graph.writer import body_part_names
 from agent.protocol.sexp import parse
-from server_stub.game_state import GameState
+from server_stub.game_state import StubGameState
 from server_stub.monitor_port import MonitorPort
 
 
@@ -48,7 +48,7 @@ class _World:
 class _Server:
     def __init__(self) -> None:
         self.world = _World()
-        self.game = GameState()
+        self.game = StubGameState()
         self.agents = [_Rec()]
         self.structure_version = 0
 

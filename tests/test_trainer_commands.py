@@ -7,7 +7,7 @@ import logging
 import numpy as np
 import pytest
 
-from server_stub.game_state import GameState
+from server_stub.game_state import StubGameState
 from server_stub.trainer_commands import TrainerCommands
 
 
@@ -47,7 +47,7 @@ class _World:
 class _Server:
     def __init__(self) -> None:
         self.world = _World()
-        self.game = GameState()
+        self.game = StubGameState()
         self.agents = [_Rec(0, 5, 1, "left"), _Rec(1, 6, 2, "right")]
         self.killed: list[int] = []
         self.repositioned: list[int] = []

@@ -40,7 +40,7 @@ __all__ = [
     "PLAY_MODES",
     "Acceleration",
     "ForceResistance",
-    "GameState",
+    "PerceivedGameState",
     "GyroRate",
     "Heard",
     "Perception",
@@ -85,8 +85,10 @@ class Polar(NamedTuple):
 
 
 @dataclass(slots=True)
-class GameState:
-    """``GS``: ``unum``/``team`` only in the one GS after init; ``team`` is 'left', 'right' or None.
+class PerceivedGameState:
+    """The ``GS`` perceptor, the game state as an agent perceives it.
+
+    ``unum``/``team`` only in the one GS after init; ``team`` is 'left', 'right' or None.
 
     ``play_mode`` is the server's string (unknown modes kept verbatim, see ``play_mode_index``).
     ``extra`` holds items this parser does not know, as text.
@@ -210,7 +212,7 @@ class Perception:
     """
 
     sim_time_s: float | None = None
-    game_state: GameState | None = None
+    game_state: PerceivedGameState | None = None
     gyro: GyroRate | None = None
     accel: Acceleration | None = None
     joint_angles_deg: dict[str, float] = field(default_factory=dict)
@@ -260,8 +262,8 @@ def _vec3(a: object, b: object, c: object, what: str) -> tuple[float, float, flo
     return (_num(a, what), _num(b, what), _num(c, what))
 
 
-def _build_game_state(pairs: Sequence[tuple[object, object]]) -> GameState:
-    gs = GameState()
+def _build_game_state(pairs: Sequence[tuple[object, object]]) -> PerceivedGameState:
+    gs = PerceivedGameState()
     for key, value in pairs:
         if type(value) is not str:
             raise PerceptorError(f"GS item {key!r}: value must be an atom")

@@ -50,7 +50,7 @@ __all__ = [
     "MONITOR_FRAME_S",
     "AgentPose",
     "Foul",
-    "GameState",
+    "MonitorGameState",
     "MonitorSnapshot",
     "SceneGraph",
     "SceneGraphError",
@@ -122,8 +122,8 @@ class Foul:
 
 
 @dataclass(slots=True)
-class GameState:
-    """Game-state predicates as last received (mutable; the model updates it in place)."""
+class MonitorGameState:
+    """The game-state predicates of the monitor stream as last received (mutable; the model updates it in place)."""
 
     play_modes: tuple[str, ...] = PLAY_MODES_073
     play_mode_index: int | None = None
@@ -239,7 +239,7 @@ class SceneGraph:
 
     def __init__(self) -> None:
         self.root: SceneNode | None = None
-        self.game = GameState()
+        self.game = MonitorGameState()
         self.needs_full_state = False
         self.frames_applied = 0
         self.full_states_applied = 0
