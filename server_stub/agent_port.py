@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 from agent.protocol.effectors import SAY_MAX_CHARS, is_valid_say_message
 from agent.protocol.errors import ParseError
-from agent.protocol.framing import FrameDecoder, encode_frame
+from agent.protocol.framing import FrameDecoder
 from agent.robot_types import ROBOT_TYPES, joint_by_effector
 from server_stub.listen import listen_socket
 
@@ -40,7 +40,6 @@ if TYPE_CHECKING:
 __all__ = [
     "AgentConnection",
     "AgentListener",
-    "frame_bytes",
     "BeamRequest",
     "InitRequest",
     "parse_agent_frame",
@@ -434,8 +433,3 @@ class AgentListener:
             self.sock.close()
         except OSError:
             pass
-
-
-def frame_bytes(payload: str) -> bytes:
-    """``payload`` with its length prefix, ready for :meth:`AgentConnection.send_frame`."""
-    return encode_frame(payload)

@@ -26,7 +26,7 @@ from typing import IO, Any
 from server_stub.config import StubConfig
 
 __all__ = ["InProcessStub", "StubProcess", "StubStartError", "die_with_parent_hook", "find_free_port",
-           "log_tail", "pick_free_ports", "ports_free", "stop_process", "wait_port"]
+           "log_tail", "pick_free_ports", "ports_free", "stop_process"]
 
 log = logging.getLogger(__name__)
 
@@ -66,17 +66,6 @@ def _accepts(host: str, port: int) -> bool:
             return True
     except OSError:
         return False
-
-
-def wait_port(host: str, port: int, timeout_s: float) -> bool:
-    """Wait until ``host:port`` accepts a TCP connection (True) or ``timeout_s`` passed (False)."""
-    deadline = time.monotonic() + timeout_s
-    while True:
-        if _accepts(host, port):
-            return True
-        if time.monotonic() >= deadline:
-            return False
-        time.sleep(_POLL_S)
 
 
 def pick_free_ports(host: str, count: int) -> list[int]:

@@ -22,15 +22,10 @@ from functools import cache
 
 from agent.robot_types import joints_for_type
 
-__all__ = ["PerceptionTemplate", "format_gs", "format_hear", "format_time", "template_for_type"]
+__all__ = ["PerceptionTemplate", "format_gs", "format_hear", "template_for_type"]
 
 _FRP = "(FRP (n %s) (c %%.2f %%.2f %%.2f) (f %%.2f %%.2f %%.2f))"
 _GYR_ACC = "(GYR (n torso) (rt %.2f %.2f %.2f))(ACC (n torso) (a %.2f %.2f %.2f))"
-
-
-def format_time(now_s: float) -> str:
-    """``(time (now T))`` with T the sim time after the step, 2 decimals."""
-    return "(time (now %.2f))" % now_s
 
 
 def format_gs(score_left: int, score_right: int, game_time_s: float, play_mode: str,

@@ -36,7 +36,6 @@ __all__ = [
     "SceneGraphWriter",
     "body_part_names",
     "format_g",
-    "format_slt",
     "team_material",
     "unum_material",
 ]
@@ -51,11 +50,6 @@ _AFFINE_COLS = np.array([0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14])
 _BOTTOM_COLS = np.array([3, 7, 11, 15])
 _BOTTOM_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 _BODY_PARTS_TYPE0: tuple[str, ...] = tuple(name for name, _, _ in static_scene.AGENT_PARTS)
-
-
-def format_slt(matrix_4x4: np.ndarray) -> str:
-    """The 16 numbers of an ``SLT``: ``matrix_4x4`` (row-major 4x4 numpy) written column-major."""
-    return _SLT_FMT % tuple(np.asarray(matrix_4x4, dtype=float).T.reshape(16).tolist())
 
 
 def body_part_names(robot_type: int) -> tuple[str, ...]:
