@@ -1,8 +1,8 @@
 """Throughput of the Gymnasium env (trainer/gym_env.py): env steps/s and sim seconds per wall second.
 
 Run: ``python bench/bench_gym.py [--seconds 20]``. Prints one line per action mode, plus the
-share of a cycle spent building and parsing the protocol perception (the price of observations
-that equal the agent's). Needs ``tfswalk[gym]``.
+share of a cycle spent building the perception (the protocol's 2-decimal numbers, the price of
+observations that equal the agent's) and the cost of a reset. Needs ``tfswalk[gym]``.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import numpy as np
 
 from agent.gait.gait_file import load_gait, starter_gait_path
 from trainer.gym_env import NaoWalkEnv
+from trainer.inprocess import perception_of
 
 
 def _run(env: NaoWalkEnv, action_fn, sim_s: float) -> tuple[int, float, float]:
@@ -26,7 +27,7 @@ def _run(env: NaoWalkEnv, action_fn, sim_s: float) -> tuple[int, float, float]:
         if term or trunc:
             sim += info["sim_time_s"]
             env.reset(seed=steps)
-    sim += env._world.sim_time_s - env._t0_s if not (term or trunc) else 0.0
+    sim += env.elapsed_s if not (term or trunc) else 0.0
     return steps, sim, time.perf_counter() - t0
 
 
@@ -52,18 +53,18 @@ def main() -> None:
           f"({steps} steps, {sim:.1f} sim s, {wall:.2f} wall s)")
 
     env.reset(seed=0)
+    loop = env.loop
     n = 2000
     t0 = time.perf_counter()
     for _ in range(n):
-        env._perceive()
+        perception_of(loop.world, loop.robot_id, loop.joint_names, 1.0, 1.0, "PlayOn")
     per = (time.perf_counter() - t0) / n
     t0 = time.perf_counter()
-    env.reset(seed=0)
-    for _ in range(200):
+    for _ in range(50):
         env.reset(seed=0)
-    reset = (time.perf_counter() - t0) / 200
-    print(f"perception text + parse: {per * 1e6:.0f} us per cycle "
-          f"({per / joint_step_s * 100:.0f}% of a joint_velocity step); reset (state restore): {reset * 1e3:.2f} ms")
+    reset = (time.perf_counter() - t0) / 50
+    print(f"perception: {per * 1e6:.0f} us per cycle ({per / joint_step_s * 100:.0f}% of a joint_velocity step); "
+          f"reset (stand reset and settle): {reset * 1e3:.2f} ms")
 
 
 if __name__ == "__main__":

@@ -50,11 +50,11 @@ class WalkRun:
 
 
 def bench_physics(cycles: int) -> tuple[WalkRun, float]:
-    """The walk in one process (``TrialSimulation``): the run with wall s per cycle of ``step_cycle``
+    """The walk in one process (``InProcessTrial``): the run with wall s per cycle of ``step_cycle``
     alone, and wall s per whole in-process cycle (physics + behaviour), over the walking cycles."""
-    from trainer.render import TrialSimulation
+    from trainer.inprocess import InProcessTrial
 
-    sim = TrialSimulation(load_gait(GAIT), PAPER_TRIAL)
+    sim = InProcessTrial(load_gait(GAIT), PAPER_TRIAL)
     world = sim.world
     step = world.step_cycle
     physics_s = 0.0
@@ -66,10 +66,9 @@ def bench_physics(cycles: int) -> tuple[WalkRun, float]:
         physics_s += time.perf_counter() - t0
 
     world.step_cycle = timed_step  # type: ignore[method-assign]
+    sim.start()  # the stand reset and its settle (untimed)
     it = iter(sim.cycles(cycles * CYCLE_S))
     last = None
-    for _ in range(SETTLE_CYCLES):
-        last = next(it)
     physics_s = 0.0
     t0 = time.perf_counter()
     for state in it:

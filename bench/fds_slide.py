@@ -3,7 +3,7 @@
 
 rcssserver3d's robot-field contacts have FDS 5e-3: a contact slides at 5e-3 m/s per N of tangential
 force (reference §6.3). The stub's contacts have no FDS, but MuJoCo's soft friction creeps too. This walks a
-gait in one process (``TrialSimulation``, the paper trial's start) and, every cycle after the ramp-in,
+gait in one process (``trainer.inprocess.InProcessTrial``, the paper trial's start) and, every cycle after the ramp-in,
 on a copy of the state with consistent kinematics (``mj_forward``), takes each foot's loaded contacts
 with the ground (normal force above ``--min-normal`` N) and compares
 * the stub's own creep: the tangential velocity of the contact points (foot velocity at each point),
@@ -25,11 +25,11 @@ import numpy as np
 
 from agent.gait.gait_file import load_gait
 from agent.protocol.timing import CYCLE_S
-from trainer.render import TrialSimulation
+from trainer.inprocess import InProcessTrial
 from trainer.trial_spec import PAPER_TRIAL
 
 FDS_M_S_PER_N = 5e-3
-SKIP_S = 4.0  # settle and ramp-in
+SKIP_S = 3.0  # the ramp-in (the stand before PlayOn is not walked)
 
 
 def main() -> None:
@@ -38,7 +38,8 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--min-normal", type=float, default=5.0, help="contacts with less normal force are skipped, N")
     args = ap.parse_args()
-    sim = TrialSimulation(load_gait(args.gait), PAPER_TRIAL)
+    sim = InProcessTrial(load_gait(args.gait), PAPER_TRIAL)
+    sim.start()
     world = sim.world
     rid = world.robot_ids[0]
     heading = math.radians(PAPER_TRIAL.heading_deg)

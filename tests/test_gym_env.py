@@ -11,10 +11,9 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from agent.behaviours.walk import WalkBehaviour  # noqa: E402
 from agent.gait.gait_file import load_gait, starter_gait_path  # noqa: E402
-from agent.protocol.perceptors import Perception  # noqa: E402
-from agent.world_model import WorldModel  # noqa: E402
 from trainer import gym_env  # noqa: E402
-from trainer.gym_env import ENV_ID, NaoWalkEnv, TfsWalker, observation_layout  # noqa: E402
+from trainer.gym_env import ENV_ID, NaoWalkEnv, observation_layout  # noqa: E402
+from trainer.inprocess import InProcessTrial  # noqa: E402
 
 STARTER = load_gait(starter_gait_path())
 STARTER_GENES = np.array([*STARTER.genes[:5], STARTER.omega_rad_per_cycle], dtype=np.float32)
@@ -157,42 +156,40 @@ def test_starter_genes_walk_forward_and_rewards_sum_to_the_paper_fitness(tfs_env
     assert info["sim_time_s"] == pytest.approx(5.0)
 
 
-def test_tfs_walker_with_constant_genes_commands_what_walk_behaviour_commands() -> None:
-    env = NaoWalkEnv(action_mode="tfs", tfs_step_s=2.0)
-    seen: list[Perception] = []
-    original = env._perceive
-
-    def recording() -> Perception:
-        p = original()
-        seen.append(p)
-        return p
-
-    env._perceive = recording  # type: ignore[method-assign]
+def test_tfs_mode_with_constant_genes_walks_the_trainers_in_process_trial() -> None:
+    env = NaoWalkEnv(action_mode="tfs", tfs_step_s=0.5, start_jitter_m=0.0, start_jitter_deg=0.0)
     env.reset(seed=0)
-    env.step(STARTER_GENES)
-    walk, walker = WalkBehaviour(STARTER, 0), TfsWalker(STARTER, 0)
-    wm_a, wm_b = WorldModel(0), WorldModel(0)
-    for k, p in enumerate(seen):
-        wm_a.update(p)
-        wm_b.update(p)
-        if k == 0:
-            walker.start(STARTER, float(p.sim_time_s), wm_b)
-        a = walk.act(wm_a).joint_speeds_rad_s
-        b = walker.act(wm_b)
-        assert a.keys() == b.keys()
-        for name in a:
-            assert b[name] == pytest.approx(a[name], abs=1e-9), (k, name)
+    walked = []
+    for _ in range(4):
+        *_, info = env.step(STARTER_GENES)
+        walked.append(info["torso_pos_m"])
+    gait = STARTER.with_params(gym_env._tfs_params(STARTER_GENES.astype(np.float64), STARTER))
+    trial = InProcessTrial(STARTER, env.trial)
+    trial.start(gait)
+    states = list(trial.cycles(2.02))
+    for k, pos in enumerate(walked, start=1):
+        np.testing.assert_array_equal(pos, states[25 * k].torso_pos_m)
 
 
-def test_tfs_gene_change_keeps_the_gait_phase() -> None:
-    walker = TfsWalker(STARTER, 0)
-    wm = WorldModel(0)
-    walker.start(STARTER, 1.0, wm)
-    before = walker._phase(3.0)
-    faster = STARTER.params.__class__(*STARTER.genes[:5], STARTER.params.omega * 2.0)
-    walker.set_params(faster, 3.0)
-    assert walker._phase(3.0) == pytest.approx(before)
-    assert walker._phase(3.1) - walker._phase(3.0) == pytest.approx(2.0 * STARTER.omega_rad_s * 0.1, rel=1e-9)
+def test_a_gene_change_in_tfs_mode_retunes_the_walk_without_restarting_it(tfs_env: NaoWalkEnv) -> None:
+    tfs_env.reset(seed=0)
+    tfs_env.step(STARTER_GENES)
+    behaviour = tfs_env.loop.behaviour
+    faster = STARTER_GENES.copy()
+    faster[5] *= 1.2
+    tfs_env.step(faster)
+    assert tfs_env.loop.behaviour is behaviour and behaviour.walking
+    assert behaviour.gait.params.omega == pytest.approx(float(faster[5]), rel=1e-6)
+
+
+def test_the_start_is_the_stubs_stand_reset_in_the_walks_stand_pose() -> None:
+    env = NaoWalkEnv(start_jitter_m=0.0, start_jitter_deg=0.0)
+    obs, info = env.reset(seed=0)
+    stand = WalkBehaviour(STARTER, 0).stand_pose_deg()
+    angles = obs[env.layout["joint_angles_deg"]]
+    for name, angle in zip(env.joint_names, angles, strict=True):
+        assert angle == pytest.approx(stand[name], abs=1.0), name
+    assert info["distance_m"] == pytest.approx(0.0, abs=0.02) and info["sim_time_s"] == 0.0
 
 
 def test_bad_arguments_are_rejected() -> None:

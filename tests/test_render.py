@@ -143,18 +143,6 @@ def test_stub_without_render_dir_never_imports_the_renderer() -> None:
     assert proc.returncode == 0, proc.stderr
 
 
-def test_trial_simulation_walks_the_starter_gait_forward() -> None:
-    from trainer.render import TrialSimulation
-
-    sim = TrialSimulation(load_gait(starter_gait_path()), RUN_TRIAL.with_duration(3.0))
-    states = list(sim.cycles(3.0))
-    assert states[0].walk_time_s is None and states[-1].walk_time_s == pytest.approx(3.0, abs=0.021)
-    last = states[-1]
-    assert not last.fallen
-    assert last.distance_m > 0.3  # about 0.28 m/s
-    assert abs(last.deviation_m) < last.distance_m
-
-
 # ------------------------------------------------------------------ GL
 def test_rendered_frames_show_the_robot_near_the_centre(gl_backend: str, standing_world) -> None:  # type: ignore[no-untyped-def]
     world, rid = standing_world

@@ -306,3 +306,39 @@ def test_a_heading_correction_gait_round_trips_through_yaml_and_refuses_a_bad_li
     bad["extras"]["heading_max_fraction"] = 1.5
     with pytest.raises(GaitFileError, match="heading_max_fraction"):
         loads_gait(yaml.safe_dump(bad))
+
+
+def test_retune_while_walking_keeps_the_phase_and_changes_the_shape() -> None:
+    gait = _gait()
+    params = gait.params
+    faster = gait.with_params(dataclasses.replace(params, omega=params.omega * 2.0, ch_deg=params.ch_deg + 5))
+    w, beh = FakeWorld(), WalkBehaviour(gait)
+    w.play_mode = "PlayOn"
+    _run(w, beh, 60)
+    same = WalkBehaviour(gait)
+    w2 = FakeWorld()
+    w2.play_mode = "PlayOn"
+    _run(w2, same, 60)
+    phase_before = beh.phase_rad
+    beh.retune(faster, w.sim_time_s)
+    beh.act(w)
+    same.act(w2)
+    assert beh.walking and beh.gait is faster
+    # the answer to the same perception: the old gait's phase one cycle on, the new gait's shape
+    assert beh.phase_rad == pytest.approx(same.phase_rad, abs=1e-12)
+    assert beh.phase_rad != phase_before
+    assert beh.last_targets_deg["llj3"] != pytest.approx(same.last_targets_deg["llj3"])
+    w.step({}), w2.step({})
+    beh.act(w), same.act(w2)
+    step = (beh.phase_rad - same.phase_rad) % (2 * math.pi)
+    assert step == pytest.approx(gait.omega_rad_s * DT, rel=1e-9)  # twice as fast: one extra cycle's phase
+
+
+def test_retune_before_play_on_is_set_gait() -> None:
+    gait = _gait()
+    other = gait.with_params(dataclasses.replace(gait.params, a_deg=gait.params.a_deg + 5))
+    w, beh = FakeWorld(), WalkBehaviour(gait)
+    beh.retune(other, w.sim_time_s)
+    w.play_mode = "PlayOn"
+    beh.act(w)
+    assert beh.walking and beh.gait is other

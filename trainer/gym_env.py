@@ -4,58 +4,53 @@ Needs the optional extra ``tfswalk[gym]`` (``gymnasium>=0.29``). Importing this 
 the id :data:`ENV_ID` with Gymnasium, so ``gymnasium.make("tfswalk/NaoWalk-v0", ...)`` works after
 ``import trainer.gym_env``. Full description (spaces, reward, termination, determinism): docs/gym.md.
 
-What it simulates: one NAO in :class:`server_stub.physics.world.NaoWorld` (the stub's MuJoCo
-physics, no sockets, no server process) with the real server's timing reproduced:
+What it simulates: the trainer's one in-process trial loop, :class:`trainer.inprocess.InProcessTrial`
+(one NAO in the stub's MuJoCo physics, no sockets, no server process), with the real server's timing:
 
+* **the trainer's start** — every reset is the stub's stand reset (``tfswalkStandReset``) at the
+  (jittered) trial start in the walk behaviour's stand pose, settled for ``trial.settle_s``, then
+  PlayOn: the start every trial of ``tfswalk train`` walks from.
 * **one-cycle pipeline delay** — the command chosen after observing the state at cycle ``k`` is
-  applied in the physics step of cycle ``k + 2`` (rcssserver3d-protocol.md §7.2); the step in
-  between still runs the previous command. Motor commands stay in force until replaced.
-* **protocol-equivalent observations** — every cycle the perception text is built by the stub's
-  own :mod:`agent.protocol.perception_text` (``%.2f`` numbers) and parsed back with
-  :func:`agent.protocol.perceptors.parse_perception`; the agent's :class:`agent.world_model.WorldModel`
+  applied in the physics step of cycle ``k + 2``; the step in between still runs the previous
+  command. Motor commands stay in force until replaced; they reach the physics as the server
+  reads the agent's ``he`` effectors (clamped, 4 decimals).
+* **protocol-equivalent observations** — every cycle's perception holds the numbers of the stub's
+  perception text (2 decimals), fed to the agent's :class:`agent.world_model.WorldModel`, which
   gives the joint rates. So an observation holds exactly the numbers an agent reads on the stub.
+
+Action modes: ``joint_velocity`` sends the action as hinge speeds; ``tfs`` walks the agent's one
+:class:`agent.behaviours.walk.WalkBehaviour` with the action as its genes (a change of genes while
+walking keeps the gait phase: :meth:`WalkBehaviour.retune`; the gait's gyro heading hold is turned
+off in this mode: the policy steers).
 
 Frames/units: world x towards the right goal, y to the top touch line, z up (m); NAO torso frame
 x right, y forward, z up. Joint angles deg, joint rates deg/s, motor commands rad/s, gyro deg/s,
 accelerometer m/s^2, foot-force centre m and force N (foot frame).
 
 The start and the scoring come from the trial definitions (:data:`trainer.trial_spec.PAPER_TRIAL`,
-:mod:`trainer.fitness`): the robot stands at the trial start facing the trial heading, settled for
-``trial.settle_s`` by the walk behaviour's stand (as the trainer does before PlayOn); the
-reward telescopes the paper's fitness ``x - 0.5·|y|`` (trial frame) per step; the league's fall
-rule terminates; the trial duration and the wall margin truncate.
+:mod:`trainer.fitness`): the reward telescopes the paper's fitness ``x - 0.5·|y|`` (trial frame,
+from the jittered start) per step; the league's fall rule terminates; the trial duration and the
+wall margin truncate.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from agent.behaviours.walk import (
-    SAGITTAL_JOINTS,
-    WalkBehaviour,
-    pd_for_gait,
-    stand_targets_deg,
-    walk_clock_s,
-    walk_targets,
-)
-from agent.field import heading_to_yaw_deg
 from agent.gait.gait_file import GaitFile, load_gait, starter_gait_path
 from agent.gait.tfs import TfsParams
-from agent.protocol.perception_text import format_gs, template_for_type
-from agent.protocol.perceptors import Perception, parse_perception
 from agent.protocol.timing import CYCLE_S
-from agent.robot_types import AGENT_RADIUS_M, joints_for_type
-from agent.world_model import WorldModel
+from agent.robot_types import joints_for_type
 from server_stub.physics.model import DEFAULT_TIMESTEP_S
-from server_stub.physics.world import NaoWorld
 from trainer.fitness import DEVIATION_WEIGHT, STANDARD_ARENA, clearance_m, is_fallen, to_trial_frame
 from trainer.ga import TABLE_I_LOWER, TABLE_I_UPPER
+from trainer.inprocess import InProcessTrial
 from trainer.trial_spec import PAPER_TRIAL, TrialSpec
 
 __all__ = [
@@ -65,7 +60,6 @@ __all__ = [
     "TFS_HIGH",
     "TFS_LOW",
     "NaoWalkEnv",
-    "TfsWalker",
     "observation_layout",
 ]
 
@@ -76,8 +70,6 @@ ACTION_MODES = ("joint_velocity", "tfs")
 #: ``agent.gait.gait_file.PAPER_BOUNDS``).
 TFS_LOW = TABLE_I_LOWER
 TFS_HIGH = TABLE_I_UPPER
-_PLAY_ON = "PlayOn"
-_BEFORE_KICK_OFF = "BeforeKickOff"
 
 
 def _feet(robot_type: int) -> tuple[str, ...]:
@@ -103,88 +95,10 @@ def observation_layout(robot_type: int = 0) -> dict[str, slice]:
     return out
 
 
-class TfsWalker:
-    """The walk behaviour's WALK state with genes that may change while walking, phase kept.
-
-    Same targets, ramp, extras and PD as :class:`agent.behaviours.walk.WalkBehaviour`: the phase is
-    ``phase_base + omega·(t - t_switch)`` with ``phase_base = omega·lead`` at the start, which is
-    WalkBehaviour's ``omega·(t - t0 + lead)`` while the genes stay the same. A change of genes
-    (:meth:`set_params`) keeps the current phase, so only the shape changes, not the step timing.
-    No fall freeze: the environment ends the episode at a fall. The optional gyro heading hold
-    (``extras.heading_*``) is not applied: the policy steers.
-    """
-
-    def __init__(self, template: GaitFile, robot_type: int = 0) -> None:
-        self.robot_type = robot_type
-        self._names = tuple(j.perceptor for j in joints_for_type(robot_type))
-        self._gait = template
-        self._pd = pd_for_gait(template, robot_type)
-        self._t0_s = 0.0
-        self._t_switch_s = 0.0
-        self._phase_base = 0.0
-        self._in_flight: dict[str, float] = {}
-        self._fresh = True
-        self.walking = False
-
-    @property
-    def gait(self) -> GaitFile:
-        return self._gait
-
-    def _phase(self, t_s: float) -> float:
-        return self._phase_base + self._gait.omega_rad_s * (t_s - self._t_switch_s)
-
-    def start(self, gait: GaitFile, sim_time_s: float, world: WorldModel) -> None:
-        """PlayOn begins at the perception stamped ``sim_time_s``: ramp in ``gait`` from the stand."""
-        self._gait = gait
-        self._pd = pd_for_gait(gait, self.robot_type)
-        self._t0_s = self._t_switch_s = float(sim_time_s)
-        self._phase_base = gait.omega_rad_s * gait.pd.lead_cycles * gait.cycle_s
-        self._in_flight = {}
-        self._fresh = True
-        self.walking = True
-        world.reset_history()
-
-    def set_params(self, params: TfsParams, sim_time_s: float) -> None:
-        """Walk ``params`` from the perception stamped ``sim_time_s`` on, continuing the phase."""
-        if params == self._gait.params:
-            return
-        phase = self._phase(float(sim_time_s))
-        self._gait = self._gait.with_params(params)
-        self._t_switch_s = float(sim_time_s)
-        self._phase_base = phase
-
-    def act(self, world: WorldModel) -> dict[str, float]:
-        """Joint speeds (rad/s, perceptor names) answering the perception in ``world``."""
-        angles = world.joint_angles_deg
-        rates = dict.fromkeys(angles, 0.0) if self._fresh else world.joint_rates_deg_s
-        self._fresh = False
-        targets, trates = self._targets(float(world.sim_time_s or 0.0))
-        speeds = self._pd.speeds(targets, trates, angles, rates, self._in_flight)
-        self._in_flight = dict(speeds)
-        return speeds
-
-    def _stand(self) -> dict[str, float]:
-        return stand_targets_deg(self._gait, self._names)
-
-    def _targets(self, sim_time_s: float) -> tuple[dict[str, float], dict[str, float]]:
-        gait = self._gait
-        t = walk_clock_s(gait, sim_time_s - self._t0_s)
-        s_t = self._stand()
-        posture = {n: v for n, v in s_t.items() if n not in SAGITTAL_JOINTS}
-        targets, rates, _ = walk_targets(gait, t, self._phase(sim_time_s), s_t, posture)
-        return targets, rates
-
-
-@dataclass(frozen=True, slots=True)
-class _Start:
-    """The settled canonical start (saved once per env)."""
-
-    state: bytes
-    queued: dict[str, float]  # command computed from the last settle perception, not yet applied
-    prev_perception: Perception
-    last_perception: Perception
-    pos_m: tuple[float, float, float]
-    heading_deg: float
+def without_heading_hold(gait: GaitFile) -> GaitFile:
+    """``gait`` with the gyro heading hold off (``extras.heading_*`` gains 0): in the tfs mode the policy steers."""
+    extras = dataclasses.replace(gait.extras, heading_gain_per_deg=0.0, heading_integral_gain_per_deg_s=0.0)
+    return dataclasses.replace(gait, extras=extras)
 
 
 class NaoWalkEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -229,7 +143,7 @@ class NaoWalkEnv(gym.Env[np.ndarray, np.ndarray]):
         self.start_jitter_m = float(start_jitter_m)
         self.start_jitter_deg = float(start_jitter_deg)
         self.render_mode = render_mode
-        self.template = gait if gait is not None else load_gait(starter_gait_path())
+        self.template = without_heading_hold(gait if gait is not None else load_gait(starter_gait_path()))
         self.joint_names: tuple[str, ...] = tuple(j.perceptor for j in joints_for_type(robot_type))
         self.layout = observation_layout(robot_type)
         self._feet = _feet(robot_type)
@@ -241,55 +155,14 @@ class NaoWalkEnv(gym.Env[np.ndarray, np.ndarray]):
         else:
             self.action_space = spaces.Box(np.array(TFS_LOW, dtype=np.float32),
                                            np.array(TFS_HIGH, dtype=np.float32), dtype=np.float32)
-        self._template_text = template_for_type(robot_type)
-        self._gs = format_gs(0, 0, 0.0, _PLAY_ON)
-        self._world = NaoWorld(substep_s=substep_s, cycle_s=CYCLE_S)
-        heading = float(trial.heading_deg)
-        sx, sy = trial.start_xy_m
-        self._rid = self._world.add_robot(robot_type, (sx, sy, AGENT_RADIUS_M), yaw_deg=heading_to_yaw_deg(heading))
-        self._start = self._settle(trial.settle_s)
-        self._wm = WorldModel(robot_type)
-        self._walker = TfsWalker(self.template, robot_type)
-        self._queued: dict[str, float] = {}
-        self._origin_xy = (sx, sy)
-        self._heading_deg = heading
+        #: the trial loop (public for benchmarks and tests: ``world``, ``world_model``, ``behaviour``)
+        self.loop = InProcessTrial(self.template, trial, robot_type=robot_type, substep_s=substep_s)
         self._progress = 0.0
-        self._t0_s = 0.0
         self._needs_reset = True
 
-    # ------------------------------------------------------------------ perception
-    def _perceive(self) -> Perception:
-        """The perception of the current state, through the stub's text and the agent's parser."""
-        w, rid = self._world, self._rid
-        angles = w.joint_angles_deg(rid)
-        text = self._template_text.frame(w.sim_time_s, self._gs, (), w.gyro_deg_s(rid), w.accel_m_s2(rid),
-                                         [angles[n] for n in self.joint_names], "", w.foot_forces(rid))
-        return parse_perception(text)
-
-    def _settle(self, settle_s: float) -> _Start:
-        """Stand for ``settle_s`` with the walk behaviour's stand (BeforeKickOff), then save the state."""
-        stand = WalkBehaviour(self.template, self.robot_type)
-        wm = WorldModel(self.robot_type)
-        gs = format_gs(0, 0, 0.0, _BEFORE_KICK_OFF)
-        queued: dict[str, float] = {}
-        prev = last = None
-        for _ in range(max(2, round(settle_s / CYCLE_S))):
-            self._world.set_joint_velocities(self._rid, queued)
-            self._world.step_cycle()
-            w, rid = self._world, self._rid
-            angles = w.joint_angles_deg(rid)
-            text = self._template_text.frame(w.sim_time_s, gs, (), w.gyro_deg_s(rid), w.accel_m_s2(rid),
-                                             [angles[n] for n in self.joint_names], "", w.foot_forces(rid))
-            prev, last = last, parse_perception(text)
-            wm.update(last)
-            queued = stand.act(wm).joint_speeds_rad_s
-        assert prev is not None and last is not None
-        pos = self._world.torso_pos_m(self._rid)
-        return _Start(self._world.save_state(), dict(queued), prev, last,
-                      (float(pos[0]), float(pos[1]), float(pos[2])), float(self.trial.heading_deg))
-
+    # ------------------------------------------------------------------ observation and trial frame
     def _observation(self) -> np.ndarray:
-        wm = self._wm
+        wm = self.loop.world_model
         lay = self.layout
         obs = np.zeros(self.observation_space.shape, dtype=np.float32)
         obs[lay["joint_angles_deg"]] = [wm.joint_angles_deg.get(n, 0.0) for n in self.joint_names]
@@ -303,20 +176,18 @@ class NaoWalkEnv(gym.Env[np.ndarray, np.ndarray]):
                 obs[lay[f"{foot}_force_n"]] = fr.force_n
         return obs
 
-    # ------------------------------------------------------------------ trial frame
-    def _torso(self) -> tuple[np.ndarray, float]:
-        pos = self._world.torso_pos_m(self._rid)
-        q = self._world.torso_quat_wxyz(self._rid)
-        up_z = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])
-        return pos, float(up_z)
+    @property
+    def elapsed_s(self) -> float:
+        """Sim time since the reset's observation, s."""
+        return (self.loop.walk_cycles - 1) * CYCLE_S
 
     def _fitness(self, pos_m: Sequence[float]) -> tuple[float, float, float]:
-        x, y = to_trial_frame(pos_m[:2], self._origin_xy, self._heading_deg)
+        x, y = to_trial_frame(pos_m[:2], self.loop.start_xy, self.loop.start_heading_deg)
         return x - DEVIATION_WEIGHT * abs(y), x, y
 
     def _info(self, x_m: float, y_m: float, pos_m: Sequence[float], up_z: float) -> dict[str, Any]:
         return {
-            "sim_time_s": self._world.sim_time_s - self._t0_s,
+            "sim_time_s": self.elapsed_s,
             "distance_m": x_m,
             "deviation_m": y_m,
             "fitness": x_m - DEVIATION_WEIGHT * abs(y_m),
@@ -328,24 +199,13 @@ class NaoWalkEnv(gym.Env[np.ndarray, np.ndarray]):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        st = self._start
-        self._world.restore_state(st.state)
         rng = self.np_random
         dx, dy = rng.uniform(-self.start_jitter_m, self.start_jitter_m, size=2) if self.start_jitter_m else (0.0, 0.0)
         dh = float(rng.uniform(-self.start_jitter_deg, self.start_jitter_deg)) if self.start_jitter_deg else 0.0
-        if dx or dy or dh:
-            self._world.place_robot(self._rid, (st.pos_m[0] + dx, st.pos_m[1] + dy, st.pos_m[2]),
-                                    yaw_deg=heading_to_yaw_deg(st.heading_deg + dh))
-        self._origin_xy = (st.pos_m[0] + float(dx), st.pos_m[1] + float(dy))
-        self._heading_deg = st.heading_deg + dh
-        self._wm = WorldModel(self.robot_type)
-        self._wm.update(st.prev_perception)
-        self._wm.update(st.last_perception)
-        self._queued = dict(st.queued)
-        self._t0_s = self._world.sim_time_s
-        self._walker = TfsWalker(self.template, self.robot_type)
-        pos, up_z = self._torso()
-        self._progress, x, y = self._fitness(pos)
+        self.loop.start(self.template, (float(dx), float(dy), dh))
+        pos, up_z = self.loop.torso()
+        _, x, y = self._fitness(pos)
+        self._progress = 0.0  # the rewards sum to the fitness the trainer's judge gives (from the start point)
         self._needs_reset = False
         return self._observation(), self._info(x, y, pos, up_z)
 
@@ -356,31 +216,21 @@ class NaoWalkEnv(gym.Env[np.ndarray, np.ndarray]):
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action must be finite, got {a!r}")
         a = np.clip(a, self.action_space.low, self.action_space.high)
-        fallen = False
+        loop = self.loop
         if self.action_mode == "joint_velocity":
             cycles = 1
+            command: dict[str, float] | None = dict(zip(self.joint_names, a.tolist(), strict=True))
         else:
             cycles = self._tfs_cycles
-            gait = self.template.with_params(_tfs_params(a, self.template))
-            if not self._walker.walking:
-                self._walker.start(gait, float(self._wm.sim_time_s or 0.0), self._wm)
-            else:
-                self._walker.set_params(gait.params, float(self._wm.sim_time_s or 0.0))
-        truncated = False
+            command = None
+            loop.behaviour.retune(self.template.with_params(_tfs_params(a, self.template)),
+                                  float(loop.world_model.sim_time_s or 0.0))
+        fallen = truncated = False
         for _ in range(cycles):
-            if self.action_mode == "joint_velocity":
-                command = dict(zip(self.joint_names, a.tolist(), strict=True))
-            else:
-                command = self._walker.act(self._wm)
-            # the reply to the observation of cycle k reaches the physics at cycle k + 2
-            applied, self._queued = self._queued, command
-            self._world.set_joint_velocities(self._rid, applied)
-            self._world.step_cycle()
-            self._wm.update(self._perceive())
-            pos, up_z = self._torso()
+            loop.step(command if command is not None else loop.act())
+            pos, up_z = loop.torso()
             fallen = is_fallen(up_z, float(pos[2]))
-            elapsed = self._world.sim_time_s - self._t0_s
-            truncated = elapsed >= self.max_episode_s - 1e-9 or clearance_m(pos[:2], STANDARD_ARENA) < (
+            truncated = self.elapsed_s >= self.max_episode_s - 1e-9 or clearance_m(pos[:2], STANDARD_ARENA) < (
                 self.trial.wall_margin_m)
             if fallen or truncated:
                 break

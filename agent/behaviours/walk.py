@@ -101,6 +101,8 @@ class WalkBehaviour:
         self.fallen = False
         self.phase_rad = 0.0
         self.ramp = 0.0
+        #: (gait time of the last retune, s; phase then, rad): None while the walk keeps its first gait
+        self._retuned: tuple[float, float] | None = None
         #: heading change since PlayOn integrated from GYR z, deg (counter-clockwise +)
         self.heading_deg = 0.0
         #: time integral of heading_deg since PlayOn, deg*s
@@ -124,6 +126,18 @@ class WalkBehaviour:
         self._pending = gait
         if not self._in_play:
             self._pd = pd_for_gait(gait, self.robot_type)
+
+    def retune(self, gait: GaitFile, sim_time_s: float) -> None:
+        """While walking, walk ``gait`` from the perception stamped ``sim_time_s`` on, keeping the
+        gait phase (the shape changes, not the step timing) and the PD settings; otherwise
+        :meth:`set_gait`. For a trainer that changes the genes during a walk (the Gymnasium env)."""
+        if not self.walking or gait == self._gait:
+            if not self.walking:
+                self.set_gait(gait)
+            return
+        t = walk_clock_s(self._gait, float(sim_time_s) - self._t0_s)
+        self._retuned = (t, self._phase(self._gait, t))
+        self._gait = self._pending = gait
 
     def stand_pose_deg(self, gait: GaitFile | None = None) -> dict[str, float]:
         """Joint targets (deg, perceptor names) of the stand this behaviour holds outside PlayOn."""
@@ -184,6 +198,7 @@ class WalkBehaviour:
         self.walking = True
         self.phase_rad = 0.0
         self.ramp = 0.0
+        self._retuned = None
         self.heading_deg = 0.0
         self.heading_integral_deg_s = 0.0
         self._last_gyro_t_s = None
@@ -202,6 +217,13 @@ class WalkBehaviour:
             self.heading_integral_deg_s += self.heading_deg * dt
         self._last_gyro_t_s = t
 
+    def _phase(self, gait: GaitFile, t_s: float) -> float:
+        """Gait phase (rad, unwrapped) at gait time ``t_s``: omega·t, continued from the last retune."""
+        if self._retuned is None:
+            return gait.omega_rad_s * t_s
+        t_switch, phase_switch = self._retuned
+        return phase_switch + gait.omega_rad_s * (t_s - t_switch)
+
     def _posture(self, gait: GaitFile) -> dict[str, float]:
         """Targets of the joints the gait does not drive (a fresh dict)."""
         if self._posture_cache is None or self._posture_cache[0] is not gait:
@@ -215,7 +237,7 @@ class WalkBehaviour:
     def _walk_targets(self, sim_time_s: float) -> tuple[dict[str, float], dict[str, float]]:
         gait = self._gait
         t = walk_clock_s(gait, sim_time_s - self._t0_s)
-        phase = gait.omega_rad_s * t
+        phase = self._phase(gait, t)
         self.phase_rad = wrap_phase(phase)
         s_t, _ = self._stand_targets(gait)
         targets, rates, self.ramp = walk_targets(gait, t, phase, s_t, self._posture(gait),

@@ -1,0 +1,134 @@
+"""The one in-process trial loop (trainer/inprocess.py): the stub's start, timing and perceptions, and
+the same results as a trial over sockets on the trainer's own stub."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agent.field import heading_to_yaw_deg
+from agent.gait.gait_file import gait_to_dict, load_gait, starter_gait_path
+from agent.protocol.effectors import hinge_commands
+from agent.protocol.perception_text import format_gs, template_for_type
+from agent.protocol.perceptors import parse_perception
+from agent.protocol.sexp import parse
+from agent.protocol.timing import CYCLE_S
+from agent.robot_types import AGENT_RADIUS_M, joints_for_type
+from server_stub.physics.world import NaoWorld
+from trainer.inprocess import InProcessTrial, perception_of, wire_speeds
+from trainer.trial_spec import PAPER_TRIAL, RUN_TRIAL
+
+STARTER = load_gait(starter_gait_path())
+WILD = (0.0, -10.0, 40.0, -40.0, -30.0, 0.9)  # falls within a second or two
+NAMES = tuple(j.perceptor for j in joints_for_type(0))
+
+
+def test_the_starter_gait_walks_forward_from_play_on() -> None:
+    trial = InProcessTrial(STARTER, RUN_TRIAL.with_duration(3.0))
+    trial.start()
+    states = list(trial.cycles(3.0))
+    assert states[0].game_time_s == pytest.approx(CYCLE_S) and states[-1].game_time_s == pytest.approx(3.0)
+    last = states[-1]
+    assert not last.fallen
+    assert last.distance_m > 0.3  # about 0.28 m/s
+    assert abs(last.deviation_m) < last.distance_m
+
+
+def test_the_start_is_the_stubs_stand_reset_then_one_cycle_without_a_command() -> None:
+    trial = InProcessTrial(STARTER, PAPER_TRIAL)
+    trial.start(jitter=(0.01, -0.02, 1.5))
+    stub = NaoWorld()
+    rid = stub.add_robot(0, (0.0, 0.0, AGENT_RADIUS_M))
+    x, y = PAPER_TRIAL.start_xy_m
+    stub.stand_reset(rid, trial.behaviour.stand_pose_deg(), (x + 0.01, y - 0.02),
+                     heading_to_yaw_deg(PAPER_TRIAL.heading_deg + 1.5),
+                     settle_cycles=round(PAPER_TRIAL.settle_s / CYCLE_S), ball_pos_m=PAPER_TRIAL.ball_park_m)
+    stub.step_cycle()
+    np.testing.assert_array_equal(trial.world.torso_pos_m(trial.robot_id), stub.torso_pos_m(rid))
+    assert trial.world.joint_angles_deg(trial.robot_id) == stub.joint_angles_deg(rid)
+    assert trial.start_xy == (x + 0.01, y - 0.02) and trial.start_heading_deg == PAPER_TRIAL.heading_deg + 1.5
+    assert trial.world_model.play_mode == "PlayOn" and trial.world_model.game_time_s == pytest.approx(CYCLE_S)
+
+
+@pytest.mark.parametrize("walk_cycles", [0, 30])
+def test_the_perception_holds_the_numbers_of_the_stubs_perception_text(walk_cycles: int) -> None:
+    trial = InProcessTrial(STARTER, PAPER_TRIAL)
+    trial.start()
+    for _ in range(walk_cycles):
+        trial.step(trial.act())
+    w, rid = trial.world, trial.robot_id
+    mine = perception_of(w, rid, NAMES, 12.34, 0.62, "PlayOn")
+    angles = w.joint_angles_deg(rid)
+    text = template_for_type(0).frame(12.34, format_gs(0, 0, 0.62, "PlayOn"), (), w.gyro_deg_s(rid).tolist(),
+                                      w.accel_m_s2(rid).tolist(), [angles[n] for n in NAMES], "", w.foot_forces(rid))
+    parsed = parse_perception(text)
+    assert mine.sim_time_s == parsed.sim_time_s
+    assert mine.game_state.game_time_s == parsed.game_state.game_time_s  # type: ignore[union-attr]
+    assert mine.game_state.play_mode == parsed.game_state.play_mode  # type: ignore[union-attr]
+    assert mine.gyro == parsed.gyro and mine.accel == parsed.accel
+    assert list(mine.joint_angles_deg.items()) == list(parsed.joint_angles_deg.items())
+    assert mine.foot_forces == parsed.foot_forces and mine.foot_forces
+    if walk_cycles == 0:
+        assert set(mine.foot_forces) == {"lf", "rf"}  # standing on both feet
+
+
+def test_commands_reach_the_physics_as_the_server_reads_the_agents_effectors() -> None:
+    vmax = {j.perceptor: j.max_speed_rad_s for j in joints_for_type(0)}
+    speeds = {"llj3": 0.123456789, "rlj4": -100.0, "hj1": -0.00001, "laj1": 1.23455}
+    text = hinge_commands(0, speeds)
+    by_effector = {str(e[0]): float(e[1]) for e in parse(text)}
+    ours = wire_speeds(vmax, speeds)
+    assert [ours[n] for n in speeds] == [by_effector[e] for e in by_effector]
+    assert ours["hj1"] == 0.0 and str(ours["hj1"]) == "0.0"
+
+
+def test_a_command_acts_in_the_step_after_the_next() -> None:
+    def angle_after(first: dict[str, float]) -> list[float]:
+        trial = InProcessTrial(STARTER, PAPER_TRIAL)
+        trial.start()
+        out = []
+        for cmd in (first, {}, {}):
+            trial.step(cmd)
+            out.append(trial.world_model.joint_angles_deg["hj1"])
+        return out
+
+    still, moved = angle_after({}), angle_after({"hj1": 2.0})
+    assert still[0] == moved[0]  # the step after the command still runs the previous one
+    assert moved[1] > still[1] + 1.0
+
+
+def test_a_trial_does_not_depend_on_the_trials_before_it() -> None:
+    trial = InProcessTrial(STARTER, PAPER_TRIAL.with_duration(2.0))
+    first = trial.evaluate(STARTER.genes)
+    wild = trial.evaluate(WILD)
+    again = trial.evaluate(STARTER.genes)
+    assert wild.fell and wild.end_reason == "fell"
+    assert again.fitness == pytest.approx(first.fitness, abs=1e-9) and again.end_reason == first.end_reason
+
+
+@pytest.mark.parametrize("trial_spec", [PAPER_TRIAL.with_duration(3.0), RUN_TRIAL.with_duration(3.0)],
+                         ids=["paper", "run"])
+def test_in_process_and_socket_trials_agree_on_the_trainers_own_stub(trial_spec) -> None:  # type: ignore[no-untyped-def]
+    """Measured (starter, paper-ga and a falling gait; 10 s paper, 5 s run): fitness within 4e-5, the same
+    end and duration. The residue: the monitor sends a torso pose only when it moved > 5 mm, with 6
+    digits, and the stub's sim clock (joint-rate finite differences) counts the cycles it ran before.
+    Not covered: a start heading jitter of 0.3 deg, with which the stub's first PlayOn perception
+    already differs by 0.01-0.02 deg in the knees (the in-process loop gives the same walk, rotated,
+    for any heading; the stub does not) and the 3 s fitness by 0.03."""
+    from trainer.session import TrialSession
+    from trainer.worker import WorkerSpec
+
+    session = TrialSession(WorkerSpec(trial=trial_spec, gait_template=gait_to_dict(STARTER),
+                                      stub_args=("--no-vision",)))
+    in_process = InProcessTrial(STARTER, trial_spec)
+    try:
+        for genes in (STARTER.genes, WILD):
+            sock = session.evaluate(genes, (0.002, -0.001, 0.0))
+            ours = in_process.evaluate(genes, (0.002, -0.001, 0.0))
+            assert (ours.end_reason, ours.fell) == (sock.end_reason, sock.fell)
+            assert ours.sim_time_s == pytest.approx(sock.sim_time_s, abs=1e-9)
+            assert ours.fitness == pytest.approx(sock.fitness, abs=1e-3)
+            assert ours.distance_m == pytest.approx(sock.distance_m, abs=2e-3)
+    finally:
+        session.close()
+
