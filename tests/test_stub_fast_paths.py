@@ -95,7 +95,7 @@ def test_set_joint_velocities_clamps_ignores_nan_and_stops_at_an_unknown_name() 
     vmax = {j.perceptor: j.max_speed_rad_s for j in joints_for_type(0)}
     with pytest.raises(KeyError):
         w.set_joint_velocities(rid, {"hj1": 100.0, "hj2": math.nan, "nope": 1.0, "raj1": 1.0})
-    pending = dict(zip(w.joint_names(rid), w._pending.tolist(), strict=True))
+    pending = dict(zip(w.joint_names(rid), w._motors.pending.tolist(), strict=True))
     assert pending["hj1"] == vmax["hj1"]
     assert math.isnan(pending["hj2"]) and math.isnan(pending["raj1"])
 
