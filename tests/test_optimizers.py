@@ -4,6 +4,7 @@ package (normalised genes, bounds, seeds, exact state round trip), the factory b
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -355,6 +356,34 @@ def test_a_resume_refuses_another_optimizer(tmp_path: Path, monkeypatch: pytest.
                  stream=open(os.devnull, "w"))
     with pytest.raises(ResultsDirError, match="trains with --optimizer cmaes: it cannot resume with ga"):
         run_training(TrainConfig(optimizer="ga"), tmp_path / "r", resume=True, given={"optimizer"})
+
+
+def test_run_training_drives_the_optimizer_it_is_given(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr("trainer.cluster.make_pool", _FakePool)
+    cfg = TrainConfig(population=6, generations=2, seed=3, optimizer="cmaes", final_repeats=1)
+    given = CMAESOptimizer(CMAESConfig(population_size=6, generations=2, seed=99, sigma0=0.1))
+    first = given.ask()
+    run_training(cfg, tmp_path / "run", stream=open(os.devnull, "w"), optimizer=given)
+    with ResultsDir.open_for_resume(tmp_path / "run") as results:
+        logged = sorted((r for r in results.evaluations() if r.generation == 0), key=lambda r: r.individual)
+        restored = results.optimizer
+    assert [r.genes for r in logged] == [tuple(g) for g in first]
+    assert not np.array_equal(first, make_optimizer(cfg).ask())  # not the one the config would build
+    assert isinstance(restored, CMAESOptimizer) and restored.cfg.sigma0 == 0.1 and restored.done
+
+
+def test_run_training_refuses_an_optimizer_that_does_not_fit_the_run(tmp_path: Path) -> None:
+    cfg = TrainConfig(population=6, generations=2, optimizer="ga")
+    with pytest.raises(ValueError, match="given is 'cmaes' but the run's setting 'optimizer' is 'ga'"):
+        run_training(cfg, tmp_path / "a", optimizer=_cmaes(population=6, generations=2))
+    with pytest.raises(ValueError, match="asks 8 rows of 6 genes, the run's population is 6"):
+        run_training(dataclasses.replace(cfg, optimizer="cmaes"), tmp_path / "b",
+                     optimizer=_cmaes(population=8, generations=2))
+    told = _cmaes(population=6, generations=2)
+    told.tell(_toy_fitness(told.ask()))
+    with pytest.raises(ValueError, match="told 1 generations already"):
+        run_training(dataclasses.replace(cfg, optimizer="cmaes"), tmp_path / "c", optimizer=told)
+    assert not any((tmp_path / d).exists() for d in ("a", "b", "c"))  # refused before the folder is made
 
 
 # ------------------------------------------------------------------------------------ the CLI, on stubs

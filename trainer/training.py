@@ -252,6 +252,22 @@ def check_resume_optimizer(out: Path, stored: TrainConfig, requested: TrainConfi
                               f"with {requested.optimizer} (start a new run with --out)")
 
 
+def check_injected_optimizer(optimizer: Optimizer | None, cfg: TrainConfig) -> None:
+    """``ValueError`` unless ``optimizer`` (None: the default, always fine) is a fresh optimiser
+    named ``cfg.optimizer`` that asks ``cfg.population`` rows of six genes."""
+    if optimizer is None:
+        return
+    if optimizer.name != cfg.optimizer:
+        raise ValueError(f"the optimizer given is {optimizer.name!r} but the run's setting 'optimizer' is "
+                         f"{cfg.optimizer!r} (config.yaml and the checkpoint name the optimizer a resume restores)")
+    if optimizer.generation != 0:
+        raise ValueError(f"the optimizer given has told {optimizer.generation} generations already: give a fresh one")
+    shape = optimizer.ask().shape
+    if shape != (cfg.population, 6):
+        raise ValueError(f"the optimizer given asks {shape[0]} rows of {shape[1]} genes, the run's population is "
+                         f"{cfg.population} (of 6)")
+
+
 def resume_differences(stored: TrainConfig, requested: TrainConfig, given: Collection[str] | None = None) -> list[str]:
     """The result-affecting settings of ``requested`` (only those in ``given``, when given) that differ
     from a resumed run's ``stored`` ones, as ``"generations 3 (the run has 6: ...)"``."""
@@ -365,7 +381,7 @@ def evaluate_generation(pool: Any, population: np.ndarray, generation: int, cfg:
 def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: bool = False,
                  stream: IO[str] = sys.stderr, task_timeout_s: float = 300.0,
                  backend: str = "local", cluster_address: str | None = None,
-                 given: Collection[str] | None = None) -> dict[str, Any]:
+                 given: Collection[str] | None = None, optimizer: Optimizer | None = None) -> dict[str, Any]:
     """Run (or resume) the optimisation into ``out_dir``; returns the summary of the final evaluation.
 
     A new run loads its template before the folder is made (a bad template leaves nothing
@@ -375,6 +391,14 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
     (checkpoint of the last generation and a report) runs nothing and returns the stored
     summary with ``finished_before: True``. A resume that asks for another optimizer than the
     run's (``cfg.optimizer``, when ``given`` names it or is None) is refused (``ResultsDirError``).
+
+    ``optimizer``: the optimiser to drive (any :class:`~trainer.optimizers.Optimizer`, fresh: no
+    generation told); default :func:`~trainer.optimizers.make_optimizer` of ``cfg`` (the one
+    ``cfg.optimizer`` names, sized and seeded by ``cfg``). Its ``name`` must be the run's
+    ``optimizer`` setting and it must ask ``population`` rows (``ValueError`` before anything is
+    written): the run's config.yaml and checkpoint name the optimiser a resume restores. A resume
+    continues the checkpointed optimiser; ``optimizer`` serves only a run stopped before its
+    first checkpoint.
     """
     out = Path(out_dir)
     t_start = time.perf_counter()
@@ -403,11 +427,16 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
         extra = (results.checkpoint_data or {}).get("extra") or {}
         wall_before_s = float(extra.get("wall_time_s", 0.0) or 0.0)
     else:
+        check_injected_optimizer(optimizer, cfg)
         template = load_template(cfg)
         results = ResultsDir.create(out, {"train": cfg.to_dict()})
     save_gait(template, out / "template.yaml")
     try:
-        opt = results.optimizer if results.optimizer is not None else make_optimizer(cfg)
+        if results.optimizer is not None:
+            opt = results.optimizer
+        else:
+            check_injected_optimizer(optimizer, cfg)
+            opt = optimizer if optimizer is not None else make_optimizer(cfg)
     except BaseException:
         results.close()
         raise
