@@ -24,7 +24,6 @@ the last agent of a team left.
 from __future__ import annotations
 
 import logging
-import math
 import selectors
 import threading
 import time
@@ -34,15 +33,16 @@ from typing import Any
 
 import numpy as np
 
-from agent.field import BALL_RADIUS_M, FIELD_HALF_LENGTH_M, FIELD_HALF_WIDTH_M, heading_to_yaw_deg
+from agent.field import BALL_RADIUS_M
 from agent.protocol.errors import FrameError
-from agent.protocol.framing import encode_frame
-from agent.protocol.perception_text import format_gs, format_hear, template_for_type
-from agent.robot_types import AGENT_RADIUS_M
 from server_stub.agent_port import AgentConnection, AgentListener, BeamRequest, InitRequest
-from server_stub.config import CYCLE_S, MONITOR_EVERY_CYCLES, VISION_EVERY_PERCEPTIONS, StubConfig
+from server_stub.config import CYCLE_S, MONITOR_EVERY_CYCLES, StubConfig
 from server_stub.game_state import Referee, RobotView, StubGameState
+from server_stub.hearing import hears_for
 from server_stub.monitor_port import MonitorPort
+from server_stub.perception_assembly import assemble_perceptions
+from server_stub.placement import BEAM_PLAY_MODES, BUILD_POS_M, FAILED_INIT_POS_M, beam_pose, init_yaw_deg
+from server_stub.teams import claim_unum, init_position, release_team
 from server_stub.vision import VisionSensor
 from server_stub.world_protocol import World
 
@@ -50,14 +50,6 @@ __all__ = ["BUILD_POS_M", "AgentRecord", "StubServer", "init_position"]
 
 log = logging.getLogger(__name__)
 
-#: Torso position where a new robot is built (``nao_hetero.rsg``), m (reference §6.1).
-BUILD_POS_M = (0.0, -1.0, 1.5)
-#: Where a failed init puts the robot (``RequestInitPosition(TI_NONE)``).
-FAILED_INIT_POS_M = (0.0, 0.0, 10.0)
-#: Uniform numbers per team.
-MAX_UNUM = 11
-#: Distance within which a ``say`` is heard, m.
-HEAR_DISTANCE_M = 50.0
 #: Wait per ``select`` in the sync loop (only bounds how often the stop flag is looked at).
 _SYNC_POLL_S = 0.1
 #: Idle tick (sync mode, no robot, no free run): how often monitors are served while waiting, s.
@@ -83,22 +75,6 @@ class AgentRecord:
     team_name: str | None
     killed: bool
     connected_order: int
-
-
-def init_position(side: str, slot: int) -> tuple[float, float, float]:
-    """Init position of the ``slot``-th robot (0-based) of ``side`` (reference §2.2), world frame, m.
-
-    Left team: (-14.2, 9.2, 0.4), each further robot 1.2 m lower in y; below y = -10 the next
-    column, 1.2 m further towards the centre. Right team: mirrored in x.
-    """
-    step = 3 * AGENT_RADIUS_M
-    x0 = -FIELD_HALF_LENGTH_M + 2 * AGENT_RADIUS_M
-    y0 = FIELD_HALF_WIDTH_M - 2 * AGENT_RADIUS_M
-    per_column = int((y0 + FIELD_HALF_WIDTH_M) // step) + 1
-    col, row = divmod(slot, per_column)
-    x = x0 + col * step
-    y = y0 - row * step
-    return (x if side == "left" else -x, y, AGENT_RADIUS_M)
 
 
 class StubServer:
@@ -496,13 +472,13 @@ class StubServer:
         conn.initialised = True
         self.structure_version += 1  # init recolours the meshes: the monitor resends the full scene
         side = self.game.team_side_for(req.team_name) if req.team_name else None
-        unum = self._claim_unum(side, req.unum) if side is not None else None
+        unum = claim_unum(self.agents, side, req.unum) if side is not None else None
         if side is None or unum is None:
             if side is not None and not any(r.team_side == side for r in self.agents if r is not rec):
                 self.game.release_team(side)
             log.warning("agent %d: init %s failed (team %r, unum %d): robot put at %s with team none",
                         rec.agent_id, req, req.team_name, req.unum, FAILED_INIT_POS_M)
-            self.world.place_robot(rec.robot_id, FAILED_INIT_POS_M, yaw_deg=-90.0)
+            self.world.place_robot(rec.robot_id, FAILED_INIT_POS_M, yaw_deg=init_yaw_deg("left"))
             return
         rec.unum = unum
         rec.team_side = side
@@ -510,45 +486,20 @@ class StubServer:
         conn.report_team = True
         pos = init_position(side, self._init_slots[side])
         self._init_slots[side] += 1
-        self.world.place_robot(rec.robot_id, pos, yaw_deg=-90.0 if side == "left" else 90.0)
+        self.world.place_robot(rec.robot_id, pos, yaw_deg=init_yaw_deg(side))
         log.info("agent %d: init unum %d team %s (%s) at (%.2f, %.2f, %.2f)", rec.agent_id, unum, req.team_name,
                  side, *pos)
 
-    def _claim_unum(self, side: str, wanted: int) -> int | None:
-        taken = {r.unum for r in self.agents if r.team_side == side and r.unum is not None}
-        if wanted == 0:
-            free = [n for n in range(1, MAX_UNUM + 1) if n not in taken]
-            return free[0] if free else None
-        if 1 <= wanted <= MAX_UNUM and wanted not in taken:
-            return wanted
-        return None
-
     def _release_team(self, rec: AgentRecord) -> None:
-        side = rec.team_side
-        rec.team_side = None
-        rec.unum = None
-        if side is not None and not any(r.team_side == side for r in self.agents if r is not rec):
-            self.game.release_team(side)
+        release_team(rec, self.agents, self.game)
 
     def _realise_beam(self, conn: AgentConnection, req: BeamRequest) -> None:
         rec = conn.record
         assert rec.robot_id is not None
-        if self.game.play_mode not in ("BeforeKickOff", "Goal_Left", "Goal_Right"):
+        if self.game.play_mode not in BEAM_PLAY_MODES:
             return  # silently ignored in every other mode (reference §4.3)
-        x, y, rot = req.x_m, req.y_m, req.rot_deg
-        cfg = self.config
-        if cfg.beam_noise:
-            x += cfg.beam_noise_xy_m * self.rng.uniform(-1.0, 1.0)
-            y += cfg.beam_noise_xy_m * self.rng.uniform(-1.0, 1.0)
-            rot += cfg.beam_noise_deg * self.rng.uniform(-1.0, 1.0)
-        if not cfg.start_any_field_position:
-            x = min(max(x, -FIELD_HALF_LENGTH_M), 0.0)
-            y = min(max(y, -FIELD_HALF_WIDTH_M), FIELD_HALF_WIDTH_M)
-        if rec.team_side == "right":
-            x, y, yaw = -x, -y, rot + 90.0  # the right team's frame is turned by 180 deg
-        else:
-            yaw = heading_to_yaw_deg(rot)
-        self.world.place_robot(rec.robot_id, (x, y, AGENT_RADIUS_M), yaw_deg=yaw)
+        pos, yaw = beam_pose(req, rec.team_side, self.config, self.rng)
+        self.world.place_robot(rec.robot_id, pos, yaw_deg=yaw)
 
     def _game_update(self) -> None:
         game = self.game
@@ -579,82 +530,7 @@ class StubServer:
             self._stop.wait(left)
 
     # --- EndCycle ----------------------------------------------------------------------------
-    def _hears_for(self, says: list[tuple[AgentConnection, str]]) -> dict[int, list[str]]:
-        """Hear predicates per listening agent id (reference §3.2: own message, one teammate, one opponent).
-
-        Capacity approximation: each listener has a credit per class ('team', 'opp') that gains 1
-        per cycle up to 2 and costs 2 per message heard, so at most one message of each class every
-        2 cycles; the first speaker in connection order wins. Direction: atan2 of (speaker -
-        listener) in the listener's team frame (right team: x and y negated), degrees.
-        """
-        out: dict[int, list[str]] = {}
-        listeners = [c for c in self._conns.values() if c.record.robot_id is not None]
-        for c in listeners:
-            for k in c.hear_credit:
-                c.hear_credit[k] = min(2, c.hear_credit[k] + 1)
-        if not says:
-            return out
-        game_t = self.game.game_time_s
-        pos = {c.record.agent_id: self._torso_pos(c.record.robot_id) for c in listeners}  # type: ignore[arg-type]
-        for lis in listeners:
-            lrec = lis.record
-            heard: list[str] = []
-            got = {"team": False, "opp": False}
-            for spk, msg in says:
-                srec = spk.record
-                if srec.robot_id is None or srec.team_name is None:
-                    continue
-                if spk is lis:
-                    heard.insert(0, format_hear(srec.team_name, game_t, None, msg))
-                    continue
-                cls = "team" if srec.team_side == lrec.team_side else "opp"
-                if got[cls] or lis.hear_credit[cls] < 2:
-                    continue
-                sp, lp = pos[srec.agent_id], pos[lrec.agent_id]
-                dx, dy = sp[0] - lp[0], sp[1] - lp[1]
-                if math.hypot(dx, dy, sp[2] - lp[2]) > HEAR_DISTANCE_M:
-                    continue
-                if lrec.team_side == "right":
-                    dx, dy = -dx, -dy
-                got[cls] = True
-                lis.hear_credit[cls] -= 2
-                heard.append(format_hear(srec.team_name, game_t, math.degrees(math.atan2(dy, dx)), msg))
-            if heard:
-                out[lrec.agent_id] = heard
-        return out
-
     def _compute_perceptions(self, says: list[tuple[AgentConnection, str]]) -> None:
-        game = self.game
-        world = self.world
-        hears = self._hears_for(says)
-        gs_plain = format_gs(game.score_left, game.score_right, game.game_time_s, game.play_mode)
-        now_s = self.sim_time_s
-        for conn in self._conns.values():
-            rec = conn.record
-            rid = rec.robot_id
-            conn.synced = False
-            if rid is None:
-                continue
-            if conn.report_team:
-                gs = format_gs(game.score_left, game.score_right, game.game_time_s, game.play_mode,
-                               rec.unum, rec.team_side)
-                conn.report_team = False
-            else:
-                gs = gs_plain
-            tpl = template_for_type(rec.robot_type)
-            angles = self._angles_deg(rid, tpl.joint_names)
-            see = ""
-            if conn.perceptions % VISION_EVERY_PERCEPTIONS == 0 and self.vision is not None:
-                see = self.vision.see(self, rec)
-            text = tpl.frame(now_s, gs, hears.get(rec.agent_id, ()), np.asarray(world.gyro_deg_s(rid)).tolist(),
-                             np.asarray(world.accel_m_s2(rid)).tolist(), angles, see, world.foot_forces(rid))
-            conn.perceptions += 1
-            conn.next_frame = encode_frame(text)
-
-    def _angles_deg(self, rid: int, names: tuple[str, ...]) -> list[float]:
-        """Hinge angles (deg) of robot ``rid`` in the order ``names``."""
-        world = self.world
-        if world.joint_names(rid) == names:
-            return np.degrees(world.joint_angles_rad(rid)).tolist()
-        angles = world.joint_angles_deg(rid)
-        return [angles[n] for n in names]
+        conns = list(self._conns.values())
+        hears = hears_for(conns, says, self.game.game_time_s, self._torso_pos)
+        assemble_perceptions(conns, self.game, self.world, self.vision, self, self.sim_time_s, hears)
