@@ -1,8 +1,15 @@
-"""The one in-process trial loop (trainer/inprocess.py): the stub's start, timing and perceptions, and
-the same results as a trial over sockets on the trainer's own stub."""
+"""The one in-process trial loop (trainer/inprocess.py): the stub's start, timing, perceptions and monitor
+view, and the same results, bit for bit, as a trial over sockets on the trainer's own stub."""
 
 from __future__ import annotations
 
+import dataclasses
+import gzip
+import json
+import platform
+from pathlib import Path
+
+import mujoco
 import numpy as np
 import pytest
 
@@ -15,10 +22,12 @@ from agent.protocol.sexp import parse
 from agent.protocol.timing import CYCLE_S
 from agent.robot_types import AGENT_RADIUS_M, joints_for_type
 from server_stub.physics.world import NaoWorld
-from trainer.inprocess import InProcessTrial, perception_of, wire_speeds
+from trainer.inprocess import InProcessTrial, MonitorTorsoView, perception_of, wire_speeds
+from trainer.training import DEFAULT_TEMPLATE, stub_args
 from trainer.trial_spec import PAPER_TRIAL, RUN_TRIAL
 
 STARTER = load_gait(starter_gait_path())
+PAPER_RUN = Path(__file__).resolve().parent.parent / "docs" / "paper-ga-calibrated" / "evaluations.jsonl.gz"
 WILD = (0.0, -10.0, 40.0, -40.0, -30.0, 0.9)  # falls within a second or two
 NAMES = tuple(j.perceptor for j in joints_for_type(0))
 
@@ -108,27 +117,45 @@ def test_a_trial_does_not_depend_on_the_trials_before_it() -> None:
 
 @pytest.mark.parametrize("trial_spec", [PAPER_TRIAL.with_duration(3.0), RUN_TRIAL.with_duration(3.0)],
                          ids=["paper", "run"])
-def test_in_process_and_socket_trials_agree_on_the_trainers_own_stub(trial_spec) -> None:  # type: ignore[no-untyped-def]
-    """Measured (starter, paper-ga and a falling gait; 10 s paper, 5 s run): fitness within 4e-5, the same
-    end and duration. The residue: the monitor sends a torso pose only when it moved > 5 mm, with 6
-    digits, and the stub's sim clock (joint-rate finite differences) counts the cycles it ran before.
-    Not covered: a start heading jitter of 0.3 deg, with which the stub's first PlayOn perception
-    already differs by 0.01-0.02 deg in the knees (the in-process loop gives the same walk, rotated,
-    for any heading; the stub does not) and the 3 s fitness by 0.03."""
+def test_in_process_and_socket_trials_are_the_same_on_the_trainers_own_stub(trial_spec) -> None:  # type: ignore[no-untyped-def]
+    """Bit for bit (measured: 20 of 20 trials, 10 random Table I gaits and the starter, paper-ga and a
+    falling gait, 8 s paper and 6 s run trials, random start jitter)."""
     from trainer.session import TrialSession
     from trainer.worker import WorkerSpec
 
     session = TrialSession(WorkerSpec(trial=trial_spec, gait_template=gait_to_dict(STARTER),
-                                      stub_args=("--no-vision",)))
+                                      stub_args=stub_args()))
     in_process = InProcessTrial(STARTER, trial_spec)
     try:
         for genes in (STARTER.genes, WILD):
-            sock = session.evaluate(genes, (0.002, -0.001, 0.0))
-            ours = in_process.evaluate(genes, (0.002, -0.001, 0.0))
-            assert (ours.end_reason, ours.fell) == (sock.end_reason, sock.fell)
-            assert ours.sim_time_s == pytest.approx(sock.sim_time_s, abs=1e-9)
-            assert ours.fitness == pytest.approx(sock.fitness, abs=1e-3)
-            assert ours.distance_m == pytest.approx(sock.distance_m, abs=2e-3)
+            sock = session.evaluate(genes, (0.002, -0.001, 0.3))
+            ours = in_process.evaluate(genes, (0.002, -0.001, 0.3))
+            assert ours == dataclasses.replace(sock, wall_time_s=0.0)
     finally:
         session.close()
 
+
+def test_the_monitor_view_resends_the_torso_only_when_it_moved_and_with_six_digits() -> None:
+    view = MonitorTorsoView()
+    pose = np.eye(4)
+    pose[:3, 3] = (-21.123456789, -20.987654321, 0.3456789)
+    assert view.frame(pose) == ((-21.1235, -20.9877, 0.345679), 1.0)  # the full state after a reset
+    moved = pose.copy()
+    moved[0, 3] += 0.004
+    assert view.frame(moved)[0][0] == -21.1235  # not re-sent: no entry moved more than 5 mm
+    moved[0, 3] += 0.002
+    assert view.frame(moved)[0][0] == -21.1175
+    view.full_state()
+    assert view.frame(pose)[0][0] == -21.1235
+
+
+@pytest.mark.skipif(mujoco.__version__ != "4.1.0" or platform.machine() != "x86_64",
+                    reason="the committed run's numbers were produced with MuJoCo 4.1.0 on x86_64")
+def test_the_in_process_loop_reproduces_the_committed_paper_run_bit_for_bit() -> None:
+    """The trials of tests/test_paper_run_reproduces.py (walked on stubs over sockets), in process."""
+    with gzip.open(PAPER_RUN, "rt", encoding="utf-8") as fh:
+        rows = [json.loads(line) for line in fh]
+    walked = [r for r in rows if r.get("worker") != "repeat"]
+    picks = [r for r in walked if r["generation"] == 0][:3] + [r for r in walked if r["generation"] == 5][:1]
+    trial = InProcessTrial(load_gait(DEFAULT_TEMPLATE), PAPER_TRIAL)
+    assert [trial.evaluate(r["genes"]).fitness for r in picks] == [r["fitness"] for r in picks]

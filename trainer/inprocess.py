@@ -19,17 +19,21 @@ and any in-process training path. What it reproduces of a trial on the trainer's
   the server's joint order, ``FRP`` only for feet in contact; fed to the agent's own
   :class:`agent.world_model.WorldModel`. No ``See`` (the walk never looks; the trainer's own
   stubs run ``--no-vision``).
-* **the judge** — the trial's (:func:`trainer.judges.make_judge`), fed the torso pose every
-  second cycle starting with the state after the reset's cycle (the stub's monitor frames,
-  game time written with 6 significant digits) and every perception's feet.
+* **the judge** — the trial's (:func:`trainer.judges.make_judge`), fed every perception's feet
+  and, every second cycle starting with the state after the reset's cycle, the torso pose as
+  the stub's monitor stream shows it (:class:`MonitorTorsoView`: re-sent only when it moved
+  more than 5 mm, 6 significant digits; the game time written the same way).
 
-Not reproduced bit for bit: the monitor writes the torso pose with limited precision, and the
-stub's sim clock counts every cycle the server ran before the trial (here it counts from the
-first :meth:`InProcessTrial.start`), which changes joint-rate finite differences in the last
-bits. ``tests/test_inprocess.py`` measures the difference to the socket path.
+So a trial here is the trial ``TrialSession`` walks on the trainer's own stub, bit for bit
+(``tests/test_inprocess.py``; the committed paper run's trials included). One thing differs
+and does not show: the stub's sim clock counts every cycle the server ran before the trial,
+this one counts from the first :meth:`InProcessTrial.start`; the joint rates (finite
+differences over the 2-decimal times) then differ in the last bits, which the commands'
+4 decimals absorb (in every trial measured).
 
 Frames: world x towards the right goal, y to the top touch line, z up (m); headings deg,
-0 = world +x, counter-clockwise; NaoWorld yaw = :func:`agent.field.heading_to_yaw_deg`.
+0 = world +x, counter-clockwise; the stand reset's yaw is the trainer's move ROT
+(:func:`agent.protocol.trainer_commands.heading_to_move_rot`: heading - 90, wrapped to (-180, 180]).
 """
 
 from __future__ import annotations
@@ -44,7 +48,10 @@ from agent.field import heading_to_yaw_deg
 from agent.gait.gait_file import GaitFile
 from agent.protocol.effectors import HINGE_DECIMALS
 from agent.protocol.perceptors import Acceleration, ForceResistance, GyroRate, PerceivedGameState, Perception
+from agent.protocol.scene_graph.writer import SLT_CHANGE_THRESHOLD
+from agent.protocol.sexp import format_g
 from agent.protocol.timing import CYCLE_S, MONITOR_EVERY_CYCLES
+from agent.protocol.trainer_commands import heading_to_move_rot
 from agent.robot_types import AGENT_RADIUS_M, joints_for_type
 from agent.world_model import WorldModel
 from server_stub.physics.model import DEFAULT_TIMESTEP_S
@@ -90,6 +97,30 @@ def wire_speeds(max_speed_rad_s: Mapping[str, float], speeds_rad_s: Mapping[str,
     return out
 
 
+class MonitorTorsoView:
+    """The torso pose a trainer reads from the stub's monitor stream: the torso transform of the
+    scene graph (the world pose of the SimSpark ``torso`` part), sent in full after a reset and
+    then only when one of its 16 entries moved more than the writer's ``SLT_CHANGE_THRESHOLD``
+    since it was last sent, every number written with 6 significant digits (``%g``)."""
+
+    def __init__(self) -> None:
+        self._sent: np.ndarray | None = None
+        self._seen: np.ndarray = np.eye(4)
+
+    def full_state(self) -> None:
+        """The next frame is a full state (the stub requests one after a stand reset)."""
+        self._sent = None
+
+    def frame(self, torso_world_4x4: np.ndarray) -> tuple[tuple[float, float, float], float]:
+        """One monitor frame: the torso position (world, m) and up-vector z as the trainer reads them."""
+        sent = self._sent
+        if sent is None or bool(np.any(np.abs(torso_world_4x4 - sent) > SLT_CHANGE_THRESHOLD)):
+            self._sent = torso_world_4x4.copy()
+            self._seen = np.array([[float(format_g(float(v))) for v in row] for row in torso_world_4x4])
+        m = self._seen
+        return (float(m[0, 3]), float(m[1, 3]), float(m[2, 3])), float(m[2, 2])
+
+
 @dataclass(frozen=True, slots=True)
 class CycleState:
     """The trial after one cycle (world frame, m; ``game_time_s`` since PlayOn, s; ``distance_m`` /
@@ -133,6 +164,8 @@ class InProcessTrial:
         self.start_xy: tuple[float, float] = (sx, sy)
         self.start_heading_deg = float(trial.heading_deg)
         self.judge: Judge | None = None
+        self.monitor = MonitorTorsoView()
+        self._torso_part = self.world.body_part_names(self.robot_id).index("torso")
         #: the judge has called the end of the trial
         self.judged = False
         self._queued: dict[str, float] = {}
@@ -154,13 +187,16 @@ class InProcessTrial:
         self.start_xy = (trial.start_xy_m[0] + dx, trial.start_xy_m[1] + dy)
         self.start_heading_deg = trial.heading_deg + dh
         w, rid = self.world, self.robot_id
+        # the yaw the trainer's stand-reset command carries: its move ROT, wrapped to (-180, 180]
+        # (the float of the wrapped angle can differ from heading - 90 in the last bit, and a walk is chaotic)
         w.stand_reset(rid, self.behaviour.stand_pose_deg(gait), self.start_xy,
-                      heading_to_yaw_deg(self.start_heading_deg), settle_cycles=0, ball_pos_m=trial.ball_park_m)
+                      heading_to_move_rot(self.start_heading_deg), settle_cycles=0, ball_pos_m=trial.ball_park_m)
         for _ in range(max(0, round(trial.settle_s / CYCLE_S))):
             w.step_cycle()  # what stand_reset's own settle does: motors holding still
             if on_settle_cycle is not None:
                 on_settle_cycle()
         self.judge = make_judge(trial, self.start_xy, self.start_heading_deg)
+        self.monitor.full_state()
         self.world_model = WorldModel(self.robot_type)
         self._queued = {}
         self._fell = False
@@ -193,7 +229,8 @@ class InProcessTrial:
         if judge is not None:
             judge.perceive(float(self.world_model.game_time_s or 0.0), self.world_model.foot_forces)
             if (self.walk_cycles - 1) % MONITOR_EVERY_CYCLES == 0 and not self.judged:
-                self.judged = judge.update(float(f"{self.game_time_s:g}"), pos, up_z)
+                seen_pos, seen_up_z = self.monitor.frame(self.world.body_pose_array(self.robot_id)[self._torso_part])
+                self.judged = judge.update(float(format_g(self.game_time_s)), seen_pos, seen_up_z)
 
     def torso(self) -> tuple[np.ndarray, float]:
         """Torso position (world, m) and the z of its up vector."""
