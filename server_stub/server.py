@@ -24,7 +24,6 @@ the last agent of a team left.
 from __future__ import annotations
 
 import logging
-import selectors
 import threading
 import time
 from collections.abc import Callable
@@ -40,8 +39,9 @@ from server_stub.config import CYCLE_S, MONITOR_EVERY_CYCLES, StubConfig
 from server_stub.game_state import Referee, RobotView, StubGameState
 from server_stub.hearing import hears_for
 from server_stub.monitor_port import MonitorPort
-from server_stub.perception_assembly import assemble_perceptions
+from server_stub.perception_assembly import SeeSensor, assemble_perceptions
 from server_stub.placement import BEAM_PLAY_MODES, BUILD_POS_M, FAILED_INIT_POS_M, beam_pose, init_yaw_deg
+from server_stub.sockets import AGENT_LISTENER, ServerSockets
 from server_stub.teams import claim_unum, init_position, release_team
 from server_stub.vision import VisionSensor
 from server_stub.world_protocol import World
@@ -54,8 +54,6 @@ log = logging.getLogger(__name__)
 _SYNC_POLL_S = 0.1
 #: Idle tick (sync mode, no robot, no free run): how often monitors are served while waiting, s.
 _IDLE_TICK_S = 0.04
-#: selector key of the monitor port's listening socket
-_MONITOR_KEY = "monitor"
 _DEFAULT: Any = object()
 
 
@@ -104,21 +102,18 @@ class StubServer:
         self._conns: dict[int, AgentConnection] = {}
         self._next_agent_id = 0
         self._stop = threading.Event()
-        self._listener: AgentListener | None = None
-        self.monitor: Any = None
-        self._selector: selectors.BaseSelector | None = None
+        self._sockets: ServerSockets | None = None
+        self.monitor: MonitorPort | None = None
         self._init_slots = {"left": 0, "right": 0}
         self._bound = threading.Event()
         if vision is _DEFAULT:
             vision = VisionSensor(world, self.rng, noise=config.vision_noise) if config.vision else None
-        #: object with ``see(server, rec) -> str`` (None: no See perceptor)
-        self.vision: Any = vision
+        #: the ``See`` perceptor (None: none)
+        self.vision: SeeSensor | None = vision
         #: wall-clock seconds spent in world.step_cycle (for the benchmark)
         self.physics_wall_s = 0.0
         self._soon: list[Callable[[], None]] = []
         self._soon_lock = threading.Lock()
-        #: the monitor's listening socket is in the selector (else poll_accept runs at every poll)
-        self._monitor_polled = False
         #: PNG frame dumper (``config.render_dir``); the renderer is imported only when asked for
         self.frame_dumper: Any = None
         if config.render_dir is not None:
@@ -131,19 +126,18 @@ class StubServer:
     @property
     def agent_port(self) -> int:
         """The bound agent port (after :meth:`bind`)."""
-        if self._listener is None:
+        if self._sockets is None:
             raise RuntimeError("server not bound yet")
-        return self._listener.port
+        return self._sockets.port
 
     @property
     def monitor_port(self) -> int:
         """The bound monitor port (after :meth:`bind`)."""
-        port = getattr(self.monitor, "port", None)
-        return int(port) if port is not None else self.config.monitor_port
+        return self.monitor.port if self.monitor is not None else self.config.monitor_port
 
     def bind(self) -> None:
         """Bind both ports (``OSError`` with errno EADDRINUSE if one is taken; nothing stays bound then)."""
-        if self._listener is not None:
+        if self._sockets is not None:
             return
         cfg = self.config
         listener = AgentListener(cfg.host, cfg.agent_port)
@@ -152,13 +146,7 @@ class StubServer:
         except BaseException:
             listener.close()
             raise
-        self._listener = listener
-        self._selector = selectors.DefaultSelector()
-        self._selector.register(listener.sock, selectors.EVENT_READ, None)
-        mon_sock = getattr(self.monitor, "listening_socket", None)
-        if mon_sock is not None:
-            self._selector.register(mon_sock, selectors.EVENT_READ, _MONITOR_KEY)
-            self._monitor_polled = True
+        self._sockets = ServerSockets(listener, self.monitor.listening_socket)
         self._bound.set()
         log.info("agent port %s:%d, monitor port %s:%d bound", cfg.host, self.agent_port, cfg.host,
                  self.monitor_port)
@@ -172,11 +160,8 @@ class StubServer:
         for conn in list(self._conns.values()):
             conn.close()
         self._conns.clear()
-        if self._selector is not None:
-            self._selector.close()
-            self._selector = None
-        if self._listener is not None:
-            self._listener.close()
+        if self._sockets is not None:
+            self._sockets.close()
         if self.monitor is not None:
             self.monitor.close()
             self.monitor = None
@@ -305,14 +290,14 @@ class StubServer:
         monitor_cycle = self.cycle % MONITOR_EVERY_CYCLES == 0
         # StartCycle
         ready = self._poll(0.0)
-        if self.monitor is not None and (_MONITOR_KEY in ready or not self._monitor_polled):
+        if self.monitor is not None and self._monitor_has_news(ready):
             self.monitor.poll_accept()
         self._accept_and_read(ready)
         if self.config.sync:
             while not self._stop.is_set() and not self._all_synced():
                 ready = self._poll(_SYNC_POLL_S)
                 self._accept_and_read(ready)
-                if self.monitor is not None and (_MONITOR_KEY in ready or not self._monitor_polled):
+                if self.monitor is not None and self._monitor_has_news(ready):
                     self.monitor.poll_accept()
         if monitor_cycle and self.monitor is not None:
             self.monitor.read_trainer_commands()
@@ -349,14 +334,15 @@ class StubServer:
 
     # --- StartCycle helpers ------------------------------------------------------------------
     def _wait_readable(self, timeout_s: float) -> None:
-        if self._selector is not None:
-            self._selector.select(max(0.0, timeout_s))
+        if self._sockets is not None:
+            self._sockets.wait_readable(timeout_s)
 
     def _poll(self, timeout_s: float) -> set[Any]:
-        """Selector keys (agent id, ``None`` = agent listener, ``_MONITOR_KEY``) readable within ``timeout_s``."""
-        if self._selector is None:
-            return set()
-        return {key.data for key, _ in self._selector.select(max(0.0, timeout_s))}
+        """Readable keys (agent id, ``AGENT_LISTENER``, ``MONITOR_LISTENER``) within ``timeout_s``."""
+        return self._sockets.poll(timeout_s) if self._sockets is not None else set()
+
+    def _monitor_has_news(self, ready: set[Any]) -> bool:
+        return self._sockets is None or self._sockets.monitor_may_have_news(ready)
 
     def _accept_and_read(self, ready: set[Any] | None = None) -> None:
         """Accept pending agents and read every agent's pending frames.
@@ -364,10 +350,10 @@ class StubServer:
         ``ready`` (from :meth:`_poll`): only the sockets in it are read (and the listener accepted
         from only if it is in it); connections accepted now are read at once. None: try them all.
         """
-        assert self._listener is not None and self._selector is not None
+        assert self._sockets is not None
         new: set[int] = set()
-        if ready is None or None in ready:
-            for sock, peer in self._listener.accept_all():
+        if ready is None or AGENT_LISTENER in ready:
+            for sock, peer in self._sockets.accept_all():
                 new.add(self._add_connection(sock, peer))
         for conn in list(self._conns.values()):
             if conn.closed or conn.eof:
@@ -391,7 +377,7 @@ class StubServer:
         self.world.set_joint_velocity(rid, perceptor, speed_rad_s)
 
     def _add_connection(self, sock: Any, peer: str) -> int:
-        assert self._selector is not None
+        assert self._sockets is not None
         aid = self._next_agent_id
         self._next_agent_id += 1
         rec = AgentRecord(agent_id=aid, robot_id=None, robot_type=0, unum=None, team_side=None, team_name=None,
@@ -400,7 +386,7 @@ class StubServer:
                                max_backlog_bytes=self.config.max_send_backlog_bytes)
         self._conns[aid] = conn
         self.agents.append(rec)
-        self._selector.register(sock, selectors.EVENT_READ, aid)
+        self._sockets.watch_agent(sock, aid)
         log.info("agent %d connected from %s", aid, peer)
         return aid
 
@@ -409,11 +395,8 @@ class StubServer:
         if conn.closed and rec.agent_id not in self._conns:
             return
         how = "in the middle of a frame" if conn.mid_frame() else "cleanly"
-        if self._selector is not None:
-            try:
-                self._selector.unregister(conn.sock)
-            except (KeyError, ValueError):
-                pass
+        if self._sockets is not None:
+            self._sockets.forget_agent(conn.sock)
         conn.close()
         self._conns.pop(rec.agent_id, None)
         if rec.robot_id is not None:
