@@ -57,11 +57,15 @@ def scene_agents(server: Any) -> list[AgentSceneInfo]:
 
 
 class MonitorPort:
-    """Listening socket plus the connected monitors of one :class:`server_stub.server.StubServer`."""
+    """Listening socket plus the connected monitors of one :class:`server_stub.server.StubServer`.
+
+    ``seed``: seeds the trainer commands' random draws (where the real server draws at random);
+    the server passes its ``config.seed``.
+    """
 
     def __init__(self, server: Any, host: str = "127.0.0.1", port: int = 3200,
                  max_frame_bytes: int = DEFAULT_MAX_FRAME_BYTES,
-                 send_timeout_s: float = MONITOR_SEND_TIMEOUT_S) -> None:
+                 send_timeout_s: float = MONITOR_SEND_TIMEOUT_S, seed: int | None = None) -> None:
         self._server = server
         self._send_timeout_s = send_timeout_s
         self._max_frame_bytes = max_frame_bytes
@@ -71,7 +75,6 @@ class MonitorPort:
         self._structure_version: int | None = None
         self._full_state_requested = False
         self._orders: dict[tuple[tuple[str, ...], tuple[str, ...]], np.ndarray | None] = {}
-        seed = getattr(getattr(server, "config", None), "seed", None)
         self.trainer = TrainerCommands(server, self.request_full_state, np.random.default_rng(seed))
         sock = listen_socket(host, port)
         self._listener: socket.socket | None = sock

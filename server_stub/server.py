@@ -142,7 +142,7 @@ class StubServer:
         cfg = self.config
         listener = AgentListener(cfg.host, cfg.agent_port)
         try:
-            self.monitor = MonitorPort(self, cfg.host, cfg.monitor_port, cfg.max_frame_bytes)
+            self.monitor = MonitorPort(self, cfg.host, cfg.monitor_port, cfg.max_frame_bytes, seed=cfg.seed)
         except BaseException:
             listener.close()
             raise

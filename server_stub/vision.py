@@ -20,7 +20,8 @@ Reference §3.4. Everything is seen from the **head** body part (world pose from
 from __future__ import annotations
 
 import math
-from typing import Any
+from collections.abc import Sequence
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -37,6 +38,7 @@ __all__ = [
     "PLAYER_PARTS",
     "VIEW_HALF_ANGLE_DEG",
     "VisionSensor",
+    "VisionServer",
     "clip_segments",
     "polar_deg",
     "see_text",
@@ -211,6 +213,15 @@ def _see(head_pose: np.ndarray, ball_pos_m: np.ndarray, players: list[tuple[str,
 _ZERO3 = np.zeros(3)
 
 
+class VisionServer(Protocol):
+    """What vision reads of the server: its agents (``robot_id``, ``killed``, ``unum``, ``team_name``,
+    ``agent_id``), the cycle and the structure version (the key of the per-cycle players cache)."""
+
+    agents: Sequence[Any]
+    cycle: int
+    structure_version: int
+
+
 class VisionSensor:
     """``See`` for the agents of one server; one calibration error per agent, drawn on first use."""
 
@@ -233,7 +244,7 @@ class VisionSensor:
             self._calibration[agent_id] = cal
         return cal
 
-    def see(self, server: Any, rec: Any) -> str:
+    def see(self, server: VisionServer, rec: Any) -> str:
         """The ``(See ...)`` text for agent ``rec`` of ``server``; '' if it has no robot."""
         if rec.robot_id is None or rec.killed:
             return ""
@@ -244,14 +255,15 @@ class VisionSensor:
         return _see(head, world.ball_pos_m, players, positions,
                     self.calibration_m(rec.agent_id), self._rng if self.noise else None)
 
-    def _players(self, server: Any, world: World) -> tuple[list[tuple[str, int, list[str]]], np.ndarray | None]:
+    def _players(self, server: VisionServer,
+                 world: World) -> tuple[list[tuple[str, int, list[str]]], np.ndarray | None]:
         """(team, unum, seen part names) of every player and their parts' world positions, in order.
 
         The same for every viewer of one cycle: kept for the cycle (keyed by the server's cycle and
         structure version), so a full game costs one pass per cycle instead of one per viewer.
         """
-        key = (getattr(server, "cycle", None), getattr(server, "structure_version", None), len(server.agents))
-        if key[0] is not None and self._players_key == key and self._players_value is not None:
+        key = (server.cycle, server.structure_version, len(server.agents))
+        if self._players_key == key and self._players_value is not None:
             return self._players_value
         players: list[tuple[str, int, list[str]]] = []
         positions = []

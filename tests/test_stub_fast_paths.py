@@ -324,7 +324,7 @@ def test_vision_sensor_on_pose_arrays_gives_the_text_of_the_pose_dicts() -> None
         w.step_cycle()
     recs = [SimpleNamespace(agent_id=k, robot_id=rid, killed=False, unum=k + 1, team_name="T%x")
             for k, rid in enumerate(rids)]
-    server = SimpleNamespace(agents=recs)
+    server = SimpleNamespace(agents=recs, cycle=0, structure_version=0)
     sensor = VisionSensor(w, np.random.default_rng(9), noise=True)
     for rec in recs:
         cal = sensor.calibration_m(rec.agent_id)

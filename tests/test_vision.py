@@ -151,6 +151,8 @@ class _World:
 class _Server:
     def __init__(self, recs: list[_Rec]) -> None:
         self.agents = recs
+        self.cycle = 0
+        self.structure_version = 0
 
 
 def test_sensor_noise_is_seedable_small_and_switchable() -> None:
