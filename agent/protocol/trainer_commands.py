@@ -28,6 +28,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
+from agent.field import heading_to_yaw_deg
 from agent.protocol.perceptors import PLAY_MODES
 from agent.protocol.sexp import SExpr
 
@@ -143,7 +144,7 @@ def wrap_deg(angle_deg: float) -> float:
 
 def heading_to_move_rot(heading_deg: float) -> float:
     """Trainer ``move`` ROT for a heading (0 = facing +x): ``heading - 90``, wrapped to (-180, 180]."""
-    return wrap_deg(heading_deg - 90.0)
+    return wrap_deg(heading_to_yaw_deg(heading_deg))
 
 
 def move_rot_to_heading(rot_deg: float) -> float:
