@@ -81,6 +81,9 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
 @click.option("--stub-timestep", "stub_timestep_s", type=float, metavar="S",
               help="MuJoCo step of the own stubs, s (finer steps walk gaits faster than the real server: models "
                    "README, Calibration).  [default: 0.02, one step per cycle as the real server]")
+@click.option("--physics-variant", "physics_variants", multiple=True, metavar='"K=V;K=V"',
+              help="Robust training: also walk every trial under this stub physics variant (PhysicsParams "
+                   "settings, as tfswalk stub --physics) and score the mean; repeatable.  [default: none]")
 @click.option("--backend", type=click.Choice(["local", "dask"]), default=None,
               help="Where trials run: local worker processes (default) or a Dask cluster (needs "
               "pip install 'tfswalk[cluster]'; without --cluster a local Dask cluster of --workers workers).")
@@ -92,8 +95,8 @@ def train(config_path: str | None, generations: int | None, population: int | No
           servers: tuple[str, ...], real_servers: int | None, rcssserver3d: str | None, seed: int | None,
           optimizer: str | None, repeats: int | None, trial: str | None,
           trial_duration_s: float | None, template: str | None, out_dir: str, resume_dir: str | None,
-          final_repeats: int | None, stub_timestep_s: float | None, backend: str | None,
-          cluster_address: str | None, log_level: str) -> None:
+          final_repeats: int | None, stub_timestep_s: float | None, physics_variants: tuple[str, ...],
+          backend: str | None, cluster_address: str | None, log_level: str) -> None:
     """Run the paper's GA: N generations of TFS gaits walked on stub servers (or given rcssserver3d servers).
 
     Without options this is the paper's run: 28 generations of 100, 77 s trials, on one stub
@@ -111,8 +114,12 @@ def train(config_path: str | None, generations: int | None, population: int | No
                  "optimizer": optimizer, "repeats": repeats, "trial": trial, "trial_duration_s": trial_duration_s,
                  "template": template, "final_repeats": final_repeats, "stub_timestep_s": stub_timestep_s}
     settings.update({k: v for k, v in overrides.items() if v is not None})
+    if physics_variants:
+        settings["physics_variants"] = list(physics_variants)
     if servers:
         settings["servers"] = _check_servers(servers)
+    if real_servers is not None and settings.get("physics_variants"):
+        raise click.UsageError("--physics-variant varies the trainer's own stubs: it cannot go with --real-servers")
     if real_servers is not None and servers:
         raise click.UsageError("--real-servers starts its own servers: it cannot go with --server")
     if real_servers is not None and settings.get("stub_timestep_s") is not None:

@@ -112,6 +112,9 @@ class _GuardedSession:
     def restart(self) -> None:
         self._session.restart()
 
+    def use_physics(self, variant: str) -> None:
+        self._session.use_physics(variant)
+
 
 def run_task(plugin_name: str, task: EvalTask) -> dict[str, Any]:
     """Evaluate one task on this worker thread's session; the result dict of the local pool's workers."""

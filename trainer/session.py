@@ -89,6 +89,8 @@ class TrialSession:
         self.server_restarts = 0
         self._genes: tuple[float, ...] = tuple(self.template.genes)
         self._outbox: list[str] = []
+        #: the own stub's physics variant (``--physics`` items; () = the calibrated model)
+        self._physics: tuple[str, ...] = ()
         #: optional ``agent.recording.TrajectoryRecorder``: targets vs measured leg angles while walking
         self.recorder: Any = None
 
@@ -106,7 +108,8 @@ class TrialSession:
             log_path = None
             if self.spec.log_dir:
                 log_path = f"{self.spec.log_dir}/stub-{id(self):x}-{self.server_restarts}.log"
-            self._stub = StubProcess.start(extra_args=self.spec.stub_args, log_path=log_path)
+            physics_args = tuple(arg for item in self._physics for arg in ("--physics", item))
+            self._stub = StubProcess.start(extra_args=self.spec.stub_args + physics_args, log_path=log_path)
             self._address = ServerAddress(self._stub.host, self._stub.agent_port, self._stub.monitor_port)
         addr = self._address
         assert addr is not None
@@ -228,6 +231,19 @@ class TrialSession:
         return p is not None and pose_matches(p, x_m, y_m, PLACE_TOL_M, heading_deg, PLACE_TOL_DEG)
 
     # -- one trial -------------------------------------------------------------------------
+    def use_physics(self, variant: str) -> None:
+        """Walk the next trials under the stub physics ``variant`` (``"K=V;K=V"``, "" = the calibrated
+        model; ``server_stub.physics.params``): the own stub is restarted with it when it differs.
+        ``ValueError`` for a bad setting, or for a variant on a given server (its physics is its own)."""
+        from server_stub.physics.params import physics_variant_items
+
+        items = physics_variant_items(variant)
+        if items and not self.is_stub:
+            raise ValueError(f"physics variant {variant!r} needs the trainer's own stubs, not a given server")
+        if items != self._physics:
+            self.close()
+            self._physics = items
+
     def evaluate(self, genes: tuple[float, ...] | list[float], jitter: tuple[float, float, float] = (0.0, 0.0, 0.0)
                  ) -> TrialResult:
         """Walk ``genes`` (ch, ck, A, B, C, ω) from the (jittered) start; returns the judged result."""

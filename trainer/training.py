@@ -76,6 +76,9 @@ class TrainConfig:
     scaling: str = "shift"
     robot_type: int = 0
     stub_timestep_s: float | None = None  # MuJoCo step of the own stubs; None = the stub's default (20 ms)
+    #: robustness: each trial is walked under the calibrated model and again under each of these stub
+    #: physics variants ("K=V;K=V" of server_stub.physics.params.PhysicsParams); the fitness is the mean
+    physics_variants: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -99,7 +102,32 @@ class TrainConfig:
         cfg = cls(**data)
         cfg.check_ranges()
         cfg.check_stub_timestep()
+        cfg.check_physics_variants()
         return cfg
+
+    def check_physics_variants(self) -> None:
+        """``ValueError`` for a bad physics variant, or for variants with servers (their physics is their own)."""
+        from server_stub.physics.params import physics_variant_items
+
+        for variant in self.physics_variants:
+            try:
+                physics_variant_items(variant)
+            except ValueError as exc:
+                raise ValueError(f"setting 'physics_variants': {exc}") from None
+        if self.physics_variants and self.servers:
+            raise ValueError("physics_variants vary the trainer's own stubs: they cannot go with servers")
+
+    @property
+    def trials_per_individual(self) -> int:
+        """``repeats`` starts, each walked under the calibrated model and every physics variant."""
+        return self.repeats * (1 + len(self.physics_variants))
+
+    def trial_physics(self, trial: int) -> tuple[int, str]:
+        """Trial ``trial`` of an individual (0 .. trials_per_individual - 1) -> (its start's repeat
+        index, its physics variant; "" = the calibrated model). Variants share the starts."""
+        per_start = 1 + len(self.physics_variants)
+        v = trial % per_start
+        return trial // per_start, ("" if v == 0 else self.physics_variants[v - 1])
 
     def check_ranges(self) -> None:
         """``ValueError`` naming the setting (as in config.yaml) whose value is out of range."""
@@ -136,7 +164,7 @@ class TrainConfig:
         return GAConfig(population_size=self.population, generations=self.generations,
                         crossover_fraction=self.crossover_fraction, mutation_rate=self.mutation_rate,
                         elite_count=min(self.elite_count, self.population), scaling=self.scaling,
-                        repeats=self.repeats)
+                        repeats=self.trials_per_individual)
 
     def result_affecting(self) -> dict[str, Any]:
         """The settings a resume must match (workers/servers may change between runs)."""
@@ -311,7 +339,8 @@ def _record(task: EvalTask, payload: dict[str, Any]) -> EvaluationRecord:
                                        payload.get("worker_pid"))
 
 
-TrialKey = tuple[tuple[float, ...], tuple[float, float, float]]
+#: (genes, start jitter, physics variant)
+TrialKey = tuple[tuple[float, ...], tuple[float, float, float], str]
 
 
 def evaluate_generation(pool: Any, population: np.ndarray, generation: int, cfg: TrainConfig,
@@ -319,7 +348,8 @@ def evaluate_generation(pool: Any, population: np.ndarray, generation: int, cfg:
                         reuse: dict[tuple[int, int], EvaluationRecord] | None = None,
                         known: dict[TrialKey, EvaluationRecord] | None = None
                         ) -> tuple[np.ndarray, list[EvaluationRecord]]:
-    """Mean fitness per individual over ``cfg.repeats`` trials (NaN for an individual whose trials all failed),
+    """Mean fitness per individual over its ``cfg.trials_per_individual`` trials (``repeats`` starts, each under
+    the calibrated model and every ``physics_variants`` entry; NaN for an individual whose trials all failed),
     and the generation's evaluation records (logged ones included).
 
     ``known`` (only for deterministic servers, i.e. the stub): results of trials already walked,
@@ -345,15 +375,16 @@ def evaluate_generation(pool: Any, population: np.ndarray, generation: int, cfg:
 
     for i, genes in enumerate(population):
         g = tuple(float(x) for x in genes)
-        for r in range(cfg.repeats):
+        for r in range(cfg.trials_per_individual):
             if (i, r) in reuse:
                 records.append(reuse[(i, r)])
                 per_ind[i].append(reuse[(i, r)].fitness)
                 if progress:
                     progress.update(best=reuse[(i, r)].fitness)
                 continue
-            j = jitter_for(cfg.seed, generation, i, r, cfg.jitter_xy_mm, cfg.jitter_heading_deg)
-            key = (g, j)
+            start, physics = cfg.trial_physics(r)
+            j = jitter_for(cfg.seed, generation, i, start, cfg.jitter_xy_mm, cfg.jitter_heading_deg)
+            key = (g, j, physics)
             if known is not None and key in known:
                 log(dataclasses.replace(known[key], generation=generation, individual=i, repeat=r, wall_time_s=0.0,
                                         worker="repeat"))
@@ -362,11 +393,12 @@ def evaluate_generation(pool: Any, population: np.ndarray, generation: int, cfg:
                 pending[key].append((i, r))
                 continue
             pending[key] = [(i, r)]
-            tasks.append(EvalTask(len(tasks), generation, i, r, g, j))
+            tasks.append(EvalTask(len(tasks), generation, i, r, g, j, {"physics": physics} if physics else {}))
+    tasks.sort(key=lambda t: str(t.extra.get("physics", "")))  # one stub restart per variant and worker
     for task, payload in pool.evaluate(tasks):
         rec = _record(task, payload)
         log(rec)
-        key = (task.genes, task.jitter)
+        key = (task.genes, task.jitter, str(task.extra.get("physics", "")))
         if known is not None and rec.end_reason != "error":
             known[key] = rec
         for i, r in pending.get(key, [])[1:]:
@@ -441,9 +473,9 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
         results.close()
         raise
     specs = worker_specs(cfg, template, log_dir=str(out))
-    total = cfg.generations * cfg.population * cfg.repeats
+    total = cfg.generations * cfg.population * cfg.trials_per_individual
     progress = ProgressBar(total, stream, label="trials")
-    progress.resume_at(opt.generation * cfg.population * cfg.repeats)
+    progress.resume_at(opt.generation * cfg.population * cfg.trials_per_individual)
     from trainer.cluster import make_pool  # cluster back end hook (issue 6): 'local' WorkerPool or 'dask' DaskPool
 
     # Trials on stubs are deterministic: a repeated (genes, start) is not walked again.
@@ -452,9 +484,10 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
         known = {}
         for rec in results.evaluations():
             if rec.end_reason != "error" and rec.generation >= 0:
-                j = jitter_for(cfg.seed, rec.generation, rec.individual, rec.repeat, cfg.jitter_xy_mm,
+                start, physics = cfg.trial_physics(rec.repeat)
+                j = jitter_for(cfg.seed, rec.generation, rec.individual, start, cfg.jitter_xy_mm,
                                cfg.jitter_heading_deg)
-                known.setdefault((tuple(rec.genes), j), rec)
+                known.setdefault((tuple(rec.genes), j, physics), rec)
     with results, make_pool(backend, specs, cluster_address, task_timeout_s) as pool:
         while not opt.done:
             population = opt.ask()

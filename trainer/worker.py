@@ -89,7 +89,8 @@ class WorkerSpec:
 
 @dataclass(frozen=True, slots=True)
 class EvalTask:
-    """One trial of one individual. ``jitter`` = (dx_m, dy_m, dheading_deg) of the start."""
+    """One trial of one individual. ``jitter`` = (dx_m, dy_m, dheading_deg) of the start. ``extra``:
+    ``physics`` = the stub physics variant to walk it under (``"K=V;K=V"``; absent = the calibrated model)."""
 
     task_id: int
     generation: int
@@ -125,6 +126,10 @@ def worker_main(conn: Connection, spec: WorkerSpec) -> None:
 
 def _evaluate_with_retries(session: Any, task: EvalTask, max_attempts: int) -> dict[str, Any]:
     errors: list[str] = []
+    try:
+        session.use_physics(str(task.extra.get("physics", "")))
+    except ValueError as exc:
+        return {"error": f"physics variant: {exc}", "fitness": float("nan"), "attempts": 0, "worker_pid": os.getpid()}
     for attempt in range(1, max_attempts + 1):
         t0 = time.perf_counter()
         try:

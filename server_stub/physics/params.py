@@ -14,7 +14,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["DEFAULT_PHYSICS", "PhysicsParams", "parse_physics_overrides"]
+__all__ = ["DEFAULT_PHYSICS", "PhysicsParams", "parse_physics_overrides", "physics_variant_items"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -120,3 +120,12 @@ def parse_physics_overrides(items: Iterable[str], base: PhysicsParams = DEFAULT_
             raise ValueError(f"unknown physics setting {name!r}; known: {', '.join(sorted(known))}")
         changes[name] = _convert(name, value, getattr(base, name))
     return base.replace(**changes)
+
+
+def physics_variant_items(variant: str) -> tuple[str, ...]:
+    """``"contact_friction=1; contact_solref=0.04 3"`` -> ``("contact_friction=1", "contact_solref=0.04 3")``:
+    one physics variant (``;``-separated ``KEY=VALUE`` settings, "" = the calibrated model) as the
+    items of ``tfswalk stub --physics``; ``ValueError`` naming the bad setting."""
+    items = tuple(part.strip() for part in variant.split(";") if part.strip())
+    parse_physics_overrides(items)
+    return items
