@@ -81,6 +81,9 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
 @click.option("--stub-timestep", "stub_timestep_s", type=float, metavar="S",
               help="MuJoCo step of the own stubs, s (finer steps walk gaits faster than the real server: models "
                    "README, Calibration).  [default: 0.02, one step per cycle as the real server]")
+@click.option("--engine", type=click.Choice(["inprocess", "socket"]),
+              help="How the own stubs' trials run: inprocess (in each worker process, the same results bit for "
+                   "bit, faster) or socket (a stub server process per worker, over TCP).  [default: inprocess]")
 @click.option("--physics-variant", "physics_variants", multiple=True, metavar='"K=V;K=V"',
               help="Robust training: also walk every trial under this stub physics variant (PhysicsParams "
                    "settings, as tfswalk stub --physics) and score the mean; repeatable.  [default: none]")
@@ -95,7 +98,8 @@ def train(config_path: str | None, generations: int | None, population: int | No
           servers: tuple[str, ...], real_servers: int | None, rcssserver3d: str | None, seed: int | None,
           optimizer: str | None, repeats: int | None, trial: str | None,
           trial_duration_s: float | None, template: str | None, out_dir: str, resume_dir: str | None,
-          final_repeats: int | None, stub_timestep_s: float | None, physics_variants: tuple[str, ...],
+          final_repeats: int | None, stub_timestep_s: float | None, engine: str | None,
+          physics_variants: tuple[str, ...],
           backend: str | None, cluster_address: str | None, log_level: str) -> None:
     """Run the paper's GA: N generations of TFS gaits walked on stub servers (or given rcssserver3d servers).
 
@@ -112,7 +116,8 @@ def train(config_path: str | None, generations: int | None, population: int | No
     settings = _load_config_file(config_path)
     overrides = {"generations": generations, "population": population, "workers": workers, "seed": seed,
                  "optimizer": optimizer, "repeats": repeats, "trial": trial, "trial_duration_s": trial_duration_s,
-                 "template": template, "final_repeats": final_repeats, "stub_timestep_s": stub_timestep_s}
+                 "template": template, "final_repeats": final_repeats, "stub_timestep_s": stub_timestep_s,
+                 "engine": engine}
     settings.update({k: v for k, v in overrides.items() if v is not None})
     if physics_variants:
         settings["physics_variants"] = list(physics_variants)

@@ -79,6 +79,9 @@ class TrainConfig:
     #: robustness: each trial is walked under the calibrated model and again under each of these stub
     #: physics variants ("K=V;K=V" of server_stub.physics.params.PhysicsParams); the fitness is the mean
     physics_variants: list[str] = field(default_factory=list)
+    #: how the own stubs' trials run: 'inprocess' (in each worker process, bit for bit the socket trial,
+    #: faster: README, Benchmarks) or 'socket' (a stub process per worker); servers are always socket
+    engine: str = "inprocess"
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -144,6 +147,8 @@ class TrainConfig:
         if self.optimizer not in OPTIMIZER_NAMES:
             raise ValueError(f"setting 'optimizer' must be one of {', '.join(OPTIMIZER_NAMES)}, "
                              f"got {self.optimizer!r}")
+        if self.engine not in ("inprocess", "socket"):
+            raise ValueError(f"setting 'engine' must be 'inprocess' or 'socket', got {self.engine!r}")
         if self.trial not in TRIALS:
             raise ValueError(f"setting 'trial' must be one of {', '.join(sorted(TRIALS))}, got {self.trial!r}")
         if self.scaling not in ("shift", "rank"):
@@ -169,7 +174,7 @@ class TrainConfig:
     def result_affecting(self) -> dict[str, Any]:
         """The settings a resume must match (workers/servers may change between runs)."""
         d = self.to_dict()
-        for k in ("workers", "servers", "final_repeats"):
+        for k in ("workers", "servers", "final_repeats", "engine"):
             d.pop(k)
         return d
 
@@ -235,7 +240,7 @@ def worker_specs(cfg: TrainConfig, template: GaitFile, log_dir: str | None = Non
                 for a in addresses]
     n = cfg.workers or default_workers()
     return [WorkerSpec(trial=trial, gait_template=tdict, robot_type=cfg.robot_type, log_dir=log_dir,
-                       stub_args=stub_args(cfg.stub_timestep_s)) for _ in range(n)]
+                       stub_args=stub_args(cfg.stub_timestep_s), engine=cfg.engine) for _ in range(n)]
 
 
 def stub_args(timestep_s: float | None = None) -> tuple[str, ...]:
@@ -447,7 +452,7 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
             if diffs:
                 log.warning("resuming %s with its stored settings; ignored: %s", out, "; ".join(diffs))
             cfg = TrainConfig(**{**stored.to_dict(), "workers": cfg.workers, "servers": cfg.servers,
-                                 "final_repeats": cfg.final_repeats})
+                                 "final_repeats": cfg.final_repeats, "engine": cfg.engine})
             finished = finished_summary(results)
             if finished is not None:
                 results.close()

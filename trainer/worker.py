@@ -85,6 +85,9 @@ class WorkerSpec:
     max_attempts: int = 3
     log_dir: str | None = None
     check_server_settings: bool = True
+    #: own stubs only: ``socket`` (a stub process, an agent and a monitor over TCP) or ``inprocess``
+    #: (``trainer.inprocess_session``: the same trials, bit for bit, in the worker's own process)
+    engine: str = "socket"
 
 
 @dataclass(frozen=True, slots=True)
@@ -101,12 +104,23 @@ class EvalTask:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
+def make_session(spec: WorkerSpec) -> Any:
+    """The trial session of a worker: :class:`trainer.inprocess_session.InProcessSession` for own stubs
+    with ``engine`` ``inprocess``, else a :class:`trainer.session.TrialSession` (imported here: the
+    parent process needs no MuJoCo)."""
+    if spec.engine == "inprocess" and spec.server is None:
+        from trainer.inprocess_session import InProcessSession
+
+        return InProcessSession(spec)
+    from trainer.session import TrialSession
+
+    return TrialSession(spec)
+
+
 def worker_main(conn: Connection, spec: WorkerSpec) -> None:
     """Process entry point: serve tasks from ``conn`` until it sends ``None`` or closes."""
-    from trainer.session import TrialSession  # imported here: the parent process needs no MuJoCo
-
     logging.basicConfig(level=os.environ.get("TFSWALK_WORKER_LOG", "WARNING"))
-    session = TrialSession(spec)
+    session = make_session(spec)
     try:
         while True:
             try:
