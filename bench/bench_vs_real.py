@@ -4,10 +4,15 @@
 
 One fixed gait set (gaits that walk and gaits that fall: the starter, the committed paper-run
 gait, the omega sweep of the starter's posture and 8 random Table I gaits), walked in trials of
-20 s and of 77 s by the trainer's worker pool, once on ``--workers`` stubs it starts and once on
-``--workers`` local real servers (``trainer.rcssserver3d``: ``$RCSSSERVER3D`` or PATH), in
-alternating rounds in this one run. Prints simulated seconds walked per wall second for each,
-and the ratio stub / real. Without an rcssserver3d the real half is skipped.
+20 s and of 77 s by the trainer's worker pool, in alternating rounds in this one run, on
+``--workers`` workers each:
+
+* ``inprocess``: the trainer's own stubs with the in-process engine (``tfswalk train``'s default);
+* ``socket``: the trainer's own stubs as stub server processes over TCP (``--engine socket``);
+* ``real``: local real rcssserver3d servers (``trainer.rcssserver3d``: ``$RCSSSERVER3D`` or PATH).
+
+Prints simulated seconds walked per wall second for each and the ratios against the real
+servers. Without an rcssserver3d the real half is skipped.
 """
 
 from __future__ import annotations
@@ -70,8 +75,8 @@ def main() -> int:
     template = gait_to_dict(load_gait(ROOT / "gaits" / "starter.yaml"))
     genes = gait_set()
     durations = tuple(a.durations)
-    stub_specs = [WorkerSpec(trial=PAPER_TRIAL, gait_template=template, stub_args=stub_args())
-                  for _ in range(a.workers)]
+    engines = {e: [WorkerSpec(trial=PAPER_TRIAL, gait_template=template, stub_args=stub_args(), engine=e)
+                   for _ in range(a.workers)] for e in ("inprocess", "socket")}
     try:
         from trainer.rcssserver3d import RealServerGroup, find_rcssserver3d
 
@@ -80,12 +85,13 @@ def main() -> int:
         install = None
         print(f"(no rcssserver3d: {exc}; stub half only)")
     print(f"{len(genes)} gaits x {len(durations)} durations {durations} s, {a.workers} workers, {a.rounds} rounds")
-    rates: dict[str, list[float]] = {"stub": [], "real": []}
+    rates: dict[str, list[float]] = {"inprocess": [], "socket": [], "real": []}
     for r in range(a.rounds):
-        sim, wall, falls = walk(stub_specs, genes, durations)
-        rates["stub"].append(sim / wall)
-        print(f"round {r + 1} stub: {sim:.0f} simulated s in {wall:.1f} s = {sim / wall:.1f} sim s per wall s "
-              f"({falls} falls)", flush=True)
+        for engine, specs in engines.items():
+            sim, wall, falls = walk(specs, genes, durations)
+            rates[engine].append(sim / wall)
+            print(f"round {r + 1} {engine}: {sim:.0f} simulated s in {wall:.1f} s = {sim / wall:.1f} sim s per "
+                  f"wall s ({falls} falls)", flush=True)
         if install is not None:
             with RealServerGroup(a.workers, install) as group:
                 real_specs = [WorkerSpec(trial=PAPER_TRIAL, gait_template=template, server=ServerAddress.parse(x))
@@ -94,13 +100,15 @@ def main() -> int:
             rates["real"].append(sim / wall)
             print(f"round {r + 1} real: {sim:.0f} simulated s in {wall:.1f} s = {sim / wall:.1f} sim s per wall s "
                   f"({falls} falls)", flush=True)
-    stub = statistics.median(rates["stub"])
-    print(f"\nstub: median {stub:.1f} sim s per wall s")
+    print()
+    for name, values in rates.items():
+        if values:
+            print(f"{name}: median {statistics.median(values):.1f} sim s per wall s")
     if rates["real"]:
         real = statistics.median(rates["real"])
-        print(f"real: median {real:.1f} sim s per wall s")
-        print(f"ratio stub / real: {stub / real:.2f}x (per round: "
-              + ", ".join(f"{s / q:.2f}" for s, q in zip(rates["stub"], rates["real"], strict=True)) + ")")
+        for engine in engines:
+            per_round = ", ".join(f"{s / q:.2f}" for s, q in zip(rates[engine], rates["real"], strict=True))
+            print(f"ratio {engine} / real: {statistics.median(rates[engine]) / real:.2f}x (per round: {per_round})")
     return 0
 
 
