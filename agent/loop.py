@@ -1,6 +1,6 @@
 """The agent loop: handshake, then per perception parse -> world model -> behaviour -> one frame.
 
-Handshake (reference §2.1, §15): connect; send ``(scene ...)`` (+ ``(syn)`` in sync mode);
+Handshake (docs/server-facts.md §2.1, §15): connect; send ``(scene ...)`` (+ ``(syn)`` in sync mode);
 while waiting for the first perception in sync mode resend ``(syn)`` every ~5 ms (cuts
 0.7.3's ~2 s join stall to ~15 ms); answer the first perception with ``(init ...)`` (never in
 the scene's frame); send the configured beam in the frame after init.
@@ -43,7 +43,7 @@ __all__ = [
 
 _log = logging.getLogger(__name__)
 
-#: Play modes in which the server obeys ``beam`` (reference §4.3).
+#: Play modes in which the server obeys ``beam`` (docs/server-facts.md §4.3).
 BEAM_PLAY_MODES = frozenset({"BeforeKickOff", "Goal_Left", "Goal_Right"})
 
 EXIT_SERVER_CLOSED = "server closed connection"

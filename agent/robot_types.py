@@ -6,7 +6,7 @@ speeds, axes and anchors, and the left/right mirror signs.
 
 Frames: the NAO body (torso) frame is **x = robot's right, y = robot's front, z = up**
 (the model is built facing +y). Angles in degrees unless the name says ``_rad``; motor
-speeds in rad/s. Source: ``rcssserver3d-protocol.md`` §5 and §6 (``naoleg.rsg``,
+speeds in rad/s. Source: ``docs/server-facts.md`` §5 and §6 (``naoleg.rsg``,
 ``naoarm.rsg``, ``naoneckhead.rsg``, ``naorobottypes.rb``).
 """
 

@@ -85,7 +85,7 @@ def run(cycles: int, n_agents: int, realtime: bool = False, walk: bool = False) 
         monitor = MonitorClient(stub.host, stub.monitor_port)
         t_join = time.perf_counter()
         gait = load_gait(GAIT) if walk else None
-        for k in range(n_agents):  # one at a time, each answering, as agents should join (reference §15)
+        for k in range(n_agents):  # one at a time, each answering, as agents should join (docs/server-facts.md §15)
             behaviour = WalkBehaviour(gait) if gait is not None else None
             agents.append(MinimalAgent(stub.agent_port, "Alpha" if k % 2 == 0 else "Beta", behaviour))
             while not agents[-1].numbered:

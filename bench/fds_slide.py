@@ -2,7 +2,7 @@
 (a physics figure, not a speed one).
 
 rcssserver3d's robot-field contacts have FDS 5e-3: a contact slides at 5e-3 m/s per N of tangential
-force (reference §6.3). The stub's contacts have no FDS, but MuJoCo's soft friction creeps too. This walks a
+force (docs/server-facts.md §6.3). The stub's contacts have no FDS, but MuJoCo's soft friction creeps too. This walks a
 gait in one process (``trainer.inprocess.InProcessTrial``, the paper trial's start) and, every cycle after the ramp-in,
 on a copy of the state with consistent kinematics (``mj_forward``), takes each foot's loaded contacts
 with the ground (normal force above ``--min-normal`` N) and compares

@@ -1,6 +1,6 @@
 """Agent port of the stub: listening socket, one :class:`AgentConnection` per client, effector parsing.
 
-Wire behaviour follows rcssserver3d 0.7.3 (reference §1, §2, §4, §15):
+Wire behaviour follows rcssserver3d 0.7.3 (docs/server-facts.md §1, §2, §4, §15):
 
 * 4-byte big-endian length framing (:mod:`agent.protocol.framing`); nothing is sent to a
   client before its robot exists.
@@ -47,7 +47,7 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-#: ``scene`` file names accepted (reference §2.1).
+#: ``scene`` file names accepted (docs/server-facts.md §2.1).
 SCENE_HETERO = "rsg/agent/nao/nao_hetero.rsg"
 SCENE_PLAIN = "rsg/agent/nao/nao.rsg"
 #: Bytes taken from one socket per cycle before the others get their turn.
@@ -197,7 +197,7 @@ class AgentConnection:
     #: depends on the saved state alone (exact in sync mode)
     discard_until_syn: bool = False
     _warned: set[str] = field(default_factory=set)
-    #: per-listener hear capacity (reference §3.2 mHearMax 2, inc 1, decay 2) for 'team'/'opp'
+    #: per-listener hear capacity (docs/server-facts.md §3.2 mHearMax 2, inc 1, decay 2) for 'team'/'opp'
     hear_credit: dict[str, int] = field(default_factory=lambda: {"team": 2, "opp": 2})
 
     def __post_init__(self) -> None:

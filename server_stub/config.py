@@ -2,7 +2,7 @@
 
 Defaults are the *training* settings: sync mode on, real time off, beam noise off, any field
 position allowed for beams, automatic referee off. They differ from a stock rcssserver3d
-0.7.3 in the ways listed in the field comments (reference §7.3, §10.3, §15 "trial-mode
+0.7.3 in the ways listed in the field comments (docs/server-facts.md §7.3, §10.3, §15 "trial-mode
 settings").
 """
 

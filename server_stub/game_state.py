@@ -1,8 +1,8 @@
 """Soccer game state of the stub: play mode, game time, half, scores, teams, fouls.
 
-Play modes and their indices follow rcssserver3d 0.7.3 (reference §3.3); the index is what the
+Play modes and their indices follow rcssserver3d 0.7.3 (docs/server-facts.md §3.3); the index is what the
 monitor reports as ``play_mode``. Game time only runs outside ``BeforeKickOff`` and
-``GameOver`` (reference §3.2 ``t``). Sim time (the agents' ``now``) is kept by the server, not
+``GameOver`` (docs/server-facts.md §3.2 ``t``). Sim time (the agents' ``now``) is kept by the server, not
 here. The optional automatic referee (:class:`Referee`, a subset of the 0.7.3 rules) is off
 by default.
 """
@@ -32,7 +32,7 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-#: rcssserver3d 0.7.3 play modes; tuple index = monitor ``play_mode`` index (reference §3.3).
+#: rcssserver3d 0.7.3 play modes; tuple index = monitor ``play_mode`` index (docs/server-facts.md §3.3).
 PLAY_MODES: tuple[str, ...] = tuple(_PLAY_MODES)
 _PLAY_MODE_INDEX = {name: i for i, name in enumerate(PLAY_MODES)}
 
@@ -109,7 +109,7 @@ class StubGameState:
     def team_side_for(self, team_name: str) -> str | None:
         """Side for ``team_name``: the first name seen gets 'left', the second 'right', a third None.
 
-        Claims a free side for a new name (reference §2.2 ``GetTeamIndex``).
+        Claims a free side for a new name (docs/server-facts.md §2.2 ``GetTeamIndex``).
         """
         if team_name == self.team_left:
             return "left"
@@ -141,7 +141,7 @@ class RobotView:
 
 @dataclass
 class Referee:
-    """A small subset of the 0.7.3 automatic referee (reference §10.2), used only with ``--referee``.
+    """A small subset of the 0.7.3 automatic referee (docs/server-facts.md §10.2), used only with ``--referee``.
 
     Implemented: half time at ``half_time_s`` game time (-> BeforeKickOff, half 2) and GameOver at
     twice that; goals (ball fully behind a goal line between the posts, under the bar) ->
@@ -203,7 +203,7 @@ class Referee:
             log.info("referee: %s, score %d:%d", game.play_mode, game.score_left, game.score_right)
             return None
         if self.last_toucher is None:
-            return None  # an untouched ball outside the field triggers nothing (reference §15)
+            return None  # an untouched ball outside the field triggers nothing (docs/server-facts.md §15)
         other = "Right" if self.last_toucher == "left" else "Left"
         if abs(by) > half_w + BALL_RADIUS_M:
             game.set_play_mode(f"KickIn_{other}")

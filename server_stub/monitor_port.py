@@ -1,6 +1,6 @@
 """Monitor port of the stub (rcssserver3d default 3200): scene-graph stream out, trainer commands in.
 
-Reference §8/§9. Several monitors may connect. Each new monitor gets a full state at once;
+docs/server-facts.md §8/§9. Several monitors may connect. Each new monitor gets a full state at once;
 then on every monitor cycle (every 2nd cycle, driven by the server loop) every monitor gets the
 same frame: a full state (``RSG``) when the scene structure changed (``server.structure_version``)
 or a ``(reqfullstate)`` arrived, otherwise a partial state (``RDS``). One "last sent" cache

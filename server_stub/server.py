@@ -1,6 +1,6 @@
 """The stub server: rcssserver3d 0.7.3's cycle loop around a MuJoCo :class:`NaoWorld`.
 
-One cycle (reference §7.2), 0.02 s of sim time:
+One cycle (docs/server-facts.md §7.2), 0.02 s of sim time:
 
 1. **StartCycle** - accept connections; read every pending agent frame; hinge velocities are
    realised at once, scene/init/beam/say stored. In sync mode keep reading (``selectors``
@@ -480,7 +480,7 @@ class StubServer:
         rec = conn.record
         assert rec.robot_id is not None
         if self.game.play_mode not in BEAM_PLAY_MODES:
-            return  # silently ignored in every other mode (reference §4.3)
+            return  # silently ignored in every other mode (docs/server-facts.md §4.3)
         pos, yaw = beam_pose(req, rec.team_side, self.config, self.rng)
         self.world.place_robot(rec.robot_id, pos, yaw_deg=yaw)
 

@@ -1,6 +1,6 @@
 """Teams and uniform numbers: where ``init`` puts a robot, which unum it gets, when a side is free again.
 
-Rules of rcssserver3d 0.7.3 (reference §2.2): a team side is claimed by the first agent that
+Rules of rcssserver3d 0.7.3 (docs/server-facts.md §2.2): a team side is claimed by the first agent that
 inits with a team name (:meth:`StubGameState.team_side_for`); unum 0 asks for the lowest free
 number; a taken or out-of-range number fails the init. A side is released when its last agent
 leaves it. Positions: world frame, m.
@@ -25,7 +25,7 @@ MAX_UNUM = 11
 
 
 def init_position(side: str, slot: int) -> tuple[float, float, float]:
-    """Init position of the ``slot``-th robot (0-based) of ``side`` (reference §2.2), world frame, m.
+    """Init position of the ``slot``-th robot (0-based) of ``side`` (docs/server-facts.md §2.2), world frame, m.
 
     Left team: (-14.2, 9.2, 0.4), each further robot 1.2 m lower in y; below y = -10 the next
     column, 1.2 m further towards the centre. Right team: mirrored in x.

@@ -1,6 +1,6 @@
 """Trainer commands received on the monitor port, applied with rcssserver3d 0.7.3 semantics.
 
-Reference §9 and ``tests/fixtures/trainer_effects.txt`` (the real server's effect of each
+docs/server-facts.md §9 and ``tests/fixtures/trainer_effects.txt`` (the real server's effect of each
 command). The wire format, built and parsed, is :mod:`agent.protocol.trainer_commands`; this
 module is what a command does to the game. A frame may hold several commands; they are applied
 in order. Unknown or malformed commands are logged (once per kind) and ignored, like the real

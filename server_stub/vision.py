@@ -1,6 +1,6 @@
 """The NAO's ``See`` perceptor: rcssserver3d 0.7.3 RestrictedVisionPerceptor as configured for the NAO.
 
-Reference §3.4. Everything is seen from the **head** body part (world pose from
+docs/server-facts.md §3.4. Everything is seen from the **head** body part (world pose from
 ``NaoWorld.body_poses(rid)['head']``); head frame: x = right, y = forward, z = up.
 
 * ``pol d h v``: d = distance from the head centre (m); h = horizontal angle (deg) in the head's

@@ -1,4 +1,4 @@
-"""The generated MJCF matches the rcssserver3d NAO tables (protocol reference §5, §6, §10)."""
+"""The generated MJCF matches the rcssserver3d NAO tables (docs/server-facts.md §5, §6, §10)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Trainer commands on the monitor port, with the real 0.7.3 semantics (reference §9, fixtures/trainer_effects.txt)."""
+"""Trainer commands on the monitor port, with the real 0.7.3 semantics (docs/server-facts.md §9,
+fixtures/trainer_effects.txt)."""
 
 from __future__ import annotations
 

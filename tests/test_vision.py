@@ -1,4 +1,5 @@
-"""The stub's See perceptor (RestrictedVisionPerceptor geometry, reference §3.4) against hand geometry and a capture."""
+"""The stub's See perceptor (RestrictedVisionPerceptor geometry, docs/server-facts.md §3.4) against hand geometry
+and a capture."""
 
 from __future__ import annotations
 

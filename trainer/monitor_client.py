@@ -1,12 +1,12 @@
 """Monitor-port client of rcssserver3d: reads the scene stream and sends trainer commands.
 
-Reference: ``rcssserver3d-protocol.md`` §8 (stream) and §9 (trainer commands). Frames use
+Reference: ``docs/server-facts.md`` §8 (stream) and §9 (trainer commands). Frames use
 the 4-byte big-endian length prefix (:mod:`agent.protocol.framing`). The client keeps a
 :class:`agent.protocol.scene_graph.reader.SceneGraph` up to date, produces one
 :class:`~agent.protocol.scene_graph.reader.MonitorSnapshot` per frame and sends ``(reqfullstate)`` by
 itself when a partial update does not fit the model.
 
-Timing facts that matter to callers (§7, README of the captures): the server sends a
+Timing facts that matter to callers (docs/server-facts.md §7.1, §15; tests/fixtures/README.txt): the server sends a
 monitor frame every 2nd cycle (0.04 s) and reads trainer commands only every 2nd cycle, so
 an effect shows up a few frames after the command. Wait for the effect with
 :meth:`MonitorClient.wait_until` (conditions on frames), never with sleeps.

@@ -16,7 +16,7 @@ driving the legs on the ground only throws it around (moving the trainer's measu
 zero speeds keep the body still and deterministic until the trainer resets the trial.
 
 Timing: the perception stamped ``T`` is answered by a command that acts over ``[T + dt, T + 2dt]``
-(rcssserver3d-protocol.md §7.2), so targets are evaluated at ``T + lead_cycles * dt`` (default 2)
+(docs/server-facts.md §7.2), so targets are evaluated at ``T + lead_cycles * dt`` (default 2)
 and the PD predicts the angle one cycle ahead from the command in flight (agent/control/pd.py).
 The gait time is sim time since the first PlayOn perception, so a missed perception does not
 shift the phase. The same sequence of world states gives the same actions (no randomness).

@@ -8,7 +8,7 @@ in degrees. The control law per joint is::
 then the target is first clamped into ``[min + margin, max - margin]`` and ``v`` to the joint's
 maximum speed and away from its stops.
 
-Pipeline delay (rcssserver3d-protocol.md §7.2): the perception stamped ``T`` shows the state at
+Pipeline delay (docs/server-facts.md §7.2): the perception stamped ``T`` shows the state at
 ``T``; the reply to it is applied during the physics step ``[T + dt, T + 2 dt]``, while the step
 ``[T, T + dt]`` still runs the *previous* command (the one "in flight"). So the controller
 

@@ -19,7 +19,7 @@ in ``docs/tfs-gait.md``. Summary, with the phase ``phi = omega * t`` (wrapped to
 * ankle (NAO ``lj5``, + = toes up): ``-(lj3 + lj4)`` keeps the sole parallel to the torso.
 
 The right leg uses ``phi + pi`` (half a period later). Same signs on both legs for
-lj3/lj4/lj5 (mirror rules, rcssserver3d-protocol.md §5).
+lj3/lj4/lj5 (mirror rules, docs/server-facts.md §5).
 
 Units: angles in degrees, ``omega`` in radians per unit of ``t`` (the caller chooses: the gait
 file's default is radians per 20 ms cycle, so ``t`` is in cycles). Rates returned by the

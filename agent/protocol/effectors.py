@@ -1,4 +1,4 @@
-"""Effector commands the agent sends (reference §4).
+"""Effector commands the agent sends (docs/server-facts.md §4).
 
 Every function returns the S-expression text of one command (or several back to back for
 :func:`hinge_commands`); the caller concatenates all commands of a cycle into ONE frame.
@@ -84,7 +84,7 @@ def beam_command(x_m: float, y_m: float, rot_deg: float) -> str:
 
 
 def is_valid_say_message(message: str) -> bool:
-    """The ``say`` rule (reference §3.2): 1-20 chars of printable ASCII 0x21-0x7E except '(' and ')'.
+    """The ``say`` rule (docs/server-facts.md §3.2): 1-20 chars of printable ASCII 0x21-0x7E except '(' and ')'.
 
     The server drops any other message; :func:`say_command` refuses it.
     """

@@ -1,7 +1,7 @@
 """Length-prefix framing of rcssserver3d's agent and monitor ports (both directions).
 
 Every message is a 4-byte big-endian unsigned length followed by that many bytes of
-ASCII payload (reference §1.2). No terminator. A TCP read may return part of a frame or
+ASCII payload (docs/server-facts.md §1.2). No terminator. A TCP read may return part of a frame or
 several frames; :class:`FrameDecoder` reassembles them. A length prefix above the
 configured limit raises :class:`FrameError` *before* any buffer of that size is allocated
 (a corrupt prefix would otherwise make the reader wait for gigabytes).

@@ -1,5 +1,5 @@
 # ruff: noqa: UP031  (printf-style formatting on purpose: it is the C %.2f of the real server, and fast)
-"""Writes the agent's perception frame exactly as rcssserver3d 0.7.3 does (reference §3.1-§3.2).
+"""Writes the agent's perception frame exactly as rcssserver3d 0.7.3 does (docs/server-facts.md §3.1-§3.2).
 
 The writing direction of the perception protocol (the stub's agent port, in-process trials);
 :mod:`agent.protocol.perceptors` is the reading direction.

@@ -1,4 +1,4 @@
-"""Typed perception messages of rcssserver3d 0.7.3 (reference §3).
+"""Typed perception messages of rcssserver3d 0.7.3 (docs/server-facts.md §3).
 
 ``parse_perception(frame)`` turns one agent-port frame into a :class:`Perception`.
 
@@ -57,7 +57,7 @@ __all__ = [
 
 _log = logging.getLogger(__name__)
 
-#: Play modes of 0.7.3; the index is the monitor's ``play_mode`` number (reference §3.3).
+#: Play modes of 0.7.3; the index is the monitor's ``play_mode`` number (docs/server-facts.md §3.3).
 PLAY_MODES: tuple[str, ...] = (
     "BeforeKickOff", "KickOff_Left", "KickOff_Right", "PlayOn", "KickIn_Left", "KickIn_Right",
     "corner_kick_left", "corner_kick_right", "goal_kick_left", "goal_kick_right", "offside_left",
@@ -66,7 +66,7 @@ PLAY_MODES: tuple[str, ...] = (
 )
 _PLAY_MODE_INDEX = {name: i for i, name in enumerate(PLAY_MODES)}
 
-#: Corner flags and goal posts the NAO's vision reports (absolute names, reference §3.4).
+#: Corner flags and goal posts the NAO's vision reports (absolute names, docs/server-facts.md §3.4).
 FLAG_NAMES = frozenset({"F1L", "F2L", "F1R", "F2R"})
 GOAL_POST_NAMES = frozenset({"G1L", "G2L", "G1R", "G2R"})
 

@@ -1,4 +1,4 @@
-"""The real server's clock, as every part of tfswalk sees it (rcssserver3d-protocol.md §7.1).
+"""The real server's clock, as every part of tfswalk sees it (docs/server-facts.md §7.1).
 
 One cycle is one physics step of simulated time and one perception per agent; the monitor
 stream and the trainer commands run every 2nd cycle; ``See`` comes with every 3rd perception.

@@ -1,4 +1,5 @@
-"""Trainer commands on the monitor port (reference §9), both directions: built by a trainer, parsed by a server.
+"""Trainer commands on the monitor port (docs/server-facts.md §9), both directions: built by a trainer,
+parsed by a server.
 
 Builders (``*_command``) return the text of one command; several commands may go into one frame.
 Numbers are fixed point with at most 6 decimals (:func:`format_value`), except in the tfswalk

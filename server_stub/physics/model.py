@@ -1,7 +1,7 @@
 """MJCF generation for the rcssserver3d NAO (hetero types 0-4) and the soccer field.
 
 Every number comes from the upstream 0.7.3 RSG files as summarised in
-``rcssserver3d-protocol.md`` §5, §6 and §10 (``nao_hetero.rsg``, ``naoneckhead.rsg``,
+``docs/server-facts.md`` §5, §6 and §10 (``nao_hetero.rsg``, ``naoneckhead.rsg``,
 ``naoarm.rsg``, ``naoleg.rsg``, ``naolegtoe.rsg``, ``naorobottypes.rb``, ``soccer.rsg``,
 ``goal.rsg``); ``server_stub/models/nao/README.md`` derives them one by one.
 

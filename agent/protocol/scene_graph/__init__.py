@@ -1,4 +1,4 @@
-"""The monitor stream's scene graph (reference §8), both directions in one place.
+"""The monitor stream's scene graph (docs/server-facts.md §8), both directions in one place.
 
 * :mod:`~agent.protocol.scene_graph.static_scene`: the real 0.7.3 server's recorded static text
   (game parameters, play-mode list, the 35 static top-level nodes, the ball mesh and the NAO

@@ -1,6 +1,6 @@
 """Model of the rcssserver3d monitor stream: scene graph (full + partial) and game state.
 
-Reference: ``rcssserver3d-protocol.md`` §8. Every monitor frame is three S-expressions:
+Reference: ``docs/server-facts.md`` §8. Every monitor frame is three S-expressions:
 ``(predicates…)``, a header ``(RSG 0 1)`` (full state) or ``(RDS 0 1)`` (partial update)
 and ``(nodes…)``. The partial tree mirrors the last full tree **by child index**; a
 transform's ``(SLT m0 … m15)`` replaces the stored local matrix when present and
@@ -9,7 +9,7 @@ transform's ``(SLT m0 … m15)`` replaces the stored local matrix when present a
 sets :attr:`SceneGraph.needs_full_state` and ignores scene deltas until the next full state
 (the client then sends ``(reqfullstate)``). It never raises for that.
 
-Objects are found by content, not by index (lesson 4 of ``trials-and-peers.md``):
+Objects are found by content, not by index (lesson 4 of ``docs/server-facts.md`` (Trials and peers)):
 
 * ball = the transform whose child mesh loads a path ending in ``soccerball.obj``;
 * agent = a top-level subtree holding a mesh ``models/naobody<T>.obj``; ``T`` = robot type,
@@ -60,7 +60,7 @@ __all__ = [
 
 _log = logging.getLogger(__name__)
 
-#: Play-mode names by monitor index for rcssserver3d 0.7.3 (§3.3); used when a stream has
+#: Play-mode names by monitor index for rcssserver3d 0.7.3 (docs/server-facts.md §3.3); used when a stream has
 #: not (yet) sent its own ``play_modes`` list.
 PLAY_MODES_073: tuple[str, ...] = tuple(PLAY_MODES)
 #: Simulated time between two monitor frames (every 2nd 0.02 s cycle), s.
@@ -113,7 +113,7 @@ class SceneNode:
 
 @dataclass(frozen=True, slots=True)
 class Foul:
-    """``(foul INDEX TYPE TEAM UNUM)``: TYPE 0 crowding … 7 self-collision (§8.2)."""
+    """``(foul INDEX TYPE TEAM UNUM)``: TYPE 0 crowding … 7 self-collision (docs/server-facts.md §8.2)."""
 
     index: int
     foul_type: int

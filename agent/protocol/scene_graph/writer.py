@@ -1,7 +1,7 @@
 """Monitor scene-graph text as the real server writes it: full states (``RSG``) and partial states
 (``RDS``); the stub's monitor port sends it.
 
-Writes the third expression of a monitor frame (reference §8.3/§8.4) in the real 0.7.3 node
+Writes the third expression of a monitor frame (docs/server-facts.md §8.3/§8.4) in the real 0.7.3 node
 order: the 35 static top-level nodes (recorded data, :mod:`agent.protocol.scene_graph.static_scene`), the ball
 transform (top-level node 35), then one subtree per agent that has a robot, in connection order.
 An agent's top node has an identity SLT; its children are the body parts in the real order
@@ -271,7 +271,7 @@ class GameStateLike(Protocol):
 
 
 class PredicateWriter:
-    """Game-state predicate lists (reference §8.2), with one "last sent" record for all monitors."""
+    """Game-state predicate lists (docs/server-facts.md §8.2), with one "last sent" record for all monitors."""
 
     def __init__(self) -> None:
         self._sent_team_left: str | None = None
