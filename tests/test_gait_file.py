@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from agent.gait.gait_file import (
     GENE_NAMES,
     PAPER_BOUNDS,
-    GaitFile,
+    Gait,
     GaitFileError,
     dumps_gait,
     gait_from_dict,
@@ -166,13 +166,13 @@ def test_bad_time_base_unit_and_bad_yaml(tmp_path: Path) -> None:
 def test_genes_round_trip_through_from_genes() -> None:
     template = load_gait(starter_gait_path())
     genes = (1.5, -12.25, 20.0, -5.0, -33.0, 0.4)
-    g = GaitFile.from_genes(genes, template)
+    g = Gait.from_genes(genes, template)
     assert g.genes == genes
     assert g.posture_deg == template.posture_deg and g.pd == template.pd
     with pytest.raises(GaitFileError, match="expected 6 genes"):
-        GaitFile.from_genes(genes[:5], template)
+        Gait.from_genes(genes[:5], template)
     with pytest.raises(GaitFileError, match=r"params\.a_deg .* outside"):
-        GaitFile.from_genes((1.5, -12.25, 50.0, -5.0, -33.0, 0.4), template)
+        Gait.from_genes((1.5, -12.25, 50.0, -5.0, -33.0, 0.4), template)
 
 
 
@@ -181,7 +181,7 @@ def test_genes_round_trip_through_from_genes() -> None:
 @settings(max_examples=100, deadline=None)
 def test_save_and_load_preserve_every_bit(genes: tuple[float, ...]) -> None:
     template = loads_gait(starter_gait_path().read_text())
-    g = GaitFile.from_genes(genes, template)
+    g = Gait.from_genes(genes, template)
     back = loads_gait(dumps_gait(g))
     assert back == g
     assert all(a.hex() == b.hex() for a, b in zip(back.genes, genes, strict=True))
@@ -189,7 +189,7 @@ def test_save_and_load_preserve_every_bit(genes: tuple[float, ...]) -> None:
 
 def test_save_gait_writes_a_loadable_file_with_tiny_floats(tmp_path: Path) -> None:
     template = load_gait(starter_gait_path())
-    g = GaitFile.from_genes((1e-7, -3e-12, 0.1 + 0.2, -1e-300, -0.0, 0.05000000000000001), template)
+    g = Gait.from_genes((1e-7, -3e-12, 0.1 + 0.2, -1e-300, -0.0, 0.05000000000000001), template)
     p = tmp_path / "out.yaml"
     save_gait(g, p)
     back = load_gait(p)

@@ -10,7 +10,7 @@ import yaml
 
 from agent.behaviours.walk import WalkBehaviour
 from agent.fall_detection import FallDetector, tilt_deg
-from agent.gait.gait_file import GaitFile, load_gait, starter_gait_path
+from agent.gait.gait_file import Gait, load_gait, starter_gait_path
 from agent.gait.tfs import gait_targets
 from agent.robot_types import joints_for_type
 
@@ -51,7 +51,7 @@ class FakeWorld:
         self.cycle += 1
 
 
-def _gait(**kw: float) -> GaitFile:
+def _gait(**kw: float) -> Gait:
     g = load_gait(starter_gait_path())
     return dataclasses.replace(g, **kw) if kw else g
 
@@ -168,7 +168,7 @@ def test_stops_and_freezes_on_a_fall() -> None:
 
 def test_set_gait_takes_effect_at_the_next_play_on() -> None:
     g1 = _gait()
-    g2 = GaitFile.from_genes((5.0, -30.0, 20.0, -10.0, -35.0, 0.2), g1)
+    g2 = Gait.from_genes((5.0, -30.0, 20.0, -10.0, -35.0, 0.2), g1)
     w, beh = FakeWorld(), WalkBehaviour(g1)
     w.play_mode = "PlayOn"
     _run(w, beh, 10)

@@ -43,7 +43,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from agent.gait.gait_file import GaitFile, load_gait, starter_gait_path
+from agent.gait.gait_file import Gait, load_gait, starter_gait_path
 from agent.gait.tfs import TfsParams
 from agent.protocol.timing import CYCLE_S
 from agent.robot_types import joints_for_type
@@ -95,7 +95,7 @@ def observation_layout(robot_type: int = 0) -> dict[str, slice]:
     return out
 
 
-def without_heading_hold(gait: GaitFile) -> GaitFile:
+def without_heading_hold(gait: Gait) -> Gait:
     """``gait`` with the gyro heading hold off (``extras.heading_*`` gains 0): in the tfs mode the policy steers."""
     extras = dataclasses.replace(gait.extras, heading_gain_per_deg=0.0, heading_integral_gain_per_deg_s=0.0)
     return dataclasses.replace(gait, extras=extras)
@@ -122,7 +122,7 @@ class NaoWalkEnv(gym.Env[np.ndarray, np.ndarray]):
         trial: TrialSpec = PAPER_TRIAL,
         max_episode_s: float | None = None,
         tfs_step_s: float = 1.0,
-        gait: GaitFile | None = None,
+        gait: Gait | None = None,
         start_jitter_m: float = 0.005,
         start_jitter_deg: float = 0.5,
         substep_s: float = DEFAULT_TIMESTEP_S,
@@ -246,7 +246,7 @@ class NaoWalkEnv(gym.Env[np.ndarray, np.ndarray]):
         """Nothing to release (no sockets, no processes); the MuJoCo world is freed with the env."""
 
 
-def _tfs_params(genes: np.ndarray, template: GaitFile) -> TfsParams:
+def _tfs_params(genes: np.ndarray, template: Gait) -> TfsParams:
     """Genes (ch, ck, A, B, C deg; omega rad per cycle) -> params in ``template``'s omega unit."""
     ch, ck, a, b, c, omega_per_cycle = (float(v) for v in genes)
     omega = omega_per_cycle if template.omega_unit == "rad_per_cycle" else omega_per_cycle / template.cycle_s

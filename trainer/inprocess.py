@@ -45,7 +45,7 @@ import numpy as np
 
 from agent.behaviours.walk import WalkBehaviour
 from agent.field import heading_to_yaw_deg
-from agent.gait.gait_file import GaitFile
+from agent.gait.gait_file import Gait
 from agent.protocol.effectors import HINGE_DECIMALS
 from agent.protocol.perceptors import Acceleration, ForceResistance, GyroRate, PerceivedGameState, Perception
 from agent.protocol.scene_graph.writer import SLT_CHANGE_THRESHOLD
@@ -143,7 +143,7 @@ class InProcessTrial:
     ``world`` and ``robot_id`` are public for renderers and benchmarks.
     """
 
-    def __init__(self, template: GaitFile, trial: TrialSpec, robot_type: int = 0,
+    def __init__(self, template: Gait, trial: TrialSpec, robot_type: int = 0,
                  substep_s: float = DEFAULT_TIMESTEP_S, physics: PhysicsParams = DEFAULT_PHYSICS) -> None:
         self.template = template
         self.trial = trial
@@ -172,7 +172,7 @@ class InProcessTrial:
         self._fell = False
 
     # ------------------------------------------------------------------ the start
-    def start(self, gait: GaitFile | None = None, jitter: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    def start(self, gait: Gait | None = None, jitter: tuple[float, float, float] = (0.0, 0.0, 0.0),
               on_settle_cycle: Callable[[], None] | None = None) -> None:
         """The stub's stand reset at the trial start shifted by ``jitter`` (dx m, dy m, dheading deg),
         then PlayOn: afterwards :attr:`world_model` holds the first PlayOn perception.
@@ -262,7 +262,7 @@ class InProcessTrial:
                  jitter: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> TrialResult:
         """Walk ``genes`` (ch, ck, A, B, C, ω) from the (jittered) start until the trial's judge
         calls the end; the judged result (``wall_time_s`` 0)."""
-        self.start(GaitFile.from_genes(list(genes), self.template), jitter)
+        self.start(Gait.from_genes(list(genes), self.template), jitter)
         judge = self.judge
         assert judge is not None
         max_cycles = int(self.trial.duration_s / CYCLE_S) + 100

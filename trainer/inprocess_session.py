@@ -15,7 +15,7 @@ stubs: ``--no-vision``/``--no-vision-noise`` (no See: nothing to do here), ``--t
 
 from __future__ import annotations
 
-from agent.gait.gait_file import GaitFile, gait_from_dict
+from agent.gait.gait_file import Gait, gait_from_dict
 from server_stub.physics.model import DEFAULT_TIMESTEP_S
 from server_stub.physics.params import parse_physics_overrides, physics_variant_items
 from trainer.fitness import TrialResult
@@ -61,7 +61,7 @@ class InProcessSession:
         if spec.server is not None:
             raise ValueError("the in-process engine walks the trainer's own stubs, not a given server")
         self.spec = spec
-        self.template: GaitFile = gait_from_dict(spec.gait_template, where="gait template")
+        self.template: Gait = gait_from_dict(spec.gait_template, where="gait template")
         self._substep_s, self._base_physics = world_settings(spec.stub_args)
         self._physics: tuple[str, ...] = ()
         self._trial: InProcessTrial | None = None

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from agent.gait.gait_file import GaitFile
+from agent.gait.gait_file import Gait
 from agent.protocol.timing import CYCLE_S
 from trainer.inprocess import CycleState, InProcessTrial
 from trainer.trial_spec import TrialSpec
@@ -137,7 +137,7 @@ class _Writer:
             write_png(self.path, self._last)
 
 
-def render_trial(gait: GaitFile, out_path: str | Path, trial: TrialSpec, duration_s: float = 10.0,
+def render_trial(gait: Gait, out_path: str | Path, trial: TrialSpec, duration_s: float = 10.0,
                  fps: int | None = None, width: int | None = None, height: int | None = None,
                  robot_type: int = 0, progress: Callable[[int, int], None] | None = None) -> RenderSummary:
     """Walk ``gait`` for ``duration_s`` after the trial's stand and write the video (or last frame) to ``out_path``.

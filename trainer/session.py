@@ -35,7 +35,7 @@ from collections.abc import Callable, Iterator
 from typing import Any
 
 from agent.behaviours.walk import WalkBehaviour
-from agent.gait.gait_file import GaitFile, gait_from_dict
+from agent.gait.gait_file import Gait, gait_from_dict
 from agent.loop import AgentConfig, AgentSession
 from agent.protocol.scene_graph.reader import AgentPose, MonitorSnapshot
 from agent.protocol.timing import CYCLE_S
@@ -74,7 +74,7 @@ class TrialSession:
 
     def __init__(self, spec: WorkerSpec) -> None:
         self.spec = spec
-        self.template: GaitFile = gait_from_dict(spec.gait_template, where="gait template")
+        self.template: Gait = gait_from_dict(spec.gait_template, where="gait template")
         self.behaviour = WalkBehaviour(self.template, robot_type=spec.robot_type)
         self._stub: Any = None
         self._agent: AgentSession | None = None
@@ -218,7 +218,7 @@ class TrialSession:
             return []
         # the stub: one command puts the robot into a canonical standing state at the
         # (jittered) start, bit-identical on every stub whatever ran before
-        joints = self.behaviour.stand_pose_deg(GaitFile.from_genes(list(self._genes), self.template))
+        joints = self.behaviour.stand_pose_deg(Gait.from_genes(list(self._genes), self.template))
         self._settled_xy = (sx + dx, sy + dy)
         self._settled_heading_deg = trial.heading_deg + dh
         return [stand_reset_command(START_STATE, self._unum, self._team, sx + dx, sy + dy,
@@ -249,7 +249,7 @@ class TrialSession:
         """Walk ``genes`` (ch, ck, A, B, C, ω) from the (jittered) start; returns the judged result."""
         self.open()
         t_wall = time.perf_counter()
-        gait = GaitFile.from_genes(list(genes), self.template)
+        gait = Gait.from_genes(list(genes), self.template)
         self._genes = tuple(float(g) for g in genes)
         self.behaviour.set_gait(gait)
         trial = self.spec.trial

@@ -30,7 +30,7 @@ from typing import IO, Any
 
 import numpy as np
 
-from agent.gait.gait_file import GaitFile, gait_to_dict, load_gait, save_gait
+from agent.gait.gait_file import Gait, gait_to_dict, load_gait, save_gait, starter_gait_path
 from server_stub.config import check_substep
 from trainer.checkpoint import EvaluationRecord, ResultsDir, ResultsDirError
 from trainer.fitness import TrialResult
@@ -50,7 +50,7 @@ from trainer.worker import EvalTask, ServerAddress, WorkerSpec
 log = logging.getLogger(__name__)
 
 #: The starter gait shipped with the package: the template for posture, PD gains, ramp.
-DEFAULT_TEMPLATE = Path(__file__).resolve().parent.parent / "agent" / "gaits" / "starter.yaml"
+DEFAULT_TEMPLATE = starter_gait_path()
 
 
 @dataclass
@@ -229,7 +229,7 @@ def default_workers() -> int:
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1))
 
 
-def worker_specs(cfg: TrainConfig, template: GaitFile, log_dir: str | None = None) -> list[WorkerSpec]:
+def worker_specs(cfg: TrainConfig, template: Gait, log_dir: str | None = None) -> list[WorkerSpec]:
     trial = trial_by_name(cfg.trial)
     if cfg.trial_duration_s is not None:
         trial = trial.with_duration(cfg.trial_duration_s)
@@ -252,11 +252,11 @@ def stub_args(timestep_s: float | None = None) -> tuple[str, ...]:
     return args
 
 
-def load_template(cfg: TrainConfig) -> GaitFile:
+def load_template(cfg: TrainConfig) -> Gait:
     return load_gait(cfg.template or DEFAULT_TEMPLATE)
 
 
-def load_resume_template(out: Path, cfg: TrainConfig, results: ResultsDir | None = None) -> GaitFile:
+def load_resume_template(out: Path, cfg: TrainConfig, results: ResultsDir | None = None) -> Gait:
     """The template of a resumed run: the folder's own ``template.yaml`` (written when the run
     started), else (a folder from before the copy was kept) the one its settings name.
     ``ResultsDirError`` when neither loads."""
@@ -514,13 +514,13 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
     return write_reports(opt, cfg, template, out, final, train_wall_s, total)
 
 
-def final_evaluation(pool: WorkerPool, opt: Optimizer, cfg: TrainConfig, template: GaitFile,
+def final_evaluation(pool: WorkerPool, opt: Optimizer, cfg: TrainConfig, template: Gait,
                      out: Path) -> list[dict[str, Any]]:
     """Re-walk the best gait from ``final_repeats`` jittered starts; writes ``best.yaml``
     (named ``ga-best-...`` / ``cmaes-best-...`` after the optimiser)."""
     assert opt.best_genes is not None
     genes = tuple(float(g) for g in opt.best_genes)
-    gait = dataclasses.replace(GaitFile.from_genes(list(genes), template),
+    gait = dataclasses.replace(Gait.from_genes(list(genes), template),
                                name=f"{opt.name}-best-{cfg.trial}-seed{cfg.seed}-gen{opt.best_generation + 1}")
     save_gait(gait, out / "best.yaml")
     tasks = [EvalTask(i, -1, 0, i, genes, jitter_for(cfg.seed, 10_000, 0, i, cfg.jitter_xy_mm,
@@ -528,7 +528,7 @@ def final_evaluation(pool: WorkerPool, opt: Optimizer, cfg: TrainConfig, templat
     return [payload for _, payload in pool.evaluate(tasks)]
 
 
-def write_reports(opt: Optimizer, cfg: TrainConfig, template: GaitFile, out: Path,
+def write_reports(opt: Optimizer, cfg: TrainConfig, template: Gait, out: Path,
                   final: Sequence[dict[str, Any]], train_wall_s: float, trials: int) -> dict[str, Any]:
     ok = [f for f in final if "error" not in f]
     def mean(key: str) -> float:

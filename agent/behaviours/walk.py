@@ -30,7 +30,7 @@ from typing import Any
 from agent.behaviours.base import Action
 from agent.control.pd import PdController
 from agent.fall_detection import FallDetector
-from agent.gait.gait_file import GaitFile
+from agent.gait.gait_file import Gait
 from agent.gait.tfs import gait_targets_and_rates_deg, wrap_phase
 from agent.robot_types import joints_for_type
 
@@ -41,18 +41,18 @@ PLAY_ON = "PlayOn"
 SAGITTAL_JOINTS = ("llj3", "llj4", "llj5", "rlj3", "rlj4", "rlj5")
 
 
-def posture_targets_deg(gait: GaitFile, joint_names: tuple[str, ...]) -> dict[str, float]:
+def posture_targets_deg(gait: Gait, joint_names: tuple[str, ...]) -> dict[str, float]:
     """Targets (deg) of the joints in ``joint_names`` the gait does not drive: its posture, else 0."""
     posture = gait.posture_deg
     return {n: float(posture.get(n, 0.0)) for n in joint_names if n not in SAGITTAL_JOINTS}
 
 
-def stand_targets_deg(gait: GaitFile, joint_names: tuple[str, ...]) -> dict[str, float]:
+def stand_targets_deg(gait: Gait, joint_names: tuple[str, ...]) -> dict[str, float]:
     """The stand pose (deg): the posture plus the gait's stand crouch, soles parallel to the torso."""
     return add_stand_crouch_deg(gait, posture_targets_deg(gait, joint_names))
 
 
-def add_stand_crouch_deg(gait: GaitFile, targets_deg: dict[str, float]) -> dict[str, float]:
+def add_stand_crouch_deg(gait: Gait, targets_deg: dict[str, float]) -> dict[str, float]:
     """``targets_deg`` (filled in place and returned) with the gait's stand crouch on the sagittal joints."""
     h, k = gait.stand_hip_knee_deg
     a = -(h + k)
@@ -69,7 +69,7 @@ def smoothstep(u: float) -> tuple[float, float]:
     return u * u * (3.0 - 2.0 * u), 6.0 * u * (1.0 - u)
 
 
-def pd_for_gait(gait: GaitFile, robot_type: int) -> PdController:
+def pd_for_gait(gait: Gait, robot_type: int) -> PdController:
     """The PD controller a gait file asks for (gains per group, target margin, the one-cycle delay)."""
     return PdController(
         robot_type=robot_type,
@@ -87,7 +87,7 @@ class WalkBehaviour:
     #: it never reads See: the agent loop may parse vision lazily
     uses_vision = False
 
-    def __init__(self, gait: GaitFile, robot_type: int = 0) -> None:
+    def __init__(self, gait: Gait, robot_type: int = 0) -> None:
         self.robot_type = robot_type
         self._joint_names = tuple(j.perceptor for j in joints_for_type(robot_type))
         self._gait = gait
@@ -110,24 +110,24 @@ class WalkBehaviour:
         self._last_gyro_t_s: float | None = None
         self.last_targets_deg: dict[str, float] = {}
         self.last_target_rates_deg_s: dict[str, float] = {}
-        self._posture_cache: tuple[GaitFile, dict[str, float]] | None = None
+        self._posture_cache: tuple[Gait, dict[str, float]] | None = None
         #: the play mode last reported at INFO while standing (the log names each change once)
         self._reported_mode: str | None = None
 
     # ------------------------------------------------------------------ public API
 
     @property
-    def gait(self) -> GaitFile:
+    def gait(self) -> Gait:
         """The gait of the current (or last) walk."""
         return self._gait
 
-    def set_gait(self, gait: GaitFile) -> None:
+    def set_gait(self, gait: Gait) -> None:
         """Use ``gait`` from the next PlayOn on (the stand pose follows it at once when not walking)."""
         self._pending = gait
         if not self._in_play:
             self._pd = pd_for_gait(gait, self.robot_type)
 
-    def retune(self, gait: GaitFile, sim_time_s: float) -> None:
+    def retune(self, gait: Gait, sim_time_s: float) -> None:
         """While walking, walk ``gait`` from the perception stamped ``sim_time_s`` on, keeping the
         gait phase (the shape changes, not the step timing) and the PD settings; otherwise
         :meth:`set_gait`. For a trainer that changes the genes during a walk (the Gymnasium env)."""
@@ -139,7 +139,7 @@ class WalkBehaviour:
         self._retuned = (t, self._phase(self._gait, t))
         self._gait = self._pending = gait
 
-    def stand_pose_deg(self, gait: GaitFile | None = None) -> dict[str, float]:
+    def stand_pose_deg(self, gait: Gait | None = None) -> dict[str, float]:
         """Joint targets (deg, perceptor names) of the stand this behaviour holds outside PlayOn."""
         return self._stand_targets(gait or self._pending)[0]
 
@@ -217,20 +217,20 @@ class WalkBehaviour:
             self.heading_integral_deg_s += self.heading_deg * dt
         self._last_gyro_t_s = t
 
-    def _phase(self, gait: GaitFile, t_s: float) -> float:
+    def _phase(self, gait: Gait, t_s: float) -> float:
         """Gait phase (rad, unwrapped) at gait time ``t_s``: omega·t, continued from the last retune."""
         if self._retuned is None:
             return gait.omega_rad_s * t_s
         t_switch, phase_switch = self._retuned
         return phase_switch + gait.omega_rad_s * (t_s - t_switch)
 
-    def _posture(self, gait: GaitFile) -> dict[str, float]:
+    def _posture(self, gait: Gait) -> dict[str, float]:
         """Targets of the joints the gait does not drive (a fresh dict)."""
         if self._posture_cache is None or self._posture_cache[0] is not gait:
             self._posture_cache = (gait, posture_targets_deg(gait, self._joint_names))
         return dict(self._posture_cache[1])
 
-    def _stand_targets(self, gait: GaitFile) -> tuple[dict[str, float], dict[str, float]]:
+    def _stand_targets(self, gait: Gait) -> tuple[dict[str, float], dict[str, float]]:
         targets = add_stand_crouch_deg(gait, self._posture(gait))
         return targets, dict.fromkeys(targets, 0.0)
 
@@ -246,7 +246,7 @@ class WalkBehaviour:
         return targets, rates
 
 
-def walk_clock_s(gait: GaitFile, elapsed_s: float) -> float:
+def walk_clock_s(gait: Gait, elapsed_s: float) -> float:
     """Gait time (s) of the targets answering a perception ``elapsed_s`` after the walk began.
 
     Whole cycles since the start plus the ``pd.lead_cycles`` lead: the difference of the
@@ -256,7 +256,7 @@ def walk_clock_s(gait: GaitFile, elapsed_s: float) -> float:
     return (round(elapsed_s / gait.cycle_s) + gait.pd.lead_cycles) * gait.cycle_s
 
 
-def heading_correction(gait: GaitFile, heading_deg: float, heading_integral_deg_s: float = 0.0) -> float:
+def heading_correction(gait: Gait, heading_deg: float, heading_integral_deg_s: float = 0.0) -> float:
     """Stride asymmetry u for a heading change ``heading_deg`` since the start and its time integral
     (0 when the extra is off; see ``Extras.heading_gain_per_deg``)."""
     ex = gait.extras
@@ -265,7 +265,7 @@ def heading_correction(gait: GaitFile, heading_deg: float, heading_integral_deg_
     return max(-lim, min(lim, u))
 
 
-def walk_targets(gait: GaitFile, t_s: float, phase_rad: float, stand_deg: dict[str, float],
+def walk_targets(gait: Gait, t_s: float, phase_rad: float, stand_deg: dict[str, float],
                  posture_deg: dict[str, float], stride_asymmetry: float = 0.0,
                  ) -> tuple[dict[str, float], dict[str, float], float]:
     """Joint targets (deg) and target rates (deg/s) of the walk, ``t_s`` into it (pure).

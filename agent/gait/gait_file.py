@@ -112,7 +112,7 @@ class Extras:
 
 
 @dataclass(frozen=True, slots=True)
-class GaitFile:
+class Gait:
     """A gait: genes, time base, posture, stand pose, PD config, ramp and extras."""
 
     params: TfsParams
@@ -158,7 +158,7 @@ class GaitFile:
         return self.stand_pose
 
     @classmethod
-    def from_genes(cls, genes: Sequence[float], template: GaitFile) -> GaitFile:
+    def from_genes(cls, genes: Sequence[float], template: Gait) -> Gait:
         """A copy of ``template`` with the six genes (ch, ck, A, B, C, omega) replaced.
 
         ``omega`` is in the template's ``omega_unit``. Raises :class:`GaitFileError` for a wrong
@@ -178,11 +178,11 @@ class GaitFile:
         validate(gait, "<genes>")
         return gait
 
-    def with_params(self, params: TfsParams) -> GaitFile:
+    def with_params(self, params: TfsParams) -> Gait:
         return dataclasses.replace(self, params=params)
 
 
-def validate(gait: GaitFile, where: str = "<gait>") -> None:
+def validate(gait: Gait, where: str = "<gait>") -> None:
     """Check values and the paper's bounds; raise :class:`GaitFileError` naming ``where``."""
     for name in GENE_NAMES:
         v = getattr(gait.params, name)
@@ -248,8 +248,8 @@ def _gains(v: Any, where: str, key: str, base: PdGains) -> PdGains:
     return PdGains(kp, kd)
 
 
-def gait_from_dict(data: Any, where: str = "<dict>") -> GaitFile:
-    """Build and validate a :class:`GaitFile` from parsed YAML; ``where`` names the source."""
+def gait_from_dict(data: Any, where: str = "<dict>") -> Gait:
+    """Build and validate a :class:`Gait` from parsed YAML; ``where`` names the source."""
     d = _mapping(data, where, "the document")
     _check_keys(d, _TOP_KEYS, where, "")
     if "format" in d and d["format"] != FORMAT_TAG:
@@ -345,12 +345,12 @@ def gait_from_dict(data: Any, where: str = "<dict>") -> GaitFile:
     if not isinstance(allow, bool):
         raise GaitFileError(f"{where}: allow_out_of_bounds must be true or false, got {allow!r}")
 
-    gait = GaitFile(params, omega_unit, cycle_s, posture, stand, ramp_s, pd, extras, name, allow)
+    gait = Gait(params, omega_unit, cycle_s, posture, stand, ramp_s, pd, extras, name, allow)
     validate(gait, where)
     return gait
 
 
-def gait_to_dict(gait: GaitFile) -> dict[str, Any]:
+def gait_to_dict(gait: Gait) -> dict[str, Any]:
     """The YAML document of ``gait`` (plain Python types)."""
     p = gait.params
     out: dict[str, Any] = {"format": FORMAT_TAG}
@@ -396,12 +396,12 @@ def _float_representer(dumper: yaml.SafeDumper, value: float) -> yaml.Node:
 _ReprDumper.add_representer(float, _float_representer)
 
 
-def dumps_gait(gait: GaitFile) -> str:
+def dumps_gait(gait: Gait) -> str:
     """The YAML text of ``gait``; floats round-trip exactly."""
     return yaml.dump(gait_to_dict(gait), Dumper=_ReprDumper, sort_keys=False, default_flow_style=False)
 
 
-def loads_gait(text: str, where: str = "<string>") -> GaitFile:
+def loads_gait(text: str, where: str = "<string>") -> Gait:
     """Parse YAML text into a validated gait."""
     try:
         data = yaml.safe_load(text)
@@ -410,7 +410,7 @@ def loads_gait(text: str, where: str = "<string>") -> GaitFile:
     return gait_from_dict(data, where)
 
 
-def load_gait(path: str | Path) -> GaitFile:
+def load_gait(path: str | Path) -> Gait:
     """Load and validate the gait file at ``path``; :class:`GaitFileError` on any problem."""
     p = Path(path)
     try:
@@ -422,12 +422,13 @@ def load_gait(path: str | Path) -> GaitFile:
     return loads_gait(text, str(p))
 
 
-def save_gait(gait: GaitFile, path: str | Path) -> None:
+def save_gait(gait: Gait, path: str | Path) -> None:
     """Write ``gait`` to ``path`` as YAML (floats with full precision)."""
     validate(gait, str(path))
     Path(path).write_text(dumps_gait(gait), encoding="utf-8")
 
 
 def starter_gait_path() -> Path:
-    """Path of the packaged starter gait (``agent/gaits/starter.yaml``)."""
-    return Path(__file__).resolve().parent.parent / "gaits" / "starter.yaml"
+    """Path of the packaged starter gait (``agent/gait/starter.yaml``, installed with the package; the
+    repository's ``gaits/starter.yaml`` is the same file for users, kept equal by a test)."""
+    return Path(__file__).resolve().parent / "starter.yaml"
