@@ -4,6 +4,7 @@ config:
     generations: 28
     population: 100
     seed: 1
+    optimizer: ga
     trial: paper
     trial_duration_s: null
     repeats: 1
@@ -19,3 +20,5 @@ config:
     scaling: shift
     robot_type: 0
     stub_timestep_s: null
+    physics_variants: []
+    engine: inprocess
