@@ -1,4 +1,5 @@
-"""Agent port of the stub: listening socket, one :class:`AgentConnection` per client, effector parsing.
+"""Agent port of the stub: listening socket, one :class:`AgentConnection` per client, effectors applied
+(the frames are read by :func:`agent.protocol.effectors.parse_effector_frame`).
 
 Wire behaviour follows rcssserver3d 0.7.3 (docs/server-facts.md §1, §2, §4, §15):
 
@@ -21,15 +22,21 @@ from __future__ import annotations
 import errno
 import logging
 import math
-import re
 import socket
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import cache
 from typing import TYPE_CHECKING, Any
 
-from agent.protocol.effectors import SAY_MAX_CHARS, is_valid_say_message
-from agent.protocol.errors import ParseError
+from agent.protocol.effectors import (
+    FAST_EFFECTOR_FRAME,
+    FAST_EFFECTOR_ITEM,
+    SAY_MAX_CHARS,
+    atom_float,
+    hinge_effector_table,
+    is_valid_say_message,
+    parse_effector_frame,
+    sub_values,
+)
 from agent.protocol.framing import FrameDecoder
 from agent.robot_types import ROBOT_TYPES, joint_by_effector
 from server_stub.listen import listen_socket
@@ -42,7 +49,6 @@ __all__ = [
     "AgentListener",
     "BeamRequest",
     "InitRequest",
-    "parse_agent_frame",
 ]
 
 log = logging.getLogger(__name__)
@@ -56,90 +62,6 @@ _RECV_CHUNK_BYTES = 256 * 1024
 
 #: Every effector name that exists on some robot type (``he1``..``rle7``).
 _ALL_EFFECTORS = frozenset(name for t in ROBOT_TYPES for name in joint_by_effector(t))
-
-# Fast path for the common frame ``(he1 0.1)(lle3 -0.2)...(syn)``: a full match guarantees
-# balanced, flat expressions, so a regex scan gives exactly what the general parser would.
-_FAST_FRAME = re.compile(rb"(?:\([a-z]+[0-9]* [-+0-9.eE]+\)|\((?:syn|pass)\))*")
-_FAST_ITEM = re.compile(rb"\(([a-z]+[0-9]*)(?: ([-+0-9.eE]+))?\)")
-
-
-@cache
-def _hinge_table(robot_type: int) -> dict[bytes, str]:
-    """Effector name (bytes) -> perceptor name of every hinge of ``robot_type``."""
-    return {name.encode("ascii"): joint.perceptor for name, joint in joint_by_effector(robot_type).items()}
-
-
-Command = tuple[str, list[Any]]
-
-
-def _balance_error(text: str) -> tuple[str, int] | None:
-    """('extra', position) for a ``)`` without its ``(``; ('open', depth) if ``(`` stay open; None if balanced."""
-    depth = 0
-    for i, ch in enumerate(text):
-        if ch == "(":
-            depth += 1
-        elif ch == ")":
-            depth -= 1
-            if depth < 0:
-                return ("extra", i)
-    return ("open", depth) if depth else None
-
-
-def parse_agent_frame(data: bytes) -> tuple[list[Command], str | None]:
-    """Split one agent frame into ``(predicate, arguments)`` commands.
-
-    Returns the commands to apply and a problem description (None if the frame was clean).
-    Arguments are atoms (``str``) or nested lists, as :func:`agent.protocol.sexp.parse` gives them.
-    Unbalanced ``(``: nothing applied. Extra ``)``: the part before it applied.
-    """
-    if _FAST_FRAME.fullmatch(data):
-        return [(m.group(1).decode("ascii"), [] if m.group(2) is None else [m.group(2).decode("ascii")])
-                for m in _FAST_ITEM.finditer(data)], None
-    from agent.protocol import sexp  # imported lazily: only malformed or rich frames need it
-
-    problem: str | None = None
-    try:
-        text = data.decode("ascii")
-    except UnicodeDecodeError as exc:
-        return [], f"non-ASCII byte at {exc.start}: frame ignored"
-    bal = _balance_error(text)
-    if bal is not None and bal[0] == "open":
-        return [], f"unbalanced '(' ({bal[1]} left open): frame ignored"
-    if bal is not None:
-        problem = f"badly formed s-expression: extra ')' at byte {bal[1]}; the part before it applied"
-        text = text[: bal[1]]
-    if not text.strip():
-        return [], problem or "empty frame"
-    try:
-        exprs = sexp.parse(text)
-    except ParseError as exc:
-        return [], f"{exc}: frame ignored"
-    commands: list[Command] = []
-    for expr in exprs:
-        if isinstance(expr, list) and expr and isinstance(expr[0], str):
-            commands.append((expr[0], expr[1:]))
-        else:
-            problem = problem or f"ignored expression {sexp.dumps(expr)!r} without a predicate name"
-    return commands, problem
-
-
-def _to_float(atom: Any) -> float | None:
-    if not isinstance(atom, str):
-        return None
-    try:
-        value = float(atom)
-    except ValueError:
-        return None
-    return value if math.isfinite(value) else None
-
-
-def _sub(args: list[Any], key: str) -> list[Any] | None:
-    """The values of sub-list ``(key v...)`` in ``args`` (first match), or None."""
-    for a in args:
-        if isinstance(a, list) and a and a[0] == key:
-            return a[1:]
-    return None
-
 
 @dataclass(frozen=True, slots=True)
 class InitRequest:
@@ -291,10 +213,10 @@ class AgentConnection:
         in one call (last value per joint wins, as with one call per command).
         """
         for data in frames:
-            if set_joint_velocities is not None and _FAST_FRAME.fullmatch(data):
+            if set_joint_velocities is not None and FAST_EFFECTOR_FRAME.fullmatch(data):
                 self._fast_frame(data, set_joint_velocity, set_joint_velocities)
                 continue
-            commands, problem = parse_agent_frame(data)
+            commands, problem = parse_effector_frame(data)
             if problem is not None:
                 log.warning("agent %s: %s (frame %r)", self.record.agent_id, problem, data[:80])
             for name, args in commands:
@@ -309,10 +231,10 @@ class AgentConnection:
         """
         rec = self.record
         rid = rec.robot_id
-        table = _hinge_table(rec.robot_type) if rid is not None else None
+        table = hinge_effector_table(rec.robot_type) if rid is not None else None
         speeds: dict[str, float] = {}
         isfinite = math.isfinite
-        for name_b, value_b in _FAST_ITEM.findall(data):
+        for name_b, value_b in FAST_EFFECTOR_ITEM.findall(data):
             perceptor = table.get(name_b) if table is not None else None
             if perceptor is not None and value_b and not self.discard_until_syn:
                 try:
@@ -348,7 +270,7 @@ class AgentConnection:
                 self.warn_once(f"type:{name}", "effector %s does not exist on robot type %d: ignored",
                                name, rec.robot_type)
                 return
-            speed = _to_float(args[0]) if len(args) == 1 else None
+            speed = atom_float(args[0]) if len(args) == 1 else None
             if speed is None:
                 self.warn_once(f"arg:{name}", "hinge effector %s needs one finite number, got %r", name, args)
                 return
@@ -357,16 +279,16 @@ class AgentConnection:
             if self.initialised or self.pending_init is not None:
                 self.warn_once("init2", "a second init is ignored")
                 return
-            unum_v = _sub(args, "unum")
-            team_v = _sub(args, "teamname")
+            unum_v = sub_values(args, "unum")
+            team_v = sub_values(args, "teamname")
             unum = 0
             if unum_v:
-                u = _to_float(unum_v[0])
+                u = atom_float(unum_v[0])
                 unum = int(u) if u is not None and u == int(u) else -1
             team = team_v[0] if team_v and isinstance(team_v[0], str) else None
             self.pending_init = InitRequest(unum, team)
         elif name == "beam":
-            vals = [_to_float(a) for a in args]
+            vals = [atom_float(a) for a in args]
             if len(vals) != 3 or any(v is None for v in vals):
                 self.warn_once("beam", "beam needs three finite numbers, got %r", args)
                 return

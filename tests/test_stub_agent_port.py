@@ -11,7 +11,7 @@ import pytest
 from stub_client import NUMBER, Client, Harness, fake_stub, hj, now_of, top_names
 
 from agent.protocol import sexp
-from server_stub.agent_port import parse_agent_frame
+from agent.protocol.effectors import parse_effector_frame as parse_agent_frame
 
 FIXTURES = Path(__file__).parent / "fixtures"
 

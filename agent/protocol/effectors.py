@@ -1,9 +1,13 @@
-"""Effector commands the agent sends (docs/server-facts.md §4).
+"""Effector commands (docs/server-facts.md §4), both directions: built by an agent, read by a server.
 
-Every function returns the S-expression text of one command (or several back to back for
+Building: every function returns the S-expression text of one command (or several back to back for
 :func:`hinge_commands`); the caller concatenates all commands of a cycle into ONE frame.
 Numbers are written in fixed point (never exponent notation: FCP-style parsers read numbers
 by scanning digits, '.', '-'), trailing zeros stripped.
+
+Reading: :func:`parse_effector_frame` splits a frame the way rcssserver3d 0.7.3 realises it (a flat
+hinge frame by a regex fast path, anything else by the S-expression parser; an unbalanced ``(``
+drops the frame, an extra ``)`` keeps the part before it); the stub's agent port applies the result.
 """
 
 from __future__ import annotations
@@ -12,22 +16,31 @@ import math
 import re
 from collections.abc import Mapping
 from functools import cache
+from typing import Any
 
-from agent.protocol.errors import EffectorError
-from agent.robot_types import ROBOT_TYPES, joints_for_type, scene_path
+from agent.protocol import sexp
+from agent.protocol.errors import EffectorError, ParseError
+from agent.robot_types import ROBOT_TYPES, joint_by_effector, joints_for_type, scene_path
 
 __all__ = [
+    "FAST_EFFECTOR_FRAME",
+    "FAST_EFFECTOR_ITEM",
     "HINGE_DECIMALS",
     "SAY_MAX_CHARS",
     "SYN",
     "beam_command",
+    "EffectorCommand",
+    "atom_float",
     "compact_fixed",
     "hinge_commands",
+    "hinge_effector_table",
     "init_command",
     "is_valid_say_message",
     "joint_speed_limits",
+    "parse_effector_frame",
     "say_command",
     "scene_command",
+    "sub_values",
 ]
 
 #: The sync-mode "I am done with this cycle" command.
@@ -147,3 +160,88 @@ def hinge_commands(robot_type: int, speeds_rad_s: Mapping[str, float]) -> str:
             s = "0"
         parts.append(f"({eff} {s})")
     return "".join(parts)
+
+
+# ----------------------------------------------------------------- the other direction: reading a frame
+# Fast path for the common frame ``(he1 0.1)(lle3 -0.2)...(syn)``: a full match guarantees
+# balanced, flat expressions, so a regex scan gives exactly what the general parser would.
+FAST_EFFECTOR_FRAME = re.compile(rb"(?:\([a-z]+[0-9]* [-+0-9.eE]+\)|\((?:syn|pass)\))*")
+FAST_EFFECTOR_ITEM = re.compile(rb"\(([a-z]+[0-9]*)(?: ([-+0-9.eE]+))?\)")
+
+
+@cache
+def hinge_effector_table(robot_type: int) -> dict[bytes, str]:
+    """Effector name (bytes) -> perceptor name of every hinge of ``robot_type``."""
+    return {name.encode("ascii"): joint.perceptor for name, joint in joint_by_effector(robot_type).items()}
+
+
+#: one effector of a frame: (predicate, arguments)
+EffectorCommand = tuple[str, list[Any]]
+
+
+def _balance_error(text: str) -> tuple[str, int] | None:
+    """('extra', position) for a ``)`` without its ``(``; ('open', depth) if ``(`` stay open; None if balanced."""
+    depth = 0
+    for i, ch in enumerate(text):
+        if ch == "(":
+            depth += 1
+        elif ch == ")":
+            depth -= 1
+            if depth < 0:
+                return ("extra", i)
+    return ("open", depth) if depth else None
+
+
+def parse_effector_frame(data: bytes) -> tuple[list[EffectorCommand], str | None]:
+    """Split one agent frame into ``(predicate, arguments)`` commands.
+
+    Returns the commands to apply and a problem description (None if the frame was clean).
+    Arguments are atoms (``str``) or nested lists, as :func:`agent.protocol.sexp.parse` gives them.
+    Unbalanced ``(``: nothing applied. Extra ``)``: the part before it applied.
+    """
+    if FAST_EFFECTOR_FRAME.fullmatch(data):
+        return [(m.group(1).decode("ascii"), [] if m.group(2) is None else [m.group(2).decode("ascii")])
+                for m in FAST_EFFECTOR_ITEM.finditer(data)], None
+    problem: str | None = None
+    try:
+        text = data.decode("ascii")
+    except UnicodeDecodeError as exc:
+        return [], f"non-ASCII byte at {exc.start}: frame ignored"
+    bal = _balance_error(text)
+    if bal is not None and bal[0] == "open":
+        return [], f"unbalanced '(' ({bal[1]} left open): frame ignored"
+    if bal is not None:
+        problem = f"badly formed s-expression: extra ')' at byte {bal[1]}; the part before it applied"
+        text = text[: bal[1]]
+    if not text.strip():
+        return [], problem or "empty frame"
+    try:
+        exprs = sexp.parse(text)
+    except ParseError as exc:
+        return [], f"{exc}: frame ignored"
+    commands: list[EffectorCommand] = []
+    for expr in exprs:
+        if isinstance(expr, list) and expr and isinstance(expr[0], str):
+            commands.append((expr[0], expr[1:]))
+        else:
+            problem = problem or f"ignored expression {sexp.dumps(expr)!r} without a predicate name"
+    return commands, problem
+
+
+def atom_float(atom: Any) -> float | None:
+    """A finite number from an atom, else None."""
+    if not isinstance(atom, str):
+        return None
+    try:
+        value = float(atom)
+    except ValueError:
+        return None
+    return value if math.isfinite(value) else None
+
+
+def sub_values(args: list[Any], key: str) -> list[Any] | None:
+    """The values of sub-list ``(key v...)`` in ``args`` (first match), or None."""
+    for a in args:
+        if isinstance(a, list) and a and a[0] == key:
+            return a[1:]
+    return None
