@@ -52,7 +52,7 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
               "(keys as TrainConfig: generations, population, seed, trial, repeats, ...); options override it.")
 @click.option("--generations", type=click.IntRange(1), help="Generations of the optimiser.  [default: 28, the paper's]")
 @click.option("--population", type=click.IntRange(2), help="Individuals per generation.  [default: 100, the paper's]")
-@click.option("--workers", type=click.IntRange(1), help="Stub servers to start (default: one per core).")
+@click.option("--workers", type=click.IntRange(1), help="Workers walking trials on own stubs (default: one per core).")
 @click.option("--server", "servers", multiple=True, metavar="HOST:AGENTPORT:MONITORPORT",
               help="Use a running rcssserver3d (sync mode, real time off) instead of stubs; repeatable.")
 @click.option("--real-servers", "real_servers", type=click.IntRange(1), metavar="N",
@@ -103,10 +103,11 @@ def train(config_path: str | None, generations: int | None, population: int | No
           backend: str | None, cluster_address: str | None, log_level: str) -> None:
     """Run the paper's GA: N generations of TFS gaits walked on stub servers (or given rcssserver3d servers).
 
-    Without options this is the paper's run: 28 generations of 100, 77 s trials, on one stub
-    per core. Results (evaluations.jsonl, checkpoint.json, best.yaml, fitness.png, report.txt)
-    go to --out; kill it any time and continue with --resume. --optimizer cmaes trains
-    with CMA-ES instead of the GA on the same budget (generations x population).
+    Without options this is the paper's run: 28 generations of 100, 77 s trials, one worker per
+    core walking the trainer's own stubs in process. Results (evaluations.jsonl, checkpoint.json,
+    best.yaml, fitness.png, report.txt) go to --out; kill it any time and continue with --resume.
+    --optimizer cmaes trains with CMA-ES instead of the GA on the same budget (generations x
+    population); --physics-variant adds robustness trials.
     """
     logging.basicConfig(level=log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
     from trainer.checkpoint import ResultsDirError
