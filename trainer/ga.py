@@ -33,7 +33,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -316,22 +316,7 @@ class GeneticAlgorithm:
         f = np.asarray(fitness, dtype=np.float64)
         if f.shape != (self.population.shape[0],):
             raise GAStateError(f"expected {self.population.shape[0]} fitness values, got shape {f.shape}")
-        finite = np.isfinite(f)
-        masked = np.where(finite, f, -np.inf)
-        best_i = int(np.argmax(masked))
-        stats = GenerationStats(
-            generation=self.generation,
-            best_fitness=float(masked[best_i]) if finite.any() else math.nan,
-            mean_fitness=float(f[finite].mean()) if finite.any() else math.nan,
-            best_index=best_i,
-            best_genes=tuple(float(v) for v in self.population[best_i]),
-            evaluated=int(f.size),
-        )
-        self.history.append(stats)
-        if finite.any() and masked[best_i] > self.best_fitness:
-            self.best_fitness = float(masked[best_i])
-            self.best_genes = self.population[best_i].copy()
-            self.best_generation = self.generation
+        stats = record_generation(self, self.population, f)
         self.last_fitness = f.copy()
         self.generation += 1
         if not self.done:
@@ -346,11 +331,7 @@ class GeneticAlgorithm:
             "config": self.cfg.to_dict(),
             "generation": self.generation,
             "population": self.population.tolist(),
-            "last_fitness": None if self.last_fitness is None else [_json_float(v) for v in self.last_fitness],
-            "history": [h.to_dict() for h in self.history],
-            "best_fitness": _json_float(self.best_fitness),
-            "best_genes": None if self.best_genes is None else self.best_genes.tolist(),
-            "best_generation": self.best_generation,
+            **progress_state(self),
             "rng_state": self.rng.bit_generator.state,
         }
 
@@ -365,21 +346,69 @@ class GeneticAlgorithm:
             population = np.asarray(state["population"], dtype=np.float64)
             if population.shape != (cfg.population_size, cfg.n_genes):
                 raise GAStateError(f"checkpoint population has shape {population.shape}")
-            last = state.get("last_fitness")
-            best_genes = state.get("best_genes")
-            return cls(
-                cfg=cfg, rng=np.random.Generator(bit_gen), population=population,
-                generation=int(state["generation"]),
-                history=[GenerationStats.from_dict(h) for h in state.get("history", [])],
-                best_fitness=_from_json_float(state.get("best_fitness")),
-                best_genes=None if best_genes is None else np.asarray(best_genes, dtype=np.float64),
-                best_generation=int(state.get("best_generation", -1)),
-                last_fitness=None if last is None else np.asarray([_from_json_float(v) for v in last]),
-            )
+            return cls(cfg=cfg, rng=np.random.Generator(bit_gen), population=population,
+                       generation=int(state["generation"]), **progress_from_state(state))
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             if isinstance(exc, GAStateError):
                 raise
             raise GAStateError(f"bad GA state: {exc!r}") from exc
+
+
+class OptimizerProgress(Protocol):
+    """What every optimiser keeps of its run so far (the GA's and CMA-ES's fields of the same names)."""
+
+    generation: int
+    history: list[GenerationStats]
+    best_fitness: float
+    best_genes: np.ndarray | None
+    best_generation: int
+    last_fitness: np.ndarray | None
+
+
+def record_generation(opt: OptimizerProgress, population: np.ndarray, fitness: np.ndarray) -> GenerationStats:
+    """The stats of generation ``opt.generation`` (``fitness`` of the rows of ``population``; non-finite
+    values count as failed), appended to ``opt.history``; ``opt``'s best so far updated."""
+    finite = np.isfinite(fitness)
+    masked = np.where(finite, fitness, -np.inf)
+    best_i = int(np.argmax(masked))
+    stats = GenerationStats(
+        generation=opt.generation,
+        best_fitness=float(masked[best_i]) if finite.any() else math.nan,
+        mean_fitness=float(fitness[finite].mean()) if finite.any() else math.nan,
+        best_index=best_i,
+        best_genes=tuple(float(v) for v in population[best_i]),
+        evaluated=int(fitness.size),
+    )
+    opt.history.append(stats)
+    if finite.any() and masked[best_i] > opt.best_fitness:
+        opt.best_fitness = float(masked[best_i])
+        opt.best_genes = population[best_i].copy()
+        opt.best_generation = opt.generation
+    return stats
+
+
+def progress_state(opt: OptimizerProgress) -> dict[str, Any]:
+    """The JSON fields of an optimiser's progress (``last_fitness``, ``history``, best so far)."""
+    return {
+        "last_fitness": None if opt.last_fitness is None else [_json_float(v) for v in opt.last_fitness],
+        "history": [h.to_dict() for h in opt.history],
+        "best_fitness": _json_float(opt.best_fitness),
+        "best_genes": None if opt.best_genes is None else opt.best_genes.tolist(),
+        "best_generation": opt.best_generation,
+    }
+
+
+def progress_from_state(state: dict[str, Any]) -> dict[str, Any]:
+    """The keyword arguments of an optimiser's progress fields from :func:`progress_state`'s JSON."""
+    last = state.get("last_fitness")
+    best_genes = state.get("best_genes")
+    return {
+        "history": [GenerationStats.from_dict(h) for h in state.get("history", [])],
+        "best_fitness": _from_json_float(state.get("best_fitness")),
+        "best_genes": None if best_genes is None else np.asarray(best_genes, dtype=np.float64),
+        "best_generation": int(state.get("best_generation", -1)),
+        "last_fitness": None if last is None else np.asarray([_from_json_float(v) for v in last]),
+    }
 
 
 def _json_float(v: float) -> float | str:

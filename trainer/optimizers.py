@@ -50,6 +50,9 @@ from trainer.ga import (
     GenerationStats,
     GeneticAlgorithm,
     clean_fitness,
+    progress_from_state,
+    progress_state,
+    record_generation,
 )
 
 if TYPE_CHECKING:
@@ -257,7 +260,7 @@ class CMAESOptimizer:
         f = np.asarray(fitness, dtype=np.float64)
         if f.shape != (population.shape[0],):
             raise OptimizerStateError(f"expected {population.shape[0]} fitness values, got shape {f.shape}")
-        stats = _record_generation(self, population, f)
+        stats = record_generation(self, population, f)
         self.es.tell(self.solutions, _clean_for_minimising(f).tolist())
         self.last_fitness = f.copy()
         self.generation += 1
@@ -274,11 +277,7 @@ class CMAESOptimizer:
             "population": self.population.tolist(),  # for a reader; the pickle is what resumes
             "sigma": float(self.es.sigma),
             "mean_genes": self.cfg.to_genes(np.asarray(self.es.mean)).tolist(),
-            "last_fitness": None if self.last_fitness is None else [_json_float(v) for v in self.last_fitness],
-            "history": [h.to_dict() for h in self.history],
-            "best_fitness": _json_float(self.best_fitness),
-            "best_genes": None if self.best_genes is None else self.best_genes.tolist(),
-            "best_generation": self.best_generation,
+            **progress_state(self),
             "cma_version": str(cma.__version__),
             "cma_pickle_b64": base64.b64encode(blob).decode("ascii"),
         }
@@ -293,16 +292,9 @@ class CMAESOptimizer:
                             "differ from an uninterrupted one", state.get("cma_version"), cma.__version__)
             blob = pickle.loads(base64.b64decode(state["cma_pickle_b64"], validate=True))
             solutions = blob["solutions"]
-            last = state.get("last_fitness")
-            best_genes = state.get("best_genes")
             opt = cls(cfg=cfg, es=blob["es"],
                       solutions=None if solutions is None else [np.asarray(x, dtype=np.float64) for x in solutions],
-                      generation=int(state["generation"]),
-                      history=[GenerationStats.from_dict(h) for h in state.get("history", [])],
-                      best_fitness=_from_json_float(state.get("best_fitness")),
-                      best_genes=None if best_genes is None else np.asarray(best_genes, dtype=np.float64),
-                      best_generation=int(state.get("best_generation", -1)),
-                      last_fitness=None if last is None else np.asarray([_from_json_float(v) for v in last]))
+                      generation=int(state["generation"]), **progress_from_state(state))
         except OptimizerStateError:
             raise
         except Exception as exc:  # a damaged pickle raises almost anything
@@ -310,38 +302,6 @@ class CMAESOptimizer:
         if not opt.done and (opt.solutions is None or len(opt.solutions) != cfg.population_size):
             raise OptimizerStateError("bad CMA-ES state: the current population does not match the population size")
         return opt
-
-
-def _record_generation(opt: CMAESOptimizer, population: np.ndarray, f: np.ndarray) -> GenerationStats:
-    """The generation's stats; updates the optimiser's history and best so far (as the GA's tell does)."""
-    finite = np.isfinite(f)
-    masked = np.where(finite, f, -np.inf)
-    best_i = int(np.argmax(masked))
-    stats = GenerationStats(
-        generation=opt.generation,
-        best_fitness=float(masked[best_i]) if finite.any() else math.nan,
-        mean_fitness=float(f[finite].mean()) if finite.any() else math.nan,
-        best_index=best_i,
-        best_genes=tuple(float(v) for v in population[best_i]),
-        evaluated=int(f.size),
-    )
-    opt.history.append(stats)
-    if finite.any() and masked[best_i] > opt.best_fitness:
-        opt.best_fitness = float(masked[best_i])
-        opt.best_genes = population[best_i].copy()
-        opt.best_generation = opt.generation
-    return stats
-
-
-def _json_float(v: float) -> float | str:
-    v = float(v)
-    return v if math.isfinite(v) else repr(v)
-
-
-def _from_json_float(v: object) -> float:
-    if v is None:
-        return -math.inf
-    return float(v)  # type: ignore[arg-type]
 
 
 # ------------------------------------------------------------------------------------ by name
