@@ -457,3 +457,41 @@ def test_the_optimizer_can_come_from_the_config_file(tmp_path: Path, monkeypatch
     assert res.exit_code == 0, res.output
     assert json.loads((tmp_path / "r" / CHECKPOINT_FILE).read_text())["optimizer"] == "cmaes"
     assert ResultsDir.read_config(tmp_path / "r")["train"]["optimizer"] == "cmaes"
+
+
+_CMAES_SCRIPT = """
+import json, sys
+import numpy as np
+from trainer.optimizers import CMAESConfig, CMAESOptimizer
+
+def fitness(genes):
+    return -np.sum((genes - 5.0) ** 2, axis=1)
+
+mode = sys.argv[1]
+if mode == "stop":
+    opt = CMAESOptimizer(CMAESConfig(population_size=6, generations=5, seed=3))
+    for _ in range(2):
+        opt.tell(fitness(opt.ask()))
+    print(json.dumps(opt.state()))
+else:
+    opt = CMAESOptimizer.from_state(json.loads(sys.stdin.read())) if mode == "resume" else CMAESOptimizer(
+        CMAESConfig(population_size=6, generations=5, seed=3))
+    while not opt.done:
+        opt.tell(fitness(opt.ask()))
+    print(json.dumps(opt.best_genes.tolist()))
+"""
+
+
+def test_cmaes_resumed_in_another_process_continues_like_an_uninterrupted_run() -> None:
+    """cma keys its sent solutions by bytes hashes, which Python salts per process: a checkpoint
+    resumed by a new process (another hash seed) must still continue exactly."""
+    import subprocess
+    import sys
+
+    def run(mode: str, seed: str, stdin: str = "") -> str:
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        return subprocess.run([sys.executable, "-c", _CMAES_SCRIPT, mode], input=stdin, capture_output=True,
+                              text=True, env=env, check=True).stdout
+
+    state = run("stop", "1")
+    assert run("resume", "2", state) == run("full", "3")

@@ -292,6 +292,7 @@ class CMAESOptimizer:
                             "differ from an uninterrupted one", state.get("cma_version"), cma.__version__)
             blob = pickle.loads(base64.b64decode(state["cma_pickle_b64"], validate=True))
             solutions = blob["solutions"]
+            _rehash_solution_dicts(blob["es"])
             opt = cls(cfg=cfg, es=blob["es"],
                       solutions=None if solutions is None else [np.asarray(x, dtype=np.float64) for x in solutions],
                       generation=int(state["generation"]), **progress_from_state(state))
@@ -346,6 +347,30 @@ def make_optimizer(cfg: TrainConfig) -> Optimizer:
 def optimizer_from_state(name: str, state: dict[str, Any]) -> Optimizer:
     """The optimiser called ``name`` restored from its :meth:`Optimizer.state`."""
     return optimizer_class(name).from_state(state)
+
+
+def _rehash_solution_dicts(es: Any) -> None:
+    """Re-key cma's solution dictionaries after unpickling, in place.
+
+    cma keys the solutions it sent (``es.sent_solutions``, a ``SolutionDict``) by
+    ``hash(x.tobytes())``, and Python salts bytes hashes per process. Unpickled in another
+    process (a resumed run), the stored keys no longer match the solutions told back: cma then
+    takes them for injected solutions and updates differently, and the resumed run leaves the
+    uninterrupted one. Each entry is re-keyed from the solution it was stored under.
+    """
+    from cma.utilities.utils import SolutionDict
+
+    for value in vars(es).values():
+        if not isinstance(value, SolutionDict):
+            continue
+        unhashed = dict(value._unhashed_keys)
+
+        def new_key(old: Any, d: SolutionDict = value, unhashed: dict[Any, Any] = unhashed) -> Any:
+            return d.key(unhashed[old]) if old in unhashed else old
+
+        value.data = {new_key(k): v for k, v in value.data.items()}
+        value.data_with_same_key = {new_key(k): v for k, v in value.data_with_same_key.items()}
+        value._unhashed_keys = {new_key(k): x for k, x in unhashed.items()}
 
 
 def as_optimizer(opt: Optimizer | GeneticAlgorithm) -> Optimizer:
