@@ -1,13 +1,15 @@
 """The agent's belief state, updated from each :class:`~agent.protocol.perceptors.Perception`.
 
 Units/frames: angles deg, joint rates deg/s (finite differences of successive ``HJ`` over the
-sim-time step), gyro deg/s and accelerations m/s^2 in the torso frame (x right, y forward,
-z up), foot forces in the foot frame (N), vision in the head frame.
+server cycles between them, :func:`agent.protocol.timing.cycles_between`), gyro deg/s and
+accelerations m/s^2 in the torso frame (x right, y forward, z up), foot forces in the foot
+frame (N), vision in the head frame.
 """
 
 from __future__ import annotations
 
 from agent.protocol.perceptors import ForceResistance, Heard, Perception, Vision, build_vision_text
+from agent.protocol.timing import CYCLE_S, cycles_between
 
 __all__ = ["WorldModel"]
 
@@ -17,7 +19,10 @@ class WorldModel:
 
     ``unum``/``team_side`` are remembered from the one ``GS`` that carries them (after init).
     ``joint_rates_deg_s`` is 0 for every joint on the first frame, after :meth:`reset_history`,
-    and when the sim time did not advance. ``vision`` keeps the last ``See`` (with
+    and when the sim time did not advance. ``server_cycle`` counts the server's cycles since the
+    first perception (0 then), from the steps of its clock (:func:`cycles_between`: the real
+    server's 32-bit clock prints uneven steps after about 100 s); clocks built on it (the walk's)
+    stay whole cycles apart. ``vision`` keeps the last ``See`` (with
     ``vision_time_s``); ``heard`` holds this cycle's messages only.
     """
 
@@ -25,6 +30,7 @@ class WorldModel:
         "robot_type", "sim_time_s", "cycle", "joint_angles_deg", "joint_rates_deg_s", "gyro_deg_s",
         "accel_m_s2", "foot_forces", "play_mode", "game_time_s", "score_left", "score_right", "unum",
         "team_side", "_vision", "_vision_text", "vision_time_s", "heard", "last", "_prev_time_s",
+        "server_cycle", "_clock_time_s",
     )
 
     def __init__(self, robot_type: int = 0) -> None:
@@ -48,6 +54,8 @@ class WorldModel:
         self.heard: list[Heard] = []
         self.last: Perception | None = None
         self._prev_time_s: float | None = None
+        self.server_cycle = 0
+        self._clock_time_s: float | None = None
 
     @property
     def vision(self) -> Vision | None:
@@ -70,8 +78,13 @@ class WorldModel:
         prev_t = self._prev_time_s
         t = perception.sim_time_s
         angles = perception.joint_angles_deg
+        if t is not None:
+            clock_t = self._clock_time_s
+            if clock_t is not None and t > clock_t:
+                self.server_cycle += cycles_between(clock_t, t)
+            self._clock_time_s = t
         if prev_t is not None and t is not None and t > prev_t:
-            inv_dt = 1.0 / (t - prev_t)
+            inv_dt = 1.0 / (cycles_between(prev_t, t) * CYCLE_S)
             old = self.joint_angles_deg
             self.joint_rates_deg_s = {n: (a - old.get(n, a)) * inv_dt for n, a in angles.items()}
         else:

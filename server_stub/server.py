@@ -35,6 +35,7 @@ import numpy as np
 from agent.field import BALL_RADIUS_M
 from agent.protocol.errors import FrameError
 from server_stub.agent_port import AgentConnection, AgentListener, BeamRequest, InitRequest
+from server_stub.clock import ServerClock
 from server_stub.config import CYCLE_S, MONITOR_EVERY_CYCLES, StubConfig
 from server_stub.game_state import Referee, RobotView, StubGameState
 from server_stub.hearing import hears_for
@@ -97,7 +98,9 @@ class StubServer:
         self.rng = np.random.default_rng(config.seed)
         self.agents: list[AgentRecord] = []
         self.cycle = 0
-        self.sim_time_s = 0.0
+        #: the time the agents read in ``(time (now T))``: the real server's 32-bit clock (``clock.py``)
+        self.clock = ServerClock()
+        self.sim_time_s = self.clock.now_s
         self.structure_version = 0
         self._conns: dict[int, AgentConnection] = {}
         self._next_agent_id = 0
@@ -318,7 +321,7 @@ class StubServer:
         self.world.step_cycle()
         self.physics_wall_s += time.perf_counter() - t0
         self.cycle += 1
-        self.sim_time_s = self.cycle * CYCLE_S
+        self.sim_time_s = self.clock.advance()
         if self.frame_dumper is not None:
             self.frame_dumper.after_cycle(self.cycle)
         self._game_update()

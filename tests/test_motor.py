@@ -122,26 +122,46 @@ def test_a_joint_needing_more_than_10_nm_does_not_reach_its_velocity() -> None:
         assert abs(tq["rlj2"]) <= MOTOR_MAX_TORQUE_NM + 1e-6
 
 
-def test_at_its_stop_a_joint_ignores_new_commands_until_it_is_back_inside(airborne: tuple[NaoWorld, int]) -> None:
+def test_well_past_its_stop_a_joint_ignores_new_commands_until_it_is_back(airborne: tuple[NaoWorld, int]) -> None:
     w, rid = airborne
     m, d = w.model, w.data
     qadr = m.jnt_qposadr[m.joint(f"r{rid}_hj1").id]
+    allowance = w.physics.stop_rule_allowance_deg
     w.set_joint_velocity(rid, "hj1", 2.0)
     w.step_cycle()
-    d.qpos[qadr] = math.radians(121.0)  # pushed over the +120 deg stop
+    d.qpos[qadr] = math.radians(120.0 + allowance + 2.0)  # pushed well over the +120 deg stop
     w.set_joint_velocity(rid, "hj1", -3.0)
     w.step_cycle()
     assert w.joint_velocity_commands(rid)["hj1"] == 2.0  # ignored: the previous velocity stays
     accepted_after = None
     for k in range(10):
         w.set_joint_velocity(rid, "hj1", -3.0)
-        inside = w.joint_angles_deg(rid)["hj1"] < 120.0
+        inside = w.joint_angles_deg(rid)["hj1"] < 120.0 + allowance
         w.step_cycle()
         if w.joint_velocity_commands(rid)["hj1"] == -3.0:
             assert inside
             accepted_after = k
             break
-    assert accepted_after is not None, "the joint never bounced back inside its limit"
+    assert accepted_after is not None, "the joint never came back from past its limit"
+
+
+def test_a_joint_driven_slowly_into_its_stop_takes_the_command_that_brings_it_back(
+        airborne: tuple[NaoWorld, int]) -> None:
+    """The real server's hard stop (bounce 1) keeps putting a pushed joint back inside its limits, so
+    the 0.7.3 stop rule never locks it there: laj2 pushed at -0.5 rad/s into its -1 deg stop for 0.8 s,
+    then commanded +1 rad/s for 0.5 s, comes back +25.8 deg on rcssserver3d 0.7.3 (probe
+    ``stop_release``). A soft stop holds the joint a degree or two past the limit; without the
+    stop rule's allowance every later command would be ignored and the arm would stay stuck."""
+    w, rid = airborne
+    for _ in range(40):
+        w.set_joint_velocity(rid, "laj2", -0.5)
+        w.step_cycle()
+    pressed = w.joint_angles_deg(rid)["laj2"]
+    assert pressed < -1.0  # resting past the stop
+    for _ in range(25):
+        w.set_joint_velocity(rid, "laj2", 1.0)
+        w.step_cycle()
+    assert w.joint_angles_deg(rid)["laj2"] - pressed > 20.0
 
 
 def test_driving_into_a_stop_overshoots_a_little_and_bounces_back(airborne: tuple[NaoWorld, int]) -> None:

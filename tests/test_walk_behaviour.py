@@ -26,6 +26,7 @@ class FakeWorld:
         self.robot_type = robot_type
         self.sim_time_s = 100.0
         self.cycle = 0
+        self.server_cycle = 0
         self.play_mode = "BeforeKickOff"
         self.game_time_s = 0.0
         self.joint_angles_deg = {j.perceptor: 0.0 for j in joints_for_type(robot_type)}
@@ -49,6 +50,7 @@ class FakeWorld:
             self.joint_rates_deg_s[k] = d / DT
         self.sim_time_s = round(self.sim_time_s + DT, 2)
         self.cycle += 1
+        self.server_cycle += 1
 
 
 def _gait(**kw: float) -> Gait:
@@ -320,7 +322,7 @@ def test_retune_while_walking_keeps_the_phase_and_changes_the_shape() -> None:
     w2.play_mode = "PlayOn"
     _run(w2, same, 60)
     phase_before = beh.phase_rad
-    beh.retune(faster, w.sim_time_s)
+    beh.retune(faster, w)
     beh.act(w)
     same.act(w2)
     assert beh.walking and beh.gait is faster
@@ -338,7 +340,33 @@ def test_retune_before_play_on_is_set_gait() -> None:
     gait = _gait()
     other = gait.with_params(dataclasses.replace(gait.params, a_deg=gait.params.a_deg + 5))
     w, beh = FakeWorld(), WalkBehaviour(gait)
-    beh.retune(other, w.sim_time_s)
+    beh.retune(other, w)
     w.play_mode = "PlayOn"
     beh.act(w)
     assert beh.walking and beh.gait is other
+
+
+def test_the_gait_clock_steps_one_cycle_per_perception_on_the_real_servers_uneven_clock() -> None:
+    """A walk started at 80.00 s on rcssserver3d reads 101.37, 101.38, 101.39 (a printed step of
+    0.01, the 32-bit clock) 21 s in; the gait phase still advances by exactly omega each cycle.
+    (Timed by ``round((t - t0) / 0.02)`` it stalled and skipped a cycle in turn from there on,
+    which shook the robot until it fell, 20-40 s into the first trial on a new server.)"""
+    from server_stub.clock import ServerClock
+
+    g = _gait()
+    clock = ServerClock()
+    for _ in range(4000):
+        clock.advance()
+    w, beh = FakeWorld(), WalkBehaviour(g)
+    w.sim_time_s = round(clock.now_s, 2)
+    w.play_mode = "PlayOn"
+    phases, printed = [], []
+    for _ in range(1100):
+        beh.act(w)
+        phases.append(beh.phase_rad)
+        printed.append(w.sim_time_s)
+        w.step({})
+        w.sim_time_s = round(clock.advance(), 2)  # what the server prints, not 80 + k * 0.02
+    assert 0.01 in {round(b - a, 2) for a, b in zip(printed, printed[1:], strict=False)}
+    steps = [(b - a) % (2 * math.pi) for a, b in zip(phases, phases[1:], strict=False)]
+    assert steps == pytest.approx([g.omega_rad_s * DT] * len(steps), rel=1e-9)

@@ -26,6 +26,28 @@ def test_rates_are_finite_differences_over_sim_time() -> None:
     assert w.joint_rates_deg_s["hj1"] == pytest.approx(-50.0)
 
 
+def test_the_real_servers_uneven_clock_steps_count_as_whole_cycles() -> None:
+    """rcssserver3d's 32-bit clock prints 101.37, 101.38, 101.39 (a step of 0.01) where 101.40 is
+    due; a joint turning 1 deg per cycle still turns at 50 deg/s, and the cycle count goes on by one."""
+    from server_stub.clock import ServerClock
+
+    clock, w = ServerClock(), WorldModel()
+    for _ in range(5060):
+        clock.advance()
+    angle, printed, steps, rates = 0.0, [], [], []
+    for _ in range(20):
+        frame = _frame(clock.advance(), angle)
+        printed.append(float(frame.split()[2].split(")")[0]))
+        before = w.server_cycle
+        w.update(parse_perception(frame))
+        steps.append(w.server_cycle - before)
+        rates.append(w.joint_rates_deg_s["hj1"])
+        angle += 1.0
+    assert 0.01 in {round(b - a, 2) for a, b in zip(printed, printed[1:], strict=False)}  # the uneven step
+    assert steps[1:] == [1] * 19
+    assert rates[1:] == pytest.approx([50.0] * 19)
+
+
 def test_rates_zero_after_reset_or_when_time_stands_still() -> None:
     w = WorldModel()
     w.update(parse_perception(_frame(1.00, 10.0)))

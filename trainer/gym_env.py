@@ -224,7 +224,7 @@ class NaoWalkEnv(gym.Env[np.ndarray, np.ndarray]):
             cycles = self._tfs_cycles
             command = None
             loop.behaviour.retune(self.template.with_params(_tfs_params(a, self.template)),
-                                  float(loop.world_model.sim_time_s or 0.0))
+                                  loop.world_model)
         fallen = truncated = False
         for _ in range(cycles):
             loop.step(command if command is not None else loop.act())

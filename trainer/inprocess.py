@@ -54,6 +54,7 @@ from agent.protocol.timing import CYCLE_S, MONITOR_EVERY_CYCLES
 from agent.protocol.trainer_commands import heading_to_move_rot
 from agent.robot_types import AGENT_RADIUS_M, joints_for_type
 from agent.world_model import WorldModel
+from server_stub.clock import ServerClock
 from server_stub.physics.model import DEFAULT_TIMESTEP_S
 from server_stub.physics.params import DEFAULT_PHYSICS, PhysicsParams
 from server_stub.physics.world import NaoWorld
@@ -158,6 +159,8 @@ class InProcessTrial:
         self.world_model = WorldModel(robot_type)
         #: server cycles run (the sim clock of the perceptions; the reset's settle is not counted)
         self.cycle = 0
+        #: the perceptions' ``time now``: the server's 32-bit clock (``server_stub.clock``)
+        self.clock = ServerClock()
         self.game_time_s = 0.0
         #: cycles since PlayOn (the reset's cycle included)
         self.walk_cycles = 0
@@ -217,9 +220,10 @@ class InProcessTrial:
     def _advance(self) -> None:
         self.world.step_cycle()
         self.cycle += 1
+        now_s = self.clock.advance()
         self.game_time_s += CYCLE_S  # the stub's game clock: + one cycle per step in PlayOn
         self.walk_cycles += 1
-        p = perception_of(self.world, self.robot_id, self.joint_names, self.cycle * CYCLE_S, self.game_time_s,
+        p = perception_of(self.world, self.robot_id, self.joint_names, now_s, self.game_time_s,
                           PLAY_ON)
         self.world_model.update(p)
         pos, up_z = self.torso()

@@ -20,8 +20,17 @@ standing for 2 s under a P hold of its stand pose):
 * ``move_hang``: the knocked-over robot, left 2 s still with all joints 0, placed with ``move``
   at (-5, 3, 0.4) rot -90 and left 1 s with all joints 0: torso height and up_z; then one joint
   (``he1``) commanded 0.1 rad/s for 1 s: torso height again.
-* ``foot_slip``: standing, both hip rolls swung ±0.6 rad/s alternately (0.5 s each way) for 4 s
+* ``foot_slip``: standing, both hip rolls swung ±0.3 rad/s alternately (0.5 s each way) for 3 s
   with the feet planted, then held: drift of the torso in the ground plane (m) and yaw (deg).
+  (At ±0.6 rad/s both servers topple the robot, which measures the fall, not the slip.)
+* ``hip_twist``: standing, the left hip yaw-pitch ``llj1`` swung at ±1 rad/s (0.3 s each way, away
+  from its +1° stop first) six times with every other joint commanded 0: the torso's yaw range
+  and net yaw change (deg) — how far the planted feet twist on the ground (ODE's force-dependent
+  slip lets both feet turn) — and the range llj1 covered (deg; 17.2 when the motor keeps up).
+* ``stop_release``: a free arm driven slowly into a stop (``laj2`` at -0.5 rad/s for 0.8 s, against
+  its -1° stop), then commanded +1 rad/s for 0.5 s: how far it comes back (deg; the 0.7.3 rule
+  ignores a command while the joint is at or past a stop, but ODE's hard stop keeps putting the
+  joint back inside, so it comes back at once: about +20).
 """
 
 from __future__ import annotations
@@ -215,9 +224,9 @@ def probe_move_hang(rig: ProbeRig) -> dict[str, float]:
 def probe_foot_slip(rig: ProbeRig) -> dict[str, float]:
     rig.place_standing()
     p0 = rig.pose()
-    for k in range(8):
+    for k in range(6):
         sign = 1.0 if k % 2 == 0 else -1.0
-        rig.run(0.5, rig.commands({"llj2": 0.6 * sign, "rlj2": 0.6 * sign}))
+        rig.run(0.5, rig.commands({"llj2": 0.3 * sign, "rlj2": 0.3 * sign}))
     rig.run(1.0, rig.commands({}))
     p1 = rig.pose()
     if p0 is None or p1 is None:
@@ -225,6 +234,40 @@ def probe_foot_slip(rig: ProbeRig) -> dict[str, float]:
     d_yaw = (p1.yaw_deg - p0.yaw_deg + 180.0) % 360.0 - 180.0
     return {"drift_m": math.hypot(p1.pos_m[0] - p0.pos_m[0], p1.pos_m[1] - p0.pos_m[1]), "yaw_change_deg": d_yaw,
             "torso_z_m": float(p1.pos_m[2])}
+
+
+def _wrapped_deg(a: float) -> float:
+    return (a + 180.0) % 360.0 - 180.0
+
+
+def probe_hip_twist(rig: ProbeRig) -> dict[str, float]:
+    rig.place_standing()
+    p0 = rig.pose()
+    if p0 is None:
+        return {"torso_yaw_range_deg": math.nan, "torso_yaw_change_deg": math.nan, "llj1_range_deg": math.nan}
+    yaws, angles = [], []
+    for k in range(6):
+        sign = -1.0 if k % 2 == 0 else 1.0
+        rig.behaviour.script = rig.commands({"llj1": 1.0 * sign})
+        for _ in range(round(0.3 / CYCLE_S)):
+            rig.cycle()
+            p = rig.pose()
+            if p is not None:
+                yaws.append(_wrapped_deg(p.yaw_deg - p0.yaw_deg))
+            angles.append(rig.world.joint_angles_deg["llj1"])
+    rig.run(1.0, rig.commands({}))
+    p1 = rig.pose()
+    return {"torso_yaw_range_deg": max(yaws) - min(yaws) if yaws else math.nan,
+            "torso_yaw_change_deg": _wrapped_deg(p1.yaw_deg - p0.yaw_deg) if p1 is not None else math.nan,
+            "llj1_range_deg": max(angles) - min(angles)}
+
+
+def probe_stop_release(rig: ProbeRig) -> dict[str, float]:
+    rig.place_standing()
+    rig.run(0.8, rig.commands({"laj2": -0.5}))
+    a0 = rig.world.joint_angles_deg["laj2"]
+    rig.run(0.5, rig.commands({"laj2": 1.0}))
+    return {"at_stop_deg": a0, "laj2_change_deg": rig.world.joint_angles_deg["laj2"] - a0}
 
 
 PROBES: dict[str, Callable[[ProbeRig], dict[str, float]]] = {
@@ -235,6 +278,8 @@ PROBES: dict[str, Callable[[ProbeRig], dict[str, float]]] = {
     "knock_over": probe_knock_over,
     "move_hang": probe_move_hang,
     "foot_slip": probe_foot_slip,
+    "hip_twist": probe_hip_twist,
+    "stop_release": probe_stop_release,
 }
 
 #: What the real server should give (rcssserver3d 0.7.3, for the summary's "target" column).

@@ -18,8 +18,10 @@ zero speeds keep the body still and deterministic until the trainer resets the t
 Timing: the perception stamped ``T`` is answered by a command that acts over ``[T + dt, T + 2dt]``
 (docs/server-facts.md §7.2), so targets are evaluated at ``T + lead_cycles * dt`` (default 2)
 and the PD predicts the angle one cycle ahead from the command in flight (agent/control/pd.py).
-The gait time is sim time since the first PlayOn perception, so a missed perception does not
-shift the phase. The same sequence of world states gives the same actions (no randomness).
+The gait time counts the server's cycles since the first PlayOn perception (the world model's
+``server_cycle``, from the steps of the server clock), so a missed perception does not shift the
+phase and the real server's uneven 32-bit clock does not shake it (:func:`walk_clock_s`).
+The same sequence of world states gives the same actions (no randomness).
 """
 
 from __future__ import annotations
@@ -96,6 +98,7 @@ class WalkBehaviour:
         self._fall = FallDetector()
         self._in_play = False
         self._t0_s = 0.0
+        self._t0_cycle = 0
         self._in_flight: dict[str, float] = {}
         self.walking = False
         self.fallen = False
@@ -107,7 +110,7 @@ class WalkBehaviour:
         self.heading_deg = 0.0
         #: time integral of heading_deg since PlayOn, deg*s
         self.heading_integral_deg_s = 0.0
-        self._last_gyro_t_s: float | None = None
+        self._last_gyro_cycle: int | None = None
         self.last_targets_deg: dict[str, float] = {}
         self.last_target_rates_deg_s: dict[str, float] = {}
         self._posture_cache: tuple[Gait, dict[str, float]] | None = None
@@ -127,15 +130,16 @@ class WalkBehaviour:
         if not self._in_play:
             self._pd = pd_for_gait(gait, self.robot_type)
 
-    def retune(self, gait: Gait, sim_time_s: float) -> None:
-        """While walking, walk ``gait`` from the perception stamped ``sim_time_s`` on, keeping the
-        gait phase (the shape changes, not the step timing) and the PD settings; otherwise
-        :meth:`set_gait`. For a trainer that changes the genes during a walk (the Gymnasium env)."""
+    def retune(self, gait: Gait, world: Any) -> None:
+        """While walking, walk ``gait`` from the perception ``world`` (the world model) last took in
+        on, keeping the gait phase (the shape changes, not the step timing) and the PD settings;
+        otherwise :meth:`set_gait`. For a trainer that changes the genes during a walk (the
+        Gymnasium env)."""
         if not self.walking or gait == self._gait:
             if not self.walking:
                 self.set_gait(gait)
             return
-        t = walk_clock_s(self._gait, float(sim_time_s) - self._t0_s)
+        t = walk_clock_s(self._gait, int(world.server_cycle) - self._t0_cycle)
         self._retuned = (t, self._phase(self._gait, t))
         self._gait = self._pending = gait
 
@@ -175,7 +179,7 @@ class WalkBehaviour:
 
         if self._in_play:
             self._integrate_heading(world)
-            targets, trates = self._walk_targets(world.sim_time_s)
+            targets, trates = self._walk_targets(int(world.server_cycle))
         else:
             targets, trates = self._stand_targets(self._pending)
         speeds = self._pd.speeds(targets, trates, angles, rates, self._in_flight)
@@ -193,6 +197,7 @@ class WalkBehaviour:
         self._gait = self._pending
         self._pd = pd_for_gait(self._gait, self.robot_type)
         self._t0_s = float(world.sim_time_s)
+        self._t0_cycle = int(world.server_cycle)
         self._fall.reset()
         self.fallen = False
         self.walking = True
@@ -201,7 +206,7 @@ class WalkBehaviour:
         self._retuned = None
         self.heading_deg = 0.0
         self.heading_integral_deg_s = 0.0
-        self._last_gyro_t_s = None
+        self._last_gyro_cycle = None
         # forget the previous trial entirely: a trainer may have replaced the robot's state
         # (move, or the stub's state restore), so neither the last rates nor the command
         # believed in flight describe the robot any more
@@ -209,13 +214,14 @@ class WalkBehaviour:
         world.reset_history()
 
     def _integrate_heading(self, world: Any) -> None:
-        """Add GYR z (deg/s, torso frame: z up while walking) times the time since the last perception."""
-        t = float(world.sim_time_s)
-        if self._last_gyro_t_s is not None and t > self._last_gyro_t_s:
-            dt = t - self._last_gyro_t_s
+        """Add GYR z (deg/s, torso frame: z up while walking) times the time since the last perception
+        (whole server cycles)."""
+        cycle = int(world.server_cycle)
+        if self._last_gyro_cycle is not None and cycle > self._last_gyro_cycle:
+            dt = (cycle - self._last_gyro_cycle) * self._gait.cycle_s
             self.heading_deg += float(world.gyro_deg_s[2]) * dt
             self.heading_integral_deg_s += self.heading_deg * dt
-        self._last_gyro_t_s = t
+        self._last_gyro_cycle = cycle
 
     def _phase(self, gait: Gait, t_s: float) -> float:
         """Gait phase (rad, unwrapped) at gait time ``t_s``: omega·t, continued from the last retune."""
@@ -234,9 +240,9 @@ class WalkBehaviour:
         targets = add_stand_crouch_deg(gait, self._posture(gait))
         return targets, dict.fromkeys(targets, 0.0)
 
-    def _walk_targets(self, sim_time_s: float) -> tuple[dict[str, float], dict[str, float]]:
+    def _walk_targets(self, server_cycle: int) -> tuple[dict[str, float], dict[str, float]]:
         gait = self._gait
-        t = walk_clock_s(gait, sim_time_s - self._t0_s)
+        t = walk_clock_s(gait, server_cycle - self._t0_cycle)
         phase = self._phase(gait, t)
         self.phase_rad = wrap_phase(phase)
         s_t, _ = self._stand_targets(gait)
@@ -246,14 +252,19 @@ class WalkBehaviour:
         return targets, rates
 
 
-def walk_clock_s(gait: Gait, elapsed_s: float) -> float:
-    """Gait time (s) of the targets answering a perception ``elapsed_s`` after the walk began.
+def walk_clock_s(gait: Gait, elapsed_cycles: int) -> float:
+    """Gait time (s) of the targets answering a perception ``elapsed_cycles`` server cycles after
+    the walk began (:attr:`agent.world_model.WorldModel.server_cycle`), plus the ``pd.lead_cycles``
+    lead.
 
-    Whole cycles since the start plus the ``pd.lead_cycles`` lead: the difference of the
-    server's absolute clock (e.g. 1234.56 - 1200.00) would leave float residues that depend on
-    when the trial started.
+    Counted in cycles, not as a difference of the server's printed clock: that clock is a 32-bit
+    float, and from about 100 s of server time on its printed steps are uneven (a trial started
+    at 80.00 s reads 101.39 s where 101.40 s is due); rounding ``(t - t0) / 0.02`` then lands on
+    halves and the gait clock stalls and skips a cycle in turn, which shakes the robot until it
+    falls (rcssserver3d 0.7.3: 20-40 s into the first trial on a new server). The difference of
+    the printed times would also leave float residues that depend on when the trial started.
     """
-    return (round(elapsed_s / gait.cycle_s) + gait.pd.lead_cycles) * gait.cycle_s
+    return (int(elapsed_cycles) + gait.pd.lead_cycles) * gait.cycle_s
 
 
 def heading_correction(gait: Gait, heading_deg: float, heading_integral_deg_s: float = 0.0) -> float:

@@ -48,7 +48,7 @@ class PhysicsParams:
     limit_timeconst_s: float = 0.006
     limit_dampratio: float = 0.3
     limit_solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
-    stop_rule_allowance_deg: float = 0.0
+    stop_rule_allowance_deg: float = 3.0
     tolerance: float = 1e-8
     noslip_iterations: int = 0
     auto_disable: bool = True
