@@ -59,6 +59,8 @@ def main() -> int:
     ap.add_argument("--cache", default="runs/calibration-real-cache.json")
     ap.add_argument("--out", default=None, help="write all results (JSON) here")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--doc", default=None,
+                    help="write the first variant's per-gait table (Markdown) here, its scatter plot (.png) beside it")
     a = ap.parse_args()
     variants = a.variant if a.variant is not None else [""]
     sets = [load_gait_set(p) for p in a.sets]
@@ -98,6 +100,7 @@ def main() -> int:
     print("\n| variant | set | n | Spearman | falls agree | falls real / stub | walk on both | "
           "speed stub-real mean | mean abs |")
     print("|---|---|---|---|---|---|---|---|---|")
+    docs_written = False
     for v in variants:
         side = _stub_side(v)
         pooled_r: list[GaitOutcome] = []
@@ -111,10 +114,30 @@ def main() -> int:
             _row(v, gs.name, agreement(s, r))
         if pooled_r:
             _row(v, "**all**", agreement(pooled_s, pooled_r))
+            if a.doc and not docs_written:
+                _write_doc(Path(a.doc), v, pooled_s, pooled_r, a)
+                docs_written = True
     if a.out:
         Path(a.out).write_text(json.dumps({f"{k[0]}|{k[1]}": outcomes_to_json(x) for k, x in results.items()}))
     print("\nwall s per server:", {k: round(x, 1) for k, x in wall.items()})
     return 0
+
+
+def _write_doc(path: Path, variant: str, stub: list[GaitOutcome], real: list[GaitOutcome],
+               a: argparse.Namespace) -> None:
+    """The per-gait table of ``variant`` against the real server, and its scatter plot beside it."""
+    from trainer.compare import plot_comparison, table_text
+
+    png = path.with_suffix(".png")
+    plot_comparison(png, "stub", "real", stub, real)
+    command = " ".join(["python bench/calibrate_stub.py", *a.sets, f'--variant "{variant}"',
+                        f"--trial-duration {a.trial_duration:g}", f"--repeats {a.repeats}", f"--seed {a.seed}"])
+    text = (f"# The stub ({variant or 'the model'}) against the real rcssserver3d 0.7.3: {len(stub)} gaits, "
+            f"{a.trial_duration:g} s trials\n\nMade with `{command} --doc {path}` ({a.repeats} trial(s) per gait "
+            f"and server; the gait names carry their set).\n\n![fitness on the stub against the real server]"
+            f"({png.name})\n\n" + table_text("stub", "real", stub, real) + "\n")
+    path.write_text(text, encoding="utf-8")
+    print(f"wrote {path} and {png}")
 
 
 def _row(variant: str, name: str, ag) -> None:  # noqa: ANN001

@@ -3,7 +3,7 @@
 SimSpark keeps the simulation time in ``float SimulationServer::mSimTime`` and advances it with
 ``mSimTime += 0.02f`` (spark/lib/oxygen/simulationserver/simulationserver.{h,cpp}); the agent
 reads it in ``(time (now T))`` with 2 decimals. The rounding error of the 32-bit sums grows with
-the time, and the printed steps are uneven from about 100 s on: 101.37, 101.38, **101.39**
+the time, and the printed steps are uneven from about 100 s on: 101.36, 101.38, **101.39**
 (0.01 after the step before), ..., then 148.96 (0.03), 195.79 (0.03), 242.60 (0.03), 261.21 (0.01)
 and every 18 s from there (:func:`uneven_steps`). An agent that times itself by differences of
 those stamps sees its clock stall and skip; the stub prints the same stamps so that it does too.

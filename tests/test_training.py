@@ -36,14 +36,51 @@ def uninterrupted(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_a_small_run_writes_every_result_a_person_wants(uninterrupted: Path) -> None:
     for name in ("config.yaml", "evaluations.jsonl", "checkpoint.json", "best.yaml", "report.txt",
-                 "summary.json", "fitness.png"):
+                 "summary.json", "fitness.png", "final_candidates.json"):
         assert (uninterrupted / name).is_file(), name
     table = _fitness_table(uninterrupted)
     assert len(table) == 3 * 6
     checkpoint = json.loads((uninterrupted / "checkpoint.json").read_text())
     assert checkpoint["ga"]["generation"] == 3
     best = load_gait(uninterrupted / "best.yaml")
-    assert list(best.genes) == checkpoint["best"]["genes"]
+    candidates = json.loads((uninterrupted / "final_candidates.json").read_text())
+    assert candidates[0]["genes"] == checkpoint["best"]["genes"]  # the optimiser's best is always walked
+    kept = [c for c in candidates if c["kept"]]
+    assert len(kept) == 1 and list(best.genes) == kept[0]["genes"]
+    means = [sum(c["fitness"]) / len(c["fitness"]) for c in candidates]
+    assert sum(kept[0]["fitness"]) / len(kept[0]["fitness"]) == max(means)
+    assert all(len(c["fitness"]) == SMALL["final_repeats"] for c in candidates)
+    summary = json.loads((uninterrupted / "summary.json").read_text())
+    assert summary["best_genes"] == kept[0]["genes"] and summary["optimizer_best_genes"] == checkpoint["best"]["genes"]
+
+
+def _record(generation: int, individual: int, genes: tuple[float, ...], fitness: float):  # type: ignore[no-untyped-def]
+    from trainer.checkpoint import EvaluationRecord
+
+    return EvaluationRecord(generation=generation, individual=individual, repeat=0, genes=genes, fitness=fitness,
+                            distance_m=0.0, deviation_m=0.0, fell=False, fall_time_s=None, sim_time_s=1.0,
+                            wall_time_s=0.0)
+
+
+def test_the_final_candidates_are_the_optimisers_best_then_the_last_generation_by_mean_fitness() -> None:
+    from trainer.training import final_candidates
+
+    a, b, c, d = (1.0,) * 6, (2.0,) * 6, (3.0,) * 6, (4.0,) * 6
+    records = [_record(0, 0, d, 99.0),  # an earlier generation: not a candidate (unless the best)
+               _record(1, 0, a, 5.0), _record(1, 1, b, 9.0), _record(1, 2, c, 7.0), _record(1, 3, b, 9.0)]
+    assert final_candidates(d, records, 10) == [d, b, c, a]
+    assert final_candidates(b, records, 2) == [b, c]
+    assert final_candidates(b, records, 1) == [b]
+
+
+def test_the_final_pick_is_the_best_mean_not_the_luckiest_trial() -> None:
+    from trainer.training import pick_final
+
+    lucky = [{"fitness": 40.0}, {"fitness": 2.0}, {"fitness": 3.0}]
+    steady = [{"fitness": 30.0}, {"fitness": 31.0}, {"fitness": 29.0}]
+    broken = [{"error": "worker lost"}] * 3
+    assert pick_final([lucky, steady, broken]) == 1
+    assert pick_final([steady, [{"fitness": 30.0}, {"fitness": 31.0}, {"fitness": 29.0}]]) == 0  # ties: the first
 
 
 def test_the_best_gait_never_gets_worse_from_generation_to_generation(uninterrupted: Path) -> None:
@@ -110,9 +147,11 @@ def test_genes_walked_before_from_the_same_start_are_not_walked_again(uninterrup
 #: The paper GA's evaluations of a small run (population 4, 2 generations, 1 s trials, seed 3, 2 workers) before the
 #: optimiser interface (issue 16): sha256 of its sorted evaluations.jsonl rows without wall_time_s and worker, and
 #: their fitness. Physics numbers: recorded with MuJoCo 4.1.0 on x86_64 (skipped on another MuJoCo or machine).
-PAPER_GA_BEFORE_SHA256 = "dcd2bdaa2b3a896fcc0a7d1282d6dd6657ce5baed5314e3f1e7543fb7a0d0a50"
-PAPER_GA_BEFORE_FITNESS = [0.39148966940393154, 0.15414927829866606, 0.07901918279759591, -0.010429825022499877,
-                           0.39148966940393154, 0.15414927829866606, 0.3195415544181984, 0.3413911539568658]
+# Re-recorded when the agent's joint rates became angle steps over whole server cycles (the real server's
+# 32-bit clock, agent.protocol.timing.cycles_between), the stop rule got its 3-degree allowance and impratio 0.15.
+PAPER_GA_BEFORE_SHA256 = "a7afed7bf17622fcc03e01ee757df74d4fbcc0dc7e09c15611861004380b2cab"
+PAPER_GA_BEFORE_FITNESS = [0.34768440430942527, 0.3323755424967383, 0.09895959402705781, -0.005975052301024962,
+                           0.34768440430942527, 0.3323755424967383, 0.33018351147505753, 0.3323755424967383]
 
 
 def test_the_paper_ga_gives_the_evaluations_it_gave_before_the_optimiser_interface(tmp_path: Path) -> None:

@@ -347,7 +347,7 @@ def test_retune_before_play_on_is_set_gait() -> None:
 
 
 def test_the_gait_clock_steps_one_cycle_per_perception_on_the_real_servers_uneven_clock() -> None:
-    """A walk started at 80.00 s on rcssserver3d reads 101.37, 101.38, 101.39 (a printed step of
+    """A walk started at 80.00 s on rcssserver3d reads 101.36, 101.38, 101.39 (a printed step of
     0.01, the 32-bit clock) 21 s in; the gait phase still advances by exactly omega each cycle.
     (Timed by ``round((t - t0) / 0.02)`` it stalled and skipped a cycle in turn from there on,
     which shook the robot until it fell, 20-40 s into the first trial on a new server.)"""

@@ -77,7 +77,12 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
 @click.option("--resume", "resume_dir", type=click.Path(exists=True, file_okay=False),
               help="Continue a killed run in this folder (its stored settings and template win; "
                    "a finished run only prints its report).")
-@click.option("--final-repeats", type=click.IntRange(1), help="Trials of the best gait at the end.  [default: 10]")
+@click.option("--final-repeats", type=click.IntRange(1),
+              help="Trials of each final candidate at the end.  [default: 10]")
+@click.option("--final-candidates", type=click.IntRange(1),
+              help="Gaits re-walked at the end (the optimiser's best and the best others of the last generation); "
+                   "best.yaml is the best mean over their --final-repeats starts (1: the optimiser's best).  "
+                   "[default: 10]")
 @click.option("--stub-timestep", "stub_timestep_s", type=float, metavar="S",
               help="MuJoCo step of the own stubs, s (finer steps walk gaits faster than the real server: models "
                    "README, Calibration).  [default: 0.02, one step per cycle as the real server]")
@@ -98,8 +103,8 @@ def train(config_path: str | None, generations: int | None, population: int | No
           servers: tuple[str, ...], real_servers: int | None, rcssserver3d: str | None, seed: int | None,
           optimizer: str | None, repeats: int | None, trial: str | None,
           trial_duration_s: float | None, template: str | None, out_dir: str, resume_dir: str | None,
-          final_repeats: int | None, stub_timestep_s: float | None, engine: str | None,
-          physics_variants: tuple[str, ...],
+          final_repeats: int | None, final_candidates: int | None, stub_timestep_s: float | None,
+          engine: str | None, physics_variants: tuple[str, ...],
           backend: str | None, cluster_address: str | None, log_level: str) -> None:
     """Run the paper's GA: N generations of TFS gaits walked on stub servers (or given rcssserver3d servers).
 
@@ -117,8 +122,8 @@ def train(config_path: str | None, generations: int | None, population: int | No
     settings = _load_config_file(config_path)
     overrides = {"generations": generations, "population": population, "workers": workers, "seed": seed,
                  "optimizer": optimizer, "repeats": repeats, "trial": trial, "trial_duration_s": trial_duration_s,
-                 "template": template, "final_repeats": final_repeats, "stub_timestep_s": stub_timestep_s,
-                 "engine": engine}
+                 "template": template, "final_repeats": final_repeats, "final_candidates": final_candidates,
+                 "stub_timestep_s": stub_timestep_s, "engine": engine}
     settings.update({k: v for k, v in overrides.items() if v is not None})
     if physics_variants:
         settings["physics_variants"] = list(physics_variants)

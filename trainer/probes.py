@@ -287,8 +287,10 @@ EXPECTED: dict[str, str] = {
     "hip_pitch_hold.llj3_change_deg": "-28.6 ± 3",
     "arm_track.laj1_change_deg": "28.6 ± 3",
     "speed_clamp.max_rate_rad_s": "6.13",
-    "drop.settled_z_m": "0.383",
+    "drop.settled_z_m": "0.400 (hangs where placed: auto-disable)",
     "move_hang.z_after_move_m": "0.3-0.45",
+    "hip_twist.torso_yaw_range_deg": "15.2",
+    "stop_release.laj2_change_deg": "25.8",
 }
 
 

@@ -67,6 +67,9 @@ class TrainConfig:
     jitter_xy_mm: float = 5.0
     jitter_heading_deg: float = 0.5
     final_repeats: int = 10
+    #: the final re-evaluation walks this many gaits (the optimiser's best and the best others of the
+    #: last generation) from the final_repeats starts and keeps the best mean (1 = the optimiser's best)
+    final_candidates: int = 10
     workers: int | None = None  # None = one per core (own stubs) / one per server
     servers: list[str] = field(default_factory=list)
     template: str | None = None
@@ -174,13 +177,14 @@ class TrainConfig:
     def result_affecting(self) -> dict[str, Any]:
         """The settings a resume must match (workers/servers may change between runs)."""
         d = self.to_dict()
-        for k in ("workers", "servers", "final_repeats", "engine"):
+        for k in ("workers", "servers", "final_repeats", "final_candidates", "engine"):
             d.pop(k)
         return d
 
 
 #: Lowest value of each numeric setting (``TrainConfig.check_ranges``).
-_MINIMA: dict[str, float] = {"generations": 1, "population": 2, "repeats": 1, "final_repeats": 1, "workers": 1,
+_MINIMA: dict[str, float] = {"generations": 1, "population": 2, "repeats": 1, "final_repeats": 1, "final_candidates": 1,
+                             "workers": 1,
                              "elite_count": 0, "jitter_xy_mm": 0.0, "jitter_heading_deg": 0.0}
 
 
@@ -452,7 +456,8 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
             if diffs:
                 log.warning("resuming %s with its stored settings; ignored: %s", out, "; ".join(diffs))
             cfg = TrainConfig(**{**stored.to_dict(), "workers": cfg.workers, "servers": cfg.servers,
-                                 "final_repeats": cfg.final_repeats, "engine": cfg.engine})
+                                 "final_repeats": cfg.final_repeats, "final_candidates": cfg.final_candidates,
+                                 "engine": cfg.engine})
             finished = finished_summary(results)
             if finished is not None:
                 results.close()
@@ -510,32 +515,100 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
             stream.flush()
             log.info("generation %d: best %.3f", gen + 1, stats.best_fitness)
         train_wall_s = wall_before_s + time.perf_counter() - t_start
-        final = final_evaluation(pool, opt, cfg, template, out)
-    return write_reports(opt, cfg, template, out, final, train_wall_s, total)
+        kept_genes, final = final_evaluation(pool, opt, cfg, template, out, results.evaluations())
+    return write_reports(opt, cfg, template, out, final, train_wall_s, total, kept_genes)
+
+
+def final_candidates(best_genes: Sequence[float], records: Sequence[EvaluationRecord], count: int
+                     ) -> list[tuple[float, ...]]:
+    """The gaits the final re-evaluation walks: the optimiser's best, then the other individuals of
+    the last generation in ``records`` by their mean fitness there (distinct genes), ``count`` in all."""
+    first = tuple(float(g) for g in best_genes)
+    last = max((r.generation for r in records if r.generation >= 0), default=None)
+    per_genes: dict[tuple[float, ...], list[float]] = {}
+    for r in records:
+        if r.generation == last and r.fitness is not None and math.isfinite(r.fitness):
+            per_genes.setdefault(tuple(float(g) for g in r.genes), []).append(float(r.fitness))
+    ranked = sorted(per_genes, key=lambda g: -float(np.mean(per_genes[g])))
+    return ([first] + [g for g in ranked if g != first])[:max(1, count)]
+
+
+def pick_final(walks: Sequence[Sequence[dict[str, Any]]]) -> int:
+    """Index of the candidate with the best mean fitness over its final walks (failed walks count
+    as missing; a candidate with none is never picked unless all are such); ties: the earlier."""
+    def score(trials: Sequence[dict[str, Any]]) -> float:
+        vals = [float(t["fitness"]) for t in trials if "error" not in t and t.get("fitness") is not None]
+        return float(np.mean(vals)) if vals else -math.inf
+    scores = [score(w) for w in walks]
+    return max(range(len(walks)), key=lambda i: (scores[i], -i))
 
 
 def final_evaluation(pool: WorkerPool, opt: Optimizer, cfg: TrainConfig, template: Gait,
-                     out: Path) -> list[dict[str, Any]]:
-    """Re-walk the best gait from ``final_repeats`` jittered starts; writes ``best.yaml``
-    (named ``ga-best-...`` / ``cmaes-best-...`` after the optimiser)."""
+                     out: Path, records: Sequence[EvaluationRecord] = ()
+                     ) -> tuple[tuple[float, ...], list[dict[str, Any]]]:
+    """Re-walk the final candidates (:func:`final_candidates`, ``cfg.final_candidates`` of them)
+    each from the same ``final_repeats`` jittered starts and keep the best mean fitness
+    (:func:`pick_final`): a lucky single trial does not become the result. Writes ``best.yaml``
+    (named ``ga-best-...`` / ``cmaes-best-...`` after the optimiser, and the generation it was
+    walked in) and ``final_candidates.json``; returns the kept gait's genes and its final trials."""
     assert opt.best_genes is not None
-    genes = tuple(float(g) for g in opt.best_genes)
+    candidates = final_candidates(opt.best_genes, records, cfg.final_candidates)
+    jitters = [jitter_for(cfg.seed, 10_000, 0, i, cfg.jitter_xy_mm, cfg.jitter_heading_deg)
+               for i in range(cfg.final_repeats)]
+    tasks = [EvalTask(k * cfg.final_repeats + i, -1, k, i, genes, jitters[i])
+             for k, genes in enumerate(candidates) for i in range(cfg.final_repeats)]
+    by_id = {task.task_id: payload for task, payload in pool.evaluate(tasks)}  # in completion order
+    walks = [[by_id[k * cfg.final_repeats + i] for i in range(cfg.final_repeats)] for k in range(len(candidates))]
+    kept = pick_final(walks)
+    genes = candidates[kept]
+    generation = opt.best_generation + 1 if kept == 0 else len(opt.history)
     gait = dataclasses.replace(Gait.from_genes(list(genes), template),
-                               name=f"{opt.name}-best-{cfg.trial}-seed{cfg.seed}-gen{opt.best_generation + 1}")
+                               name=f"{opt.name}-best-{cfg.trial}-seed{cfg.seed}-gen{generation}")
     save_gait(gait, out / "best.yaml")
-    tasks = [EvalTask(i, -1, 0, i, genes, jitter_for(cfg.seed, 10_000, 0, i, cfg.jitter_xy_mm,
-                                                      cfg.jitter_heading_deg)) for i in range(cfg.final_repeats)]
-    return [payload for _, payload in pool.evaluate(tasks)]
+    import json
+
+    table = [{"genes": list(g), "kept": k == kept,
+              "fitness": [w.get("fitness") for w in walks[k]], "fell": [w.get("fell") for w in walks[k]]}
+             for k, g in enumerate(candidates)]
+    (out / "final_candidates.json").write_text(json.dumps(table, indent=1), encoding="utf-8")
+    return genes, walks[kept]
+
+
+def _candidates_line(out: Path) -> str:
+    """How the kept gait compares with the other final candidates (``final_candidates.json``), or ""."""
+    import json
+
+    try:
+        table = json.loads((out / "final_candidates.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return ""
+    if not isinstance(table, list) or len(table) < 2:
+        return ""
+
+    def mean(row: dict[str, Any]) -> float:
+        vals = [float(f) for f in row.get("fitness", []) if f is not None]
+        return float(np.mean(vals)) if vals else float("nan")
+
+    first = table[0]
+    kept = next((i for i, row in enumerate(table) if row.get("kept")), 0)
+    return (f"kept candidate {kept + 1} of {len(table)} by mean fitness over those starts; the optimiser's best "
+            f"(candidate 1): mean {mean(first):.3f}, {sum(bool(f) for f in first.get('fell', []))} fell\n")
 
 
 def write_reports(opt: Optimizer, cfg: TrainConfig, template: Gait, out: Path,
-                  final: Sequence[dict[str, Any]], train_wall_s: float, trials: int) -> dict[str, Any]:
+                  final: Sequence[dict[str, Any]], train_wall_s: float, trials: int,
+                  kept_genes: Sequence[float] | None = None) -> dict[str, Any]:
+    """``report.txt`` and ``summary.json`` of the gait the final re-evaluation kept (``kept_genes``;
+    default the optimiser's best) from its ``final`` trials, and ``fitness.png``."""
     ok = [f for f in final if "error" not in f]
     def mean(key: str) -> float:
         vals = [float(f[key]) for f in ok if f.get(key) is not None]
         return float(np.mean(vals)) if vals else float("nan")
+    if kept_genes is None and opt.best_genes is not None:
+        kept_genes = [float(g) for g in opt.best_genes]
     summary = {
-        "best_genes": [float(g) for g in opt.best_genes] if opt.best_genes is not None else None,
+        "best_genes": [float(g) for g in kept_genes] if kept_genes is not None else None,
+        "optimizer_best_genes": [float(g) for g in opt.best_genes] if opt.best_genes is not None else None,
         "final_trials": len(final), "final_falls": sum(1 for f in ok if f.get("fell")),
         "fitness": mean("fitness"), "distance_m": mean("distance_m"), "deviation_m": mean("deviation_m"),
         "speed_m_s": mean("mean_speed_m_s"), "walked_s": mean("sim_time_s"), "train_wall_s": train_wall_s,
@@ -553,6 +626,7 @@ def write_reports(opt: Optimizer, cfg: TrainConfig, template: Gait, out: Path,
                          final_trials=len(ok))
     report += (f"\nfinal re-evaluation: {len(ok)} trials from jittered starts, "
                f"{summary['final_falls']} fell\n")
+    report += _candidates_line(out)
     (out / "report.txt").write_text(report, encoding="utf-8")
     import json
 

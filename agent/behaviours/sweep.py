@@ -7,6 +7,7 @@ from collections.abc import Mapping
 
 from agent.behaviours.base import Action
 from agent.behaviours.stand import DEFAULT_GAIN_PER_S, p_hold_speeds_rad_s, stand_pose_deg
+from agent.protocol.timing import CYCLE_S
 from agent.robot_types import joint_by_perceptor
 from agent.world_model import WorldModel
 
@@ -49,14 +50,14 @@ class SweepBehaviour:
         self._t0: float | None = None
 
     def target_deg(self, t_s: float) -> tuple[float, float]:
-        """(target angle deg, target rate deg/s) at sim time ``t_s``."""
+        """(target angle deg, target rate deg/s) at time ``t_s`` (whole server cycles times 0.02 s)."""
         t0 = t_s if self._t0 is None else self._t0
         w = 2.0 * math.pi / self.period_s
         ph = w * (t_s - t0)
         return self.centre_deg + self.amplitude_deg * math.sin(ph), self.amplitude_deg * w * math.cos(ph)
 
     def act(self, world: WorldModel) -> Action:
-        t = world.sim_time_s or 0.0
+        t = world.server_cycle * CYCLE_S  # whole cycles: the real server's printed clock steps unevenly
         if self._t0 is None:
             self._t0 = t
         target, rate = self.target_deg(t)

@@ -1,11 +1,11 @@
 format: tfswalk-gait/1
-name: ga-best-paper-seed1-gen27
+name: ga-best-paper-seed1-gen28
 params:
-  ch_deg: 15.270087688110337
-  ck_deg: -49.645408569841685
-  a_deg: 13.28554150482131
+  ch_deg: 7.375915488981217
+  ck_deg: -42.168201900995264
+  a_deg: 16.222943063425635
   b_deg: -7.1447403288425875
-  c_deg: -38.1466052936215
+  c_deg: -38.42211425194598
   omega: 0.9759581722381748
 time_base:
   omega_unit: rad_per_cycle

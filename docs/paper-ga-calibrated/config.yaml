@@ -11,6 +11,7 @@ config:
     jitter_xy_mm: 5.0
     jitter_heading_deg: 0.5
     final_repeats: 10
+    final_candidates: 10
     workers: null
     servers: []
     template: null
