@@ -107,7 +107,7 @@ def results_block(out: dict[str, dict[str, Any]]) -> list[str]:
         pooled = agreement([o for n in short for o in real[n]], [o for n in short for o in stub[n]])
         long = agreement(real["stub-ga-best"], stub["stub-ga-best"])
         lines += ["", f"How close the stub is (the sim-vs-real instrument, one trial per gait on each server): the "
-                  f"{pooled.n} gaits of `gaits/sets/` in 20 s trials: {_fmt_agreement(pooled)}; the stub run's "
+                  f"{pooled.n} gaits of `gaits/sets/` in 20 s trials: {_fmt_agreement(pooled)}; the earlier stub run's "
                   f"{long.n} best gaits (`gaits/sets/stub-ga-best.yaml`) in 77 s trials: {_fmt_agreement(long)}."]
     return lines
 
