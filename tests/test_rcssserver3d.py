@@ -250,3 +250,15 @@ def test_the_real_server_prints_the_32_bit_clock_the_stub_prints() -> None:
             expected.append(round(clock.now_s, 2))
     assert seen == expected
     assert 0.01 in {round(b - a, 2) for a, b in zip(seen, seen[1:], strict=False)}
+
+
+@needs_real
+def test_a_joint_pushed_into_its_stop_comes_back_on_the_real_server_as_on_the_stub() -> None:
+    """The 0.7.3 stop rule ignores a command while the joint is at or past its stop, yet ODE's hard
+    stop (bounce 1) keeps putting it back inside: the arm comes back at once (tests/test_probes.py
+    checks the stub against the same figure)."""
+    from trainer.probes import run_probes
+
+    with RealServer.start(REAL) as server:
+        r = run_probes(server.host, server.agent_port, server.monitor_port, ("stop_release",))["stop_release"]
+    assert r["laj2_change_deg"] == pytest.approx(25.8, abs=3.0)
