@@ -110,7 +110,8 @@ def train(config_path: str | None, generations: int | None, population: int | No
 
     Without options this is the paper's run: 28 generations of 100, 77 s trials, one worker per
     core walking the trainer's own stubs in process. Results (evaluations.jsonl, checkpoint.json,
-    best.yaml, fitness.png, report.txt) go to --out; kill it any time and continue with --resume.
+    best.yaml, final_candidates.json, fitness.png, report.txt) go to --out; kill it any time and continue
+    with --resume.
     --optimizer cmaes trains with CMA-ES instead of the GA on the same budget (generations x
     population); --physics-variant adds robustness trials.
     """
