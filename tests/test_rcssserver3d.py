@@ -262,3 +262,27 @@ def test_a_joint_pushed_into_its_stop_comes_back_on_the_real_server_as_on_the_st
     with RealServer.start(REAL) as server:
         r = run_probes(server.host, server.agent_port, server.monitor_port, ("stop_release",))["stop_release"]
     assert r["laj2_change_deg"] == pytest.approx(25.8, abs=3.0)
+
+
+@needs_real
+def test_a_real_trial_starts_from_a_robot_standing_on_the_ground_not_hanging_where_it_was_placed() -> None:
+    """The move leaves the robot at z 0.4 until a hinge moves; the settle's nudge wakes it, so the walk
+    starts standing (torso about 0.375 m), as on the stub, and not with a 2.5 cm drop."""
+    from agent.gait.gait_file import gait_to_dict, load_gait
+    from trainer.session import TrialSession
+    from trainer.training import DEFAULT_TEMPLATE
+    from trainer.trial_spec import PAPER_TRIAL
+    from trainer.worker import ServerAddress, WorkerSpec
+
+    with RealServer.start(REAL) as server:
+        gait = load_gait(DEFAULT_TEMPLATE)
+        session = TrialSession(WorkerSpec(trial=PAPER_TRIAL.with_duration(1.0), gait_template=gait_to_dict(gait),
+                                          server=ServerAddress.parse(server.address)))
+        try:
+            heights = []
+            for _ in range(2):  # the first trial on a new server, and one after a walk
+                session.evaluate(gait.genes)
+                heights.append(session.settled_z_m)
+        finally:
+            session.close()
+    assert all(z is not None and 0.36 < z < 0.385 for z in heights), heights

@@ -10,6 +10,10 @@ Trial protocol (works against rcssserver3d and against the stub):
 
 1. ``(playMode BeforeKickOff)``, ``(agent … (move X Y Z ROT))`` to the start, checked against
    the pose read back (retried), then ``settle_s`` of standing while the agent holds its stand.
+   The settle begins with a two-cycle nudge of the head (:class:`WakeNudge`): the real server
+   leaves a moved robot hanging where it was placed until a hinge gets a non-zero command, and
+   the stand's hold commands are 0 once its joints are at their targets, so without the nudge
+   the robot dropped 2.5 cm as the walk began instead of standing at its start.
 2. ``(time 0)(playMode PlayOn)(ball …)`` — the ball is parked out of the robot's way, the game
    time reset so half time never interrupts. The walk starts at the agent's first PlayOn
    perception.
@@ -34,6 +38,7 @@ import time
 from collections.abc import Callable, Iterator
 from typing import Any
 
+from agent.behaviours.base import Action
 from agent.behaviours.walk import WalkBehaviour
 from agent.gait.gait_file import Gait, gait_from_dict
 from agent.loop import AgentConfig, AgentSession
@@ -69,6 +74,35 @@ class ServerSettingsError(RuntimeError):
     """A real server is not configured the way training needs (sync on, real time off)."""
 
 
+class WakeNudge:
+    """A behaviour (the trial's walk) whose next two actions can carry a small head-yaw nudge.
+
+    :meth:`nudge` adds +``NUDGE_RAD_S`` then -``NUDGE_RAD_S`` on ``he1`` (0.02 rad/s over one cycle
+    each: 0.02 deg there and back): a non-zero hinge command re-enables a robot the real server's
+    auto-disable froze after a trainer ``move``. Everything else is the wrapped behaviour's."""
+
+    NUDGE_RAD_S = 0.02
+
+    def __init__(self, inner: Any) -> None:
+        self.inner = inner
+        self.pending = 0
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)
+
+    def nudge(self) -> None:
+        self.pending = 2
+
+    def act(self, world: Any) -> Action:
+        action = self.inner.act(world)
+        if not self.pending:
+            return action
+        self.pending -= 1
+        speeds = dict(action.joint_speeds_rad_s)
+        speeds["he1"] = speeds.get("he1", 0.0) + (self.NUDGE_RAD_S if self.pending else -self.NUDGE_RAD_S)
+        return Action(joint_speeds_rad_s=speeds)
+
+
 class TrialSession:
     """Own one server + agent + monitor; ``evaluate(genes, jitter)`` runs one trial."""
 
@@ -76,6 +110,9 @@ class TrialSession:
         self.spec = spec
         self.template: Gait = gait_from_dict(spec.gait_template, where="gait template")
         self.behaviour = WalkBehaviour(self.template, robot_type=spec.robot_type)
+        self._waker = WakeNudge(self.behaviour)
+        #: the torso height (m) the last real-server settle ended at (None on the stub)
+        self.settled_z_m: float | None = None
         self._stub: Any = None
         self._agent: AgentSession | None = None
         self._monitor: MonitorClient | None = None
@@ -116,7 +153,7 @@ class TrialSession:
         self._monitor = MonitorClient(addr.host, addr.monitor_port, timeout_s=10.0)
         cfg = AgentConfig(host=addr.host, port=addr.agent_port, team=self.spec.team, unum=0,
                           robot_type=self.spec.robot_type, sync=True, perception_timeout_s=STEP_TIMEOUT_S)
-        self._agent = AgentSession(cfg, self.behaviour)
+        self._agent = AgentSession(cfg, self._waker)
         self._agent.connect()
         world = self._agent.world
         self._run_until(lambda: world.unum is not None, max_cycles=200, what="the server assigning a unum")
@@ -200,12 +237,14 @@ class TrialSession:
         world = self._agent.world if self._agent else None
         assert world is not None
         self._run_until(lambda: world.play_mode == "BeforeKickOff", max_cycles=20, what="BeforeKickOff")
+        self._waker.nudge()  # wake the robot the move left hanging (see the module docstring)
         for _ in range(max(1, round(self.spec.trial.settle_s / CYCLE_S))):
             self._cycle()
         p = self._pose()
         if p is not None:
             self._settled_xy = (float(p.pos_m[0]), float(p.pos_m[1]))
             self._settled_heading_deg = float(p.yaw_deg)
+            self.settled_z_m = float(p.pos_m[2])
 
     def _prepare_start(self, jitter: tuple[float, float, float]) -> list[str]:
         """Get the robot to the settled start; returns the commands to send with PlayOn."""
