@@ -29,7 +29,7 @@ class WorldModel:
     __slots__ = (
         "robot_type", "sim_time_s", "cycle", "joint_angles_deg", "joint_rates_deg_s", "gyro_deg_s",
         "accel_m_s2", "foot_forces", "play_mode", "game_time_s", "score_left", "score_right", "unum",
-        "team_side", "_vision", "_vision_text", "vision_time_s", "heard", "last", "_prev_time_s",
+        "team_side", "_vision", "_vision_text", "vision_time_s", "heard", "last", "_have_previous",
         "server_cycle", "_clock_time_s",
     )
 
@@ -53,7 +53,8 @@ class WorldModel:
         self.vision_time_s: float | None = None
         self.heard: list[Heard] = []
         self.last: Perception | None = None
-        self._prev_time_s: float | None = None
+        #: a frame came since the start or the last reset_history (its angles give the next rates)
+        self._have_previous = False
         self.server_cycle = 0
         self._clock_time_s: float | None = None
 
@@ -71,20 +72,21 @@ class WorldModel:
 
     def reset_history(self) -> None:
         """Forget the previous frame: the next update reports zero joint rates (use after a beam/move)."""
-        self._prev_time_s = None
+        self._have_previous = False
 
     def update(self, perception: Perception) -> None:
         """Take in one perception (call once per received frame, in order)."""
-        prev_t = self._prev_time_s
         t = perception.sim_time_s
         angles = perception.joint_angles_deg
+        cycles = 0  # server cycles since the previous frame (0: the clock did not advance, or none yet)
         if t is not None:
             clock_t = self._clock_time_s
             if clock_t is not None and t > clock_t:
-                self.server_cycle += cycles_between(clock_t, t)
+                cycles = cycles_between(clock_t, t)
+                self.server_cycle += cycles
             self._clock_time_s = t
-        if prev_t is not None and t is not None and t > prev_t:
-            inv_dt = 1.0 / (cycles_between(prev_t, t) * CYCLE_S)
+        if cycles and self._have_previous:
+            inv_dt = 1.0 / (cycles * CYCLE_S)
             old = self.joint_angles_deg
             self.joint_rates_deg_s = {n: (a - old.get(n, a)) * inv_dt for n, a in angles.items()}
         else:
@@ -93,7 +95,7 @@ class WorldModel:
             self.joint_angles_deg = angles
         if t is not None:
             self.sim_time_s = t
-            self._prev_time_s = t
+            self._have_previous = True
         gs = perception.game_state
         if gs is not None:
             if gs.play_mode is not None:

@@ -148,3 +148,27 @@ def fake_stub(vision: object = None, **changes: object) -> Iterator[InProcessStu
         yield stub
     finally:
         stub.stop()
+
+
+def printed_clock_after(host: str, agent_port: int, until_s: float) -> list[float]:
+    """The ``time now`` of every perception an idle agent gets until the clock passes ``until_s``."""
+    from agent.behaviours.base import Action
+    from agent.loop import AgentConfig, AgentSession
+
+    class Idle:
+        uses_vision = False
+
+        def act(self, world: object) -> Action:
+            return Action(joint_speeds_rad_s={})
+
+    agent = AgentSession(AgentConfig(host=host, port=agent_port, team="clock", unum=0, sync=True,
+                                     perception_timeout_s=10.0), Idle())
+    agent.connect()
+    times: list[float] = []
+    try:
+        while not times or times[-1] < until_s:
+            assert agent.step(timeout_s=10.0), "no perception"
+            times.append(round(float(agent.world.sim_time_s), 2))
+    finally:
+        agent.close()
+    return times

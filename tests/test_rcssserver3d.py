@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
+from stub_client import printed_clock_after
 
 from trainer.rcssserver3d import (
     TRIAL_RULES,
@@ -211,30 +212,6 @@ def test_evaluate_and_train_start_their_own_real_servers(tmp_path: Path) -> None
     assert (tmp_path / "run" / "best.yaml").exists()
 
 
-def _printed_clock_after(host: str, agent_port: int, until_s: float) -> list[float]:
-    """The ``time now`` of every perception an idle agent gets until the clock passes ``until_s``."""
-    from agent.behaviours.base import Action
-    from agent.loop import AgentConfig, AgentSession
-
-    class Idle:
-        uses_vision = False
-
-        def act(self, world: object) -> Action:
-            return Action(joint_speeds_rad_s={})
-
-    agent = AgentSession(AgentConfig(host=host, port=agent_port, team="clock", unum=0, sync=True,
-                                     perception_timeout_s=10.0), Idle())
-    agent.connect()
-    times: list[float] = []
-    try:
-        while not times or times[-1] < until_s:
-            assert agent.step(timeout_s=10.0), "no perception"
-            times.append(round(float(agent.world.sim_time_s), 2))
-    finally:
-        agent.close()
-    return times
-
-
 @needs_real
 def test_the_real_server_prints_the_32_bit_clock_the_stub_prints() -> None:
     """rcssserver3d's clock is a 32-bit float: around 101.39 s the printed steps go uneven, just as
@@ -242,7 +219,7 @@ def test_the_real_server_prints_the_32_bit_clock_the_stub_prints() -> None:
     from server_stub.clock import ServerClock
 
     with RealServer.start(REAL) as server:
-        seen = [t for t in _printed_clock_after(server.host, server.agent_port, 101.6) if t >= 100.0]
+        seen = [t for t in printed_clock_after(server.host, server.agent_port, 101.6) if t >= 100.0]
     clock, expected = ServerClock(), []
     while round(clock.now_s, 2) < seen[-1]:
         clock.advance()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from stub_client import printed_clock_after
 
 from agent.protocol.timing import cycles_between
 from server_stub.clock import ServerClock, uneven_steps
@@ -33,11 +34,10 @@ def test_the_stubs_agent_port_prints_the_32_bit_clock() -> None:
     """An agent on the stub reads the real server's stamps (test_rcssserver3d checks those on
     rcssserver3d 0.7.3): 101.36, 101.38, 101.39 after 5070 cycles."""
     from server_stub.launcher import StubProcess
-    from tests.test_rcssserver3d import _printed_clock_after
     from trainer.training import stub_args
 
     with StubProcess.start(extra_args=stub_args()) as stub:
-        seen = _printed_clock_after(stub.host, stub.agent_port, 101.45)
+        seen = printed_clock_after(stub.host, stub.agent_port, 101.45)
     assert [101.36, 101.38, 101.39, 101.41] == [t for t in seen if 101.355 < t < 101.415]
     steps = {round(b - a, 2) for a, b in zip(seen, seen[1:], strict=False) if a >= 100.0}
     assert steps == {0.01, 0.02}

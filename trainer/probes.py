@@ -44,6 +44,7 @@ from agent.behaviours.base import Action
 from agent.behaviours.stand import p_hold_speeds_rad_s, stand_pose_deg
 from agent.loop import AgentConfig, AgentSession
 from agent.protocol.timing import CYCLE_S
+from agent.protocol.trainer_commands import wrap_deg
 from agent.world_model import WorldModel
 
 PROBE_XY_M = (-8.0, 5.0)
@@ -231,13 +232,9 @@ def probe_foot_slip(rig: ProbeRig) -> dict[str, float]:
     p1 = rig.pose()
     if p0 is None or p1 is None:
         return {"drift_m": math.nan, "yaw_change_deg": math.nan}
-    d_yaw = (p1.yaw_deg - p0.yaw_deg + 180.0) % 360.0 - 180.0
+    d_yaw = wrap_deg(p1.yaw_deg - p0.yaw_deg)
     return {"drift_m": math.hypot(p1.pos_m[0] - p0.pos_m[0], p1.pos_m[1] - p0.pos_m[1]), "yaw_change_deg": d_yaw,
             "torso_z_m": float(p1.pos_m[2])}
-
-
-def _wrapped_deg(a: float) -> float:
-    return (a + 180.0) % 360.0 - 180.0
 
 
 def probe_hip_twist(rig: ProbeRig) -> dict[str, float]:
@@ -253,12 +250,12 @@ def probe_hip_twist(rig: ProbeRig) -> dict[str, float]:
             rig.cycle()
             p = rig.pose()
             if p is not None:
-                yaws.append(_wrapped_deg(p.yaw_deg - p0.yaw_deg))
+                yaws.append(wrap_deg(p.yaw_deg - p0.yaw_deg))
             angles.append(rig.world.joint_angles_deg["llj1"])
     rig.run(1.0, rig.commands({}))
     p1 = rig.pose()
     return {"torso_yaw_range_deg": max(yaws) - min(yaws) if yaws else math.nan,
-            "torso_yaw_change_deg": _wrapped_deg(p1.yaw_deg - p0.yaw_deg) if p1 is not None else math.nan,
+            "torso_yaw_change_deg": wrap_deg(p1.yaw_deg - p0.yaw_deg) if p1 is not None else math.nan,
             "llj1_range_deg": max(angles) - min(angles)}
 
 

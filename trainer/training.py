@@ -16,6 +16,7 @@ YAML the agent loads, with the fitness plot, the best gait's trajectory plot and
 from __future__ import annotations
 
 import dataclasses
+import json
 import logging
 import math
 import os
@@ -320,8 +321,6 @@ def resume_differences(stored: TrainConfig, requested: TrainConfig, given: Colle
 
 def finished_summary(results: ResultsDir) -> dict[str, Any] | None:
     """The stored summary of a finished run (last generation checkpointed and reported), else None."""
-    import json
-
     opt = results.optimizer
     summary_path = results.path / "summary.json"
     if opt is None or not opt.done or not (results.path / "report.txt").is_file() or not summary_path.is_file():
@@ -515,8 +514,8 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
             stream.flush()
             log.info("generation %d: best %.3f", gen + 1, stats.best_fitness)
         train_wall_s = wall_before_s + time.perf_counter() - t_start
-        kept_genes, final = final_evaluation(pool, opt, cfg, template, out, results.evaluations())
-    return write_reports(opt, cfg, template, out, final, train_wall_s, total, kept_genes)
+        choice = final_evaluation(pool, opt, cfg, template, out, results.evaluations())
+    return write_reports(opt, cfg, template, out, choice, train_wall_s, total)
 
 
 def final_candidates(best_genes: Sequence[float], records: Sequence[EvaluationRecord], count: int
@@ -533,24 +532,58 @@ def final_candidates(best_genes: Sequence[float], records: Sequence[EvaluationRe
     return ([first] + [g for g in ranked if g != first])[:max(1, count)]
 
 
+def _mean_of(trials: Sequence[dict[str, Any]], key: str = "fitness") -> float:
+    """Mean of ``key`` over the trials that did not fail and have it; NaN if none."""
+    vals = [float(t[key]) for t in trials if "error" not in t and t.get(key) is not None]
+    return float(np.mean(vals)) if vals else float("nan")
+
+
 def pick_final(walks: Sequence[Sequence[dict[str, Any]]]) -> int:
     """Index of the candidate with the best mean fitness over its final walks (failed walks count
     as missing; a candidate with none is never picked unless all are such); ties: the earlier."""
-    def score(trials: Sequence[dict[str, Any]]) -> float:
-        vals = [float(t["fitness"]) for t in trials if "error" not in t and t.get("fitness") is not None]
-        return float(np.mean(vals)) if vals else -math.inf
-    scores = [score(w) for w in walks]
+    scores = [_mean_of(w) for w in walks]
+    scores = [-math.inf if math.isnan(x) else x for x in scores]
     return max(range(len(walks)), key=lambda i: (scores[i], -i))
 
 
+@dataclass(frozen=True)
+class FinalChoice:
+    """The final re-evaluation: every candidate's genes and walks, and which one was kept."""
+
+    candidates: list[tuple[float, ...]]
+    walks: list[list[dict[str, Any]]]
+    kept: int
+
+    @property
+    def genes(self) -> tuple[float, ...]:
+        return self.candidates[self.kept]
+
+    @property
+    def trials(self) -> list[dict[str, Any]]:
+        return self.walks[self.kept]
+
+    def table(self) -> list[dict[str, Any]]:
+        """The rows of ``final_candidates.json``."""
+        return [{"genes": list(g), "kept": k == self.kept, "fitness": [w.get("fitness") for w in self.walks[k]],
+                 "fell": [w.get("fell") for w in self.walks[k]]} for k, g in enumerate(self.candidates)]
+
+    def report_line(self) -> str:
+        """How the kept gait compares with the optimiser's best (candidate 1), or "" for one candidate."""
+        if len(self.candidates) < 2:
+            return ""
+        first = self.walks[0]
+        return (f"kept candidate {self.kept + 1} of {len(self.candidates)} by mean fitness over those starts; "
+                f"the optimiser's best (candidate 1): mean {_mean_of(first):.3f}, "
+                f"{sum(bool(w.get('fell')) for w in first)} fell\n")
+
+
 def final_evaluation(pool: WorkerPool, opt: Optimizer, cfg: TrainConfig, template: Gait,
-                     out: Path, records: Sequence[EvaluationRecord] = ()
-                     ) -> tuple[tuple[float, ...], list[dict[str, Any]]]:
+                     out: Path, records: Sequence[EvaluationRecord] = ()) -> FinalChoice:
     """Re-walk the final candidates (:func:`final_candidates`, ``cfg.final_candidates`` of them)
     each from the same ``final_repeats`` jittered starts and keep the best mean fitness
     (:func:`pick_final`): a lucky single trial does not become the result. Writes ``best.yaml``
     (named ``ga-best-...`` / ``cmaes-best-...`` after the optimiser, and the generation it was
-    walked in) and ``final_candidates.json``; returns the kept gait's genes and its final trials."""
+    walked in) and ``final_candidates.json``."""
     assert opt.best_genes is not None
     candidates = final_candidates(opt.best_genes, records, cfg.final_candidates)
     jitters = [jitter_for(cfg.seed, 10_000, 0, i, cfg.jitter_xy_mm, cfg.jitter_heading_deg)
@@ -559,76 +592,42 @@ def final_evaluation(pool: WorkerPool, opt: Optimizer, cfg: TrainConfig, templat
              for k, genes in enumerate(candidates) for i in range(cfg.final_repeats)]
     by_id = {task.task_id: payload for task, payload in pool.evaluate(tasks)}  # in completion order
     walks = [[by_id[k * cfg.final_repeats + i] for i in range(cfg.final_repeats)] for k in range(len(candidates))]
-    kept = pick_final(walks)
-    genes = candidates[kept]
-    generation = opt.best_generation + 1 if kept == 0 else len(opt.history)
-    gait = dataclasses.replace(Gait.from_genes(list(genes), template),
+    choice = FinalChoice(candidates, walks, pick_final(walks))
+    generation = opt.best_generation + 1 if choice.kept == 0 else len(opt.history)
+    gait = dataclasses.replace(Gait.from_genes(list(choice.genes), template),
                                name=f"{opt.name}-best-{cfg.trial}-seed{cfg.seed}-gen{generation}")
     save_gait(gait, out / "best.yaml")
-    import json
-
-    table = [{"genes": list(g), "kept": k == kept,
-              "fitness": [w.get("fitness") for w in walks[k]], "fell": [w.get("fell") for w in walks[k]]}
-             for k, g in enumerate(candidates)]
-    (out / "final_candidates.json").write_text(json.dumps(table, indent=1), encoding="utf-8")
-    return genes, walks[kept]
+    (out / "final_candidates.json").write_text(json.dumps(choice.table(), indent=1), encoding="utf-8")
+    return choice
 
 
-def _candidates_line(out: Path) -> str:
-    """How the kept gait compares with the other final candidates (``final_candidates.json``), or ""."""
-    import json
-
-    try:
-        table = json.loads((out / "final_candidates.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return ""
-    if not isinstance(table, list) or len(table) < 2:
-        return ""
-
-    def mean(row: dict[str, Any]) -> float:
-        vals = [float(f) for f in row.get("fitness", []) if f is not None]
-        return float(np.mean(vals)) if vals else float("nan")
-
-    first = table[0]
-    kept = next((i for i, row in enumerate(table) if row.get("kept")), 0)
-    return (f"kept candidate {kept + 1} of {len(table)} by mean fitness over those starts; the optimiser's best "
-            f"(candidate 1): mean {mean(first):.3f}, {sum(bool(f) for f in first.get('fell', []))} fell\n")
-
-
-def write_reports(opt: Optimizer, cfg: TrainConfig, template: Gait, out: Path,
-                  final: Sequence[dict[str, Any]], train_wall_s: float, trials: int,
-                  kept_genes: Sequence[float] | None = None) -> dict[str, Any]:
-    """``report.txt`` and ``summary.json`` of the gait the final re-evaluation kept (``kept_genes``;
-    default the optimiser's best) from its ``final`` trials, and ``fitness.png``."""
+def write_reports(opt: Optimizer, cfg: TrainConfig, template: Gait, out: Path, choice: FinalChoice,
+                  train_wall_s: float, trials: int) -> dict[str, Any]:
+    """``report.txt`` and ``summary.json`` of the gait the final re-evaluation kept, from its
+    trials, and ``fitness.png``."""
+    final = choice.trials
     ok = [f for f in final if "error" not in f]
-    def mean(key: str) -> float:
-        vals = [float(f[key]) for f in ok if f.get(key) is not None]
-        return float(np.mean(vals)) if vals else float("nan")
-    if kept_genes is None and opt.best_genes is not None:
-        kept_genes = [float(g) for g in opt.best_genes]
     summary = {
-        "best_genes": [float(g) for g in kept_genes] if kept_genes is not None else None,
+        "best_genes": [float(g) for g in choice.genes],
         "optimizer_best_genes": [float(g) for g in opt.best_genes] if opt.best_genes is not None else None,
         "final_trials": len(final), "final_falls": sum(1 for f in ok if f.get("fell")),
-        "fitness": mean("fitness"), "distance_m": mean("distance_m"), "deviation_m": mean("deviation_m"),
-        "speed_m_s": mean("mean_speed_m_s"), "walked_s": mean("sim_time_s"), "train_wall_s": train_wall_s,
-        "trials": trials,
+        "fitness": _mean_of(ok), "distance_m": _mean_of(ok, "distance_m"), "deviation_m": _mean_of(ok, "deviation_m"),
+        "speed_m_s": _mean_of(ok, "mean_speed_m_s"), "walked_s": _mean_of(ok, "sim_time_s"),
+        "train_wall_s": train_wall_s, "trials": trials,
         "trials_per_s": trials / train_wall_s if train_wall_s > 0 else float("nan"),
     }
     try:
         plot_fitness_history(opt.history, out / "fitness.png")
     except Exception as exc:  # plotting is optional
         log.warning("no fitness plot: %s", exc)
-    report = text_report(summary["best_genes"] or [], fitness=summary["fitness"], distance_m=summary["distance_m"],
+    report = text_report(summary["best_genes"], fitness=summary["fitness"], distance_m=summary["distance_m"],
                          deviation_m=summary["deviation_m"], speed_m_s=summary["speed_m_s"],
                          fell=summary["final_falls"] > 0, wall_time_s=train_wall_s, trials=trials,
                          generations=len(opt.history), walked_s=summary["walked_s"], falls=summary["final_falls"],
                          final_trials=len(ok))
     report += (f"\nfinal re-evaluation: {len(ok)} trials from jittered starts, "
                f"{summary['final_falls']} fell\n")
-    report += _candidates_line(out)
+    report += choice.report_line()
     (out / "report.txt").write_text(report, encoding="utf-8")
-    import json
-
     (out / "summary.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
     return summary

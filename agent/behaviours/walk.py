@@ -97,7 +97,6 @@ class WalkBehaviour:
         self._pd = pd_for_gait(gait, robot_type)
         self._fall = FallDetector()
         self._in_play = False
-        self._t0_s = 0.0
         self._t0_cycle = 0
         self._in_flight: dict[str, float] = {}
         self.walking = False
@@ -169,7 +168,7 @@ class WalkBehaviour:
                 self.fallen = True
                 self.walking = False
                 _log.info("fell %.2f s after PlayOn: holding still until the next PlayOn",
-                          float(world.sim_time_s) - self._t0_s)
+                          (int(world.server_cycle) - self._t0_cycle) * self._gait.cycle_s)
         if self._in_play and self.fallen:
             self.last_targets_deg = {n: float(a) for n, a in angles.items()}
             self.last_target_rates_deg_s = {n: 0.0 for n in angles}
@@ -196,7 +195,6 @@ class WalkBehaviour:
         self._in_play = True
         self._gait = self._pending
         self._pd = pd_for_gait(self._gait, self.robot_type)
-        self._t0_s = float(world.sim_time_s)
         self._t0_cycle = int(world.server_cycle)
         self._fall.reset()
         self.fallen = False
