@@ -13,7 +13,8 @@ or PATH; the real column is left out without one), with the same agent and jitte
 
 With both servers it also walks the sim-vs-real instrument's headline figures: the committed
 gait sets (``gaits/sets/``, 120 gaits) in 20 s trials, and the stub run's 30 best gaits in 77 s
-trials, one trial each on each server (Spearman of fitness, fall agreement, speed difference).
+trials, three jittered starts per gait on each server (a gait falls when at least 2 of its 3 trials
+do; Spearman of the mean fitness, fall agreement, speed difference).
 
 Prints the Markdown block the README's Results section shows; ``--write README.md`` also puts it
 between the README's ``<!-- results:begin -->`` and ``<!-- results:end -->`` lines. ``--quick``
@@ -59,11 +60,16 @@ def _instrument_set(name: str, quick: bool) -> GaitSet:
     return dataclasses.replace(gs, gaits=gs.gaits[:3]) if quick else gs
 
 
+#: trials per gait in the instrument (jittered starts, seed 1 as ``bench/calibrate_stub.py --repeats 3``)
+INSTRUMENT_REPEATS = 3
+
+
 def _instrument(server: str, quick: bool) -> dict[str, list[GaitOutcome]]:
-    """Every instrument set walked once per gait (gait names prefixed with the set's)."""
+    """Every instrument set walked from ``INSTRUMENT_REPEATS`` starts per gait (gait names prefixed with the set's)."""
     out: dict[str, list[GaitOutcome]] = {}
     for name, duration in INSTRUMENT_SETS:
-        res = run_side(SideSpec(server=server, trial_duration_s=2.0 if quick else duration),
+        res = run_side(SideSpec(server=server, trial_duration_s=2.0 if quick else duration,
+                                repeats=1 if quick else INSTRUMENT_REPEATS),
                        _instrument_set(name, quick))
         out[name] = [dataclasses.replace(o, name=f"{name}/{o.name}") for o in res]
     return out
@@ -106,7 +112,9 @@ def results_block(out: dict[str, dict[str, Any]]) -> list[str]:
         short = [n for n, d in INSTRUMENT_SETS if d < 77.0]
         pooled = agreement([o for n in short for o in real[n]], [o for n in short for o in stub[n]])
         long = agreement(real["stub-ga-best"], stub["stub-ga-best"])
-        lines += ["", f"How close the stub is (the sim-vs-real instrument, one trial per gait on each server): the "
+        lines += ["", "How close the stub is (the sim-vs-real instrument, "
+                  f"{INSTRUMENT_REPEATS} jittered starts per gait on each server, a gait falls when at least 2 of "
+                  f"its {INSTRUMENT_REPEATS} trials do): the "
                   f"{pooled.n} gaits of `gaits/sets/` in 20 s trials: {_fmt_agreement(pooled)}; the earlier stub run's "
                   f"{long.n} best gaits (`gaits/sets/stub-ga-best.yaml`) in 77 s trials: {_fmt_agreement(long)}."]
     return lines

@@ -21,6 +21,7 @@ from agent.gait.gait_file import (
     loads_gait,
     save_gait,
     starter_gait_path,
+    train_template_path,
 )
 
 REPO = Path(__file__).resolve().parent.parent
@@ -41,6 +42,16 @@ def test_starter_gait_loads_and_the_packaged_copy_is_identical() -> None:
     assert g.name == "starter"
     assert starter_gait_path().read_text() == (REPO / "gaits" / "starter.yaml").read_text()
     assert load_gait(starter_gait_path()) == g
+
+
+def test_the_training_template_is_the_starter_gait_with_the_heading_hold_on() -> None:
+    import dataclasses
+
+    starter, template = load_gait(starter_gait_path()), load_gait(train_template_path())
+    assert (template.extras.heading_gain_per_deg, template.extras.heading_integral_gain_per_deg_s) == (0.01, 0.002)
+    assert starter.extras.heading_gain_per_deg == 0.0  # the starter (and the paper's gait) stays open loop
+    same = dataclasses.replace(template, name=starter.name, extras=starter.extras)
+    assert same == starter
 
 
 def test_paper_bounds_are_table_one() -> None:

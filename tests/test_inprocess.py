@@ -23,7 +23,7 @@ from agent.protocol.timing import CYCLE_S
 from agent.robot_types import AGENT_RADIUS_M, joints_for_type
 from server_stub.physics.world import NaoWorld
 from trainer.inprocess import InProcessTrial, MonitorTorsoView, perception_of, wire_speeds
-from trainer.training import DEFAULT_TEMPLATE, stub_args
+from trainer.training import stub_args
 from trainer.trial_spec import PAPER_TRIAL, RUN_TRIAL
 
 STARTER = load_gait(starter_gait_path())
@@ -157,5 +157,5 @@ def test_the_in_process_loop_reproduces_the_committed_paper_run_bit_for_bit() ->
         rows = [json.loads(line) for line in fh]
     walked = [r for r in rows if r.get("worker") != "repeat"]
     picks = [r for r in walked if r["generation"] == 0][:3] + [r for r in walked if r["generation"] == 5][:1]
-    trial = InProcessTrial(load_gait(DEFAULT_TEMPLATE), PAPER_TRIAL)
+    trial = InProcessTrial(load_gait(PAPER_RUN.parent / "template.yaml"), PAPER_TRIAL)
     assert [trial.evaluate(r["genes"]).fitness for r in picks] == [r["fitness"] for r in picks]

@@ -17,11 +17,12 @@ import pytest
 
 from agent.gait.gait_file import gait_to_dict, load_gait
 from trainer.session import TrialSession
-from trainer.training import DEFAULT_TEMPLATE, stub_args
+from trainer.training import stub_args
 from trainer.trial_spec import PAPER_TRIAL
 from trainer.worker import WorkerSpec
 
 RUN = Path(__file__).resolve().parent.parent / "docs" / "paper-ga-calibrated" / "evaluations.jsonl.gz"
+RUN_TEMPLATE = RUN.parent / "template.yaml"  # the template the run filled with its genes
 
 pytestmark = pytest.mark.skipif(
     mujoco.__version__ != "4.1.0" or platform.machine() != "x86_64",
@@ -37,7 +38,7 @@ def _walked(generation: int, count: int) -> list[dict]:
 @pytest.mark.slow
 def test_committed_paper_run_trials_give_the_same_fitness_today() -> None:
     picks = _walked(0, 3) + _walked(5, 1)  # three random gaits (they fall) and one that walks 77 s
-    session = TrialSession(WorkerSpec(trial=PAPER_TRIAL, gait_template=gait_to_dict(load_gait(DEFAULT_TEMPLATE)),
+    session = TrialSession(WorkerSpec(trial=PAPER_TRIAL, gait_template=gait_to_dict(load_gait(RUN_TEMPLATE)),
                                       stub_args=stub_args()))
     try:
         got = [session.evaluate(r["genes"]).fitness for r in picks]

@@ -9,7 +9,7 @@ from __future__ import annotations
 import pytest
 
 from server_stub.launcher import StubProcess
-from trainer.probes import run_probes
+from trainer.probes import contact_runs, run_probes
 from trainer.training import stub_args
 
 
@@ -17,7 +17,7 @@ from trainer.training import stub_args
 def probes() -> dict[str, dict[str, float]]:
     with StubProcess.start(extra_args=stub_args()) as stub:
         return run_probes(stub.host, stub.agent_port, stub.monitor_port,
-                          ("stop_release", "hip_twist", "hip_pitch_hold"))
+                          ("stop_release", "hip_twist", "hip_pitch_hold", "step_contact_quick"))
 
 
 def test_a_joint_pushed_into_its_stop_takes_the_command_that_brings_it_back(probes: dict) -> None:
@@ -32,3 +32,21 @@ def test_a_hip_yaw_swing_twists_the_planted_feet(probes: dict) -> None:
 
 def test_the_hip_moves_within_3_deg_of_its_command_under_load(probes: dict) -> None:
     assert probes["hip_pitch_hold"]["llj3_change_deg"] == pytest.approx(-28.65, abs=3.0)
+
+
+def test_a_quick_shuffle_lets_each_foot_go_as_soon_as_the_real_server_does(probes: dict) -> None:
+    # rcssserver3d 0.7.3 (3 runs): both feet touch in 8-11 % of the cycles, a foot's contact lasts
+    # 3.44-3.52 cycles; the over-soft contacts of the model before (solref damping 1.5) kept the
+    # lifting foot touching: 19.5 % and 3.82 cycles
+    r = probes["step_contact_quick"]
+    assert r["fell"] == 0.0
+    assert 0.05 <= r["both_feet_frac"] <= 0.15
+    assert r["contact_run_cycles"] == pytest.approx(3.5, abs=0.2)
+
+
+def test_contact_runs_counts_only_the_runs_seen_from_start_to_end() -> None:
+    T, F = True, False
+    assert contact_runs([T, T, F, T, T, T, F, F, T, F, T]) == [3, 1]  # the first and the last are cut off
+    assert contact_runs([F, T, T, F]) == [2]
+    assert contact_runs([T, T, T]) == []
+    assert contact_runs([]) == []

@@ -242,6 +242,21 @@ def test_a_joint_pushed_into_its_stop_comes_back_on_the_real_server_as_on_the_st
 
 
 @needs_real
+def test_a_quick_shuffle_lets_each_foot_go_on_the_real_server_as_on_the_stub() -> None:
+    """ODE's stiff contacts let a lifting foot go at once: in the quick shuffle both feet touch in
+    8-11 % of the cycles and a foot's contact lasts about 3.5 cycles (tests/test_probes.py checks
+    the stub against the same figures)."""
+    from trainer.probes import run_probes
+
+    with RealServer.start(REAL) as server:
+        r = run_probes(server.host, server.agent_port, server.monitor_port,
+                       ("step_contact_quick",))["step_contact_quick"]
+    assert r["fell"] == 0.0
+    assert 0.05 <= r["both_feet_frac"] <= 0.15
+    assert r["contact_run_cycles"] == pytest.approx(3.5, abs=0.2)
+
+
+@needs_real
 def test_a_real_trial_starts_from_a_robot_standing_on_the_ground_not_hanging_where_it_was_placed() -> None:
     """The move leaves the robot at z 0.4 until a hinge moves; the settle's nudge wakes it, so the walk
     starts standing (torso about 0.375 m), as on the stub, and not with a 2.5 cm drop."""

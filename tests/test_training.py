@@ -52,6 +52,8 @@ def test_a_small_run_writes_every_result_a_person_wants(uninterrupted: Path) -> 
     assert all(len(c["fitness"]) == SMALL["final_repeats"] for c in candidates)
     summary = json.loads((uninterrupted / "summary.json").read_text())
     assert summary["best_genes"] == kept[0]["genes"] and summary["optimizer_best_genes"] == checkpoint["best"]["genes"]
+    # without --template the genes fill the training template: the starter gait with the heading hold
+    assert best.extras.heading_gain_per_deg == 0.01 and best.extras.heading_integral_gain_per_deg_s == 0.002
 
 
 def _record(generation: int, individual: int, genes: tuple[float, ...], fitness: float):  # type: ignore[no-untyped-def]
@@ -81,6 +83,18 @@ def test_the_final_pick_is_the_best_mean_not_the_luckiest_trial() -> None:
     broken = [{"error": "worker lost"}] * 3
     assert pick_final([lucky, steady, broken]) == 1
     assert pick_final([steady, [{"fitness": 30.0}, {"fitness": 31.0}, {"fitness": 29.0}]]) == 0  # ties: the first
+
+
+def test_the_final_pick_prefers_a_gait_that_never_fell_to_a_better_mean_that_sometimes_did() -> None:
+    from trainer.training import pick_final
+
+    fast_but_falls = [{"fitness": 52.0, "fell": False}, {"fitness": 50.0, "fell": False},
+                      {"fitness": 20.0, "fell": True}]
+    slower_never = [{"fitness": 40.0, "fell": False}] * 3
+    falls_twice = [{"fitness": 45.0, "fell": True}] * 2 + [{"fitness": 45.0, "fell": False}]
+    assert pick_final([fast_but_falls, slower_never, falls_twice]) == 1
+    assert pick_final([falls_twice, fast_but_falls]) == 1  # fewer falls first, however the means compare
+    assert pick_final([[{"error": "worker lost"}] * 3, falls_twice]) == 1  # no walk at all is never better
 
 
 def test_the_best_gait_never_gets_worse_from_generation_to_generation(uninterrupted: Path) -> None:
@@ -148,10 +162,12 @@ def test_genes_walked_before_from_the_same_start_are_not_walked_again(uninterrup
 #: optimiser interface (issue 16): sha256 of its sorted evaluations.jsonl rows without wall_time_s and worker, and
 #: their fitness. Physics numbers: recorded with MuJoCo 4.1.0 on x86_64 (skipped on another MuJoCo or machine).
 # Re-recorded when the agent's joint rates became angle steps over whole server cycles (the real server's
-# 32-bit clock, agent.protocol.timing.cycles_between), the stop rule got its 3-degree allowance and impratio 0.15.
-PAPER_GA_BEFORE_SHA256 = "a7afed7bf17622fcc03e01ee757df74d4fbcc0dc7e09c15611861004380b2cab"
-PAPER_GA_BEFORE_FITNESS = [0.34768440430942527, 0.3323755424967383, 0.09895959402705781, -0.005975052301024962,
-                           0.34768440430942527, 0.3323755424967383, 0.33018351147505753, 0.3323755424967383]
+# 32-bit clock, agent.protocol.timing.cycles_between), the stop rule got its 3-degree allowance and impratio 0.15;
+# again when the contacts got their damping ratio 1.1 and impratio 0.12 (the contact timing of a walk) and
+# the training template its heading hold (agent/gait/train-template.yaml).
+PAPER_GA_BEFORE_SHA256 = "966e59f4c6dbed239f172b913068b593ae07ed2d42ffa35fa5efcae19f1995dc"
+PAPER_GA_BEFORE_FITNESS = [0.3277793484190226, 0.2698319477007882, 0.16316488975879617, -0.006929646455627089,
+                           0.3277793484190226, 0.2698319477007882, 0.2899491356255451, 0.2698319477007882]
 
 
 def test_the_paper_ga_gives_the_evaluations_it_gave_before_the_optimiser_interface(tmp_path: Path) -> None:

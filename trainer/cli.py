@@ -71,7 +71,8 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
                    f"paper, {TRIALS['run'].duration_s:g} s run]")
 @click.option("--template", type=click.Path(exists=True, dir_okay=False),
               help="Gait YAML whose posture, PD gains and ramp the genes are combined with.  "
-                   "[default: the starter gait]")
+                   "[default: agent/gait/train-template.yaml, the starter gait with the gyro heading hold; "
+                   "agent/gait/starter.yaml trains the paper's open-loop gait]")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default="runs/train", show_default=True,
               help="Results folder (must be new or empty).")
 @click.option("--resume", "resume_dir", type=click.Path(exists=True, file_okay=False),

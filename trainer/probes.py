@@ -31,6 +31,12 @@ standing for 2 s under a P hold of its stand pose):
   its -1° stop), then commanded +1 rad/s for 0.5 s: how far it comes back (deg; the 0.7.3 rule
   ignores a command while the joint is at or past a stop, but ODE's hard stop keeps putting the
   joint back inside, so it comes back at once: about +20).
+* ``step_contact`` / ``step_contact_quick``: the TFS walk of the starter gait (omega 0.48 rad per
+  cycle) / of a quick shuffle (the paper GA's kind: omega 0.976, ck -42) walked for 6 s after
+  PlayOn, the FRP of both feet read every cycle from 2 s on: the fraction of cycles with both feet
+  in contact, with neither, and the mean length of one foot's contact (cycles). How long a foot
+  keeps touching depends on how far the contact lets it sink: ODE's stiff contacts let the lifting
+  foot go at once, soft ones keep it touching an extra cycle (double support that steadies the walk).
 """
 
 from __future__ import annotations
@@ -267,6 +273,59 @@ def probe_stop_release(rig: ProbeRig) -> dict[str, float]:
     return {"at_stop_deg": a0, "laj2_change_deg": rig.world.joint_angles_deg["laj2"] - a0}
 
 
+#: the quick shuffle ``step_contact_quick`` walks (ch, ck, A, B, C deg; omega rad per cycle)
+QUICK_SHUFFLE_GENES = (7.4, -42.2, 16.2, -7.1, -38.4, 0.976)
+
+
+def _step_contact(rig: ProbeRig, genes: tuple[float, ...] | None) -> dict[str, float]:
+    from agent.behaviours.walk import WalkBehaviour
+    from agent.gait.gait_file import Gait, load_gait, starter_gait_path
+    from agent.protocol.trainer_commands import play_mode_command
+
+    gait = load_gait(starter_gait_path())
+    if genes is not None:
+        gait = Gait.from_genes(genes, gait)
+    walk = WalkBehaviour(gait)
+    rig.place_standing()
+    rig.behaviour.script = lambda w: walk.act(w).joint_speeds_rad_s
+    rig.send(play_mode_command("PlayOn"))
+    rig.run(2.0)
+    left, right = [], []
+    for _ in range(round(4.0 / CYCLE_S)):
+        rig.cycle()
+        left.append("lf" in rig.world.foot_forces)
+        right.append("rf" in rig.world.foot_forces)
+    rig.send(play_mode_command("BeforeKickOff"))
+    rig.cycle()
+    runs = contact_runs(left) + contact_runs(right)
+    n = len(left)
+    return {"both_feet_frac": sum(a and b for a, b in zip(left, right, strict=True)) / n,
+            "no_foot_frac": sum(not a and not b for a, b in zip(left, right, strict=True)) / n,
+            "contact_run_cycles": statistics.fmean(runs) if runs else math.nan,
+            "fell": float(walk.fallen)}
+
+
+def contact_runs(touching: list[bool]) -> list[int]:
+    """Lengths (cycles) of the complete runs of ``True`` in ``touching`` (runs cut by either end are left out)."""
+    runs, length, started = [], 0, False
+    for t in touching:
+        if t:
+            length += 1
+        else:
+            if started and length:
+                runs.append(length)
+            started, length = True, 0
+    return runs
+
+
+def probe_step_contact(rig: ProbeRig) -> dict[str, float]:
+    return _step_contact(rig, None)
+
+
+def probe_step_contact_quick(rig: ProbeRig) -> dict[str, float]:
+    return _step_contact(rig, QUICK_SHUFFLE_GENES)
+
+
 PROBES: dict[str, Callable[[ProbeRig], dict[str, float]]] = {
     "hip_pitch_hold": probe_hip_pitch_hold,
     "arm_track": probe_arm_track,
@@ -277,6 +336,8 @@ PROBES: dict[str, Callable[[ProbeRig], dict[str, float]]] = {
     "foot_slip": probe_foot_slip,
     "hip_twist": probe_hip_twist,
     "stop_release": probe_stop_release,
+    "step_contact": probe_step_contact,
+    "step_contact_quick": probe_step_contact_quick,
 }
 
 #: What the real server should give (rcssserver3d 0.7.3, for the summary's "target" column).
@@ -288,6 +349,8 @@ EXPECTED: dict[str, str] = {
     "move_hang.z_after_move_m": "0.3-0.45",
     "hip_twist.torso_yaw_range_deg": "15.2",
     "stop_release.laj2_change_deg": "25.8",
+    "step_contact_quick.both_feet_frac": "0.08-0.11",
+    "step_contact_quick.contact_run_cycles": "3.44-3.52",
 }
 
 

@@ -31,7 +31,7 @@ from typing import IO, Any
 
 import numpy as np
 
-from agent.gait.gait_file import Gait, gait_to_dict, load_gait, save_gait, starter_gait_path
+from agent.gait.gait_file import Gait, gait_to_dict, load_gait, save_gait, starter_gait_path, train_template_path
 from server_stub.config import check_substep
 from trainer.checkpoint import EvaluationRecord, ResultsDir, ResultsDirError
 from trainer.fitness import TrialResult
@@ -50,8 +50,11 @@ from trainer.worker import EvalTask, ServerAddress, WorkerSpec
 
 log = logging.getLogger(__name__)
 
-#: The starter gait shipped with the package: the template for posture, PD gains, ramp.
+#: The starter gait shipped with the package: the template for posture, PD gains, ramp (gait sets, probes).
 DEFAULT_TEMPLATE = starter_gait_path()
+#: What ``tfswalk train`` fills with the genes unless told otherwise: the starter gait with the gyro
+#: heading hold on (``agent/gait/train-template.yaml`` says why).
+TRAIN_TEMPLATE = train_template_path()
 
 
 @dataclass
@@ -258,7 +261,7 @@ def stub_args(timestep_s: float | None = None) -> tuple[str, ...]:
 
 
 def load_template(cfg: TrainConfig) -> Gait:
-    return load_gait(cfg.template or DEFAULT_TEMPLATE)
+    return load_gait(cfg.template or TRAIN_TEMPLATE)
 
 
 def load_resume_template(out: Path, cfg: TrainConfig, results: ResultsDir | None = None) -> Gait:
@@ -266,7 +269,7 @@ def load_resume_template(out: Path, cfg: TrainConfig, results: ResultsDir | None
     started), else (a folder from before the copy was kept) the one its settings name.
     ``ResultsDirError`` when neither loads."""
     own = out / "template.yaml"
-    path: str | Path = own if own.is_file() else (cfg.template or DEFAULT_TEMPLATE)
+    path: str | Path = own if own.is_file() else (cfg.template or DEFAULT_TEMPLATE)  # such runs used the starter
     try:
         return load_gait(path)
     except (OSError, ValueError) as exc:
@@ -539,11 +542,18 @@ def _mean_of(trials: Sequence[dict[str, Any]], key: str = "fitness") -> float:
 
 
 def pick_final(walks: Sequence[Sequence[dict[str, Any]]]) -> int:
-    """Index of the candidate with the best mean fitness over its final walks (failed walks count
-    as missing; a candidate with none is never picked unless all are such); ties: the earlier."""
+    """Index of the candidate that fell in the fewest of its final walks, and among those the one with
+    the best mean fitness (failed walks count as missing; a candidate with none is never picked
+    unless all are such); ties: the earlier.
+
+    Fewest falls first: a gait that falls from some starts is worth less to a user than a slower one
+    that never does, and a mean over 10 starts still rewards a fast gait that falls late (the paper
+    run on the calibrated stub with the heading hold: the best mean fell in 2 of its 10 starts on the
+    stub and 7 of 10 on the real server; the best mean of those that never fell, 0 of 10 there)."""
     scores = [_mean_of(w) for w in walks]
     scores = [-math.inf if math.isnan(x) else x for x in scores]
-    return max(range(len(walks)), key=lambda i: (scores[i], -i))
+    falls = [sum(bool(x.get("fell")) for x in w if "fitness" in x) for w in walks]
+    return max(range(len(walks)), key=lambda i: (scores[i] > -math.inf, -falls[i], scores[i], -i))
 
 
 @dataclass(frozen=True)
@@ -572,7 +582,8 @@ class FinalChoice:
         if len(self.candidates) < 2:
             return ""
         first = self.walks[0]
-        return (f"kept candidate {self.kept + 1} of {len(self.candidates)} by mean fitness over those starts; "
+        return (f"kept candidate {self.kept + 1} of {len(self.candidates)} by fewest falls, then mean fitness, "
+                f"over those starts; "
                 f"the optimiser's best (candidate 1): mean {_mean_of(first):.3f}, "
                 f"{sum(bool(w.get('fell')) for w in first)} fell\n")
 

@@ -432,3 +432,9 @@ def starter_gait_path() -> Path:
     """Path of the packaged starter gait (``agent/gait/starter.yaml``, installed with the package; the
     repository's ``gaits/starter.yaml`` is the same file for users, kept equal by a test)."""
     return Path(__file__).resolve().parent / "starter.yaml"
+
+
+def train_template_path() -> Path:
+    """Path of the packaged training template (``agent/gait/train-template.yaml``): the starter gait
+    with the gyro heading hold on, the template ``tfswalk train`` fills with the GA's genes by default."""
+    return Path(__file__).resolve().parent / "train-template.yaml"

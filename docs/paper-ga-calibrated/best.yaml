@@ -1,12 +1,12 @@
 format: tfswalk-gait/1
 name: ga-best-paper-seed1-gen28
 params:
-  ch_deg: 7.375915488981217
-  ck_deg: -42.168201900995264
-  a_deg: 16.222943063425635
-  b_deg: -7.1447403288425875
-  c_deg: -38.42211425194598
-  omega: 0.9759581722381748
+  ch_deg: 9.064663473156585
+  ck_deg: -30.375411199370877
+  a_deg: 15.227811636374629
+  b_deg: -7.677813203344314
+  c_deg: -38.17245486667578
+  omega: 0.9513061319561936
 time_base:
   omega_unit: rad_per_cycle
   cycle_s: 0.02
@@ -26,7 +26,7 @@ pd:
 extras:
   arm_swing_gain: 0.0
   torso_lean_deg: 0.0
-  heading_gain_per_deg: 0.0
-  heading_integral_gain_per_deg_s: 0.0
+  heading_gain_per_deg: 0.01
+  heading_integral_gain_per_deg_s: 0.002
   heading_max_fraction: 0.3
 allow_out_of_bounds: false

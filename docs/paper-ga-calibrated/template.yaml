@@ -1,5 +1,5 @@
 format: tfswalk-gait/1
-name: starter
+name: train-template
 params:
   ch_deg: 18.0
   ck_deg: -43.5
@@ -26,7 +26,7 @@ pd:
 extras:
   arm_swing_gain: 0.0
   torso_lean_deg: 0.0
-  heading_gain_per_deg: 0.0
-  heading_integral_gain_per_deg_s: 0.0
+  heading_gain_per_deg: 0.01
+  heading_integral_gain_per_deg_s: 0.002
   heading_max_fraction: 0.3
 allow_out_of_bounds: false

@@ -40,9 +40,9 @@ class PhysicsParams:
 
     contact_friction: float = 100.0
     contact_cone: str = "elliptic"
-    contact_solref: tuple[float, float] = (0.04, 1.5)
+    contact_solref: tuple[float, float] = (0.04, 1.1)
     contact_solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
-    impratio: float = 0.15
+    impratio: float = 0.12
     motor_timeconst_substeps: float = 2.0
     motor_solimp: tuple[float, float, float] = (0.9999, 0.9999, 0.001)
     limit_timeconst_s: float = 0.006
