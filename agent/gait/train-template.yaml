@@ -1,8 +1,8 @@
 # The template `tfswalk train` fills with the GA's genes by default: the starter gait (posture, PD
 # gains, ramp; see starter.yaml) with the gyro heading hold on (extras, docs/tfs-gait.md). The real
-# rcssserver3d turns a walking robot more than the stub does (the quick ck -30 shuffles of a stub run
-# drifted 8-24 m sideways over 77 s there, 1.4-2.5 m with this hold), so the GA learns gaits with the
-# hold that steers them. `--template agent/gait/starter.yaml` trains the paper's open-loop gait.
+# rcssserver3d turns a walking robot more than the stub does (the open-loop ck -30 shuffle of a stub run
+# drifted 8-24 m sideways over 77 s there, mean 15.6 m against 9.3 m on the stub; 1.4-1.8 m with this
+# hold), so the GA learns gaits with the hold that steers them. `--template agent/gait/starter.yaml` trains the paper's open-loop gait.
 format: tfswalk-gait/1
 name: train-template
 params:            # the six TFS genes, paper order (ch, ck, A, B, C, omega)
