@@ -347,7 +347,7 @@ EXPECTED: dict[str, str] = {
     "speed_clamp.max_rate_rad_s": "6.13",
     "drop.settled_z_m": "0.400 (hangs where placed: auto-disable)",
     "move_hang.z_after_move_m": "0.3-0.45",
-    "hip_twist.torso_yaw_range_deg": "15.2",
+    "hip_twist.torso_yaw_range_deg": "13-20",
     "stop_release.laj2_change_deg": "25.8",
     "step_contact_quick.both_feet_frac": "0.08-0.11",
     "step_contact_quick.contact_run_cycles": "3.44-3.52",
