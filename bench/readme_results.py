@@ -113,8 +113,8 @@ def results_block(out: dict[str, dict[str, Any]]) -> list[str]:
         pooled = agreement([o for n in short for o in real[n]], [o for n in short for o in stub[n]])
         long = agreement(real["stub-ga-best"], stub["stub-ga-best"])
         lines += ["", "How close the stub is (the sim-vs-real instrument, "
-                  f"{INSTRUMENT_REPEATS} jittered starts per gait on each server, a gait falls when at least 2 of "
-                  f"its {INSTRUMENT_REPEATS} trials do): the "
+                  f"{INSTRUMENT_REPEATS} jittered starts per gait on each server, a gait falls when at least half "
+                  "of its trials do): the "
                   f"{pooled.n} gaits of `gaits/sets/` in 20 s trials: {_fmt_agreement(pooled)}; the earlier stub run's "
                   f"{long.n} best gaits (`gaits/sets/stub-ga-best.yaml`) in 77 s trials: {_fmt_agreement(long)}."]
     return lines

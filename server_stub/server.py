@@ -100,7 +100,6 @@ class StubServer:
         self.cycle = 0
         #: the time the agents read in ``(time (now T))``: the real server's 32-bit clock (``clock.py``)
         self.clock = ServerClock()
-        self.sim_time_s = self.clock.now_s
         self.structure_version = 0
         self._conns: dict[int, AgentConnection] = {}
         self._next_agent_id = 0
@@ -124,6 +123,11 @@ class StubServer:
 
             self.frame_dumper = FrameDumper(world, config.render_dir, config.render_every_cycles,
                                             team_of=self._team_of_robot)
+
+    @property
+    def sim_time_s(self) -> float:
+        """The time the agents read in ``(time (now T))``, s (the 32-bit clock's)."""
+        return self.clock.now_s
 
     # --- sockets -----------------------------------------------------------------------------
     @property
@@ -321,7 +325,7 @@ class StubServer:
         self.world.step_cycle()
         self.physics_wall_s += time.perf_counter() - t0
         self.cycle += 1
-        self.sim_time_s = self.clock.advance()
+        self.clock.advance()
         if self.frame_dumper is not None:
             self.frame_dumper.after_cycle(self.cycle)
         self._game_update()

@@ -138,7 +138,7 @@ class WalkBehaviour:
             if not self.walking:
                 self.set_gait(gait)
             return
-        t = walk_clock_s(self._gait, int(world.server_cycle) - self._t0_cycle)
+        t = walk_clock_s(self._gait, self._elapsed_cycles(world))
         self._retuned = (t, self._phase(self._gait, t))
         self._gait = self._pending = gait
 
@@ -168,7 +168,7 @@ class WalkBehaviour:
                 self.fallen = True
                 self.walking = False
                 _log.info("fell %.2f s after PlayOn: holding still until the next PlayOn",
-                          (int(world.server_cycle) - self._t0_cycle) * self._gait.cycle_s)
+                          self._elapsed_cycles(world) * self._gait.cycle_s)
         if self._in_play and self.fallen:
             self.last_targets_deg = {n: float(a) for n, a in angles.items()}
             self.last_target_rates_deg_s = {n: 0.0 for n in angles}
@@ -178,7 +178,7 @@ class WalkBehaviour:
 
         if self._in_play:
             self._integrate_heading(world)
-            targets, trates = self._walk_targets(int(world.server_cycle))
+            targets, trates = self._walk_targets(self._elapsed_cycles(world))
         else:
             targets, trates = self._stand_targets(self._pending)
         speeds = self._pd.speeds(targets, trates, angles, rates, self._in_flight)
@@ -238,9 +238,13 @@ class WalkBehaviour:
         targets = add_stand_crouch_deg(gait, self._posture(gait))
         return targets, dict.fromkeys(targets, 0.0)
 
-    def _walk_targets(self, server_cycle: int) -> tuple[dict[str, float], dict[str, float]]:
+    def _elapsed_cycles(self, world: Any) -> int:
+        """Server cycles since the walk's first PlayOn perception (the world model's ``server_cycle``)."""
+        return int(world.server_cycle) - self._t0_cycle
+
+    def _walk_targets(self, elapsed_cycles: int) -> tuple[dict[str, float], dict[str, float]]:
         gait = self._gait
-        t = walk_clock_s(gait, server_cycle - self._t0_cycle)
+        t = walk_clock_s(gait, elapsed_cycles)
         phase = self._phase(gait, t)
         self.phase_rad = wrap_phase(phase)
         s_t, _ = self._stand_targets(gait)
