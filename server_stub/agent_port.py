@@ -104,8 +104,13 @@ class AgentConnection:
     pending_say: str | None = None
     #: ``(syn)`` read since the last perception was computed
     synced: bool = False
-    #: perceptions computed so far for this robot (the real server's perceptor cycle counter)
-    perceptions: int = 0
+    #: EndCycles this connection has been through since it was accepted (the real server's
+    #: ``AgentAspect`` perceptor cycle counter: it counts from the connection, not from the robot;
+    #: an agent counts as synced while it is below 5, and ``See`` goes out when it is a multiple of 3)
+    perceptor_cycles: int = 0
+    #: the robot was built in this cycle's pre-physics pass: its first EndCycle computes no
+    #: perception (rcssserver3d's perceptors join the agent one cycle after the scene import)
+    robot_just_built: bool = False
     #: the frame computed at the end of the last cycle, sent at the start of the next (framed bytes)
     next_frame: bytes | None = None
     #: the last frame sent (re-sent every cycle after a trainer ``kill``)
@@ -252,6 +257,8 @@ class AgentConnection:
     def _apply(self, name: str, args: list[Any], set_joint_velocity: Callable[[int, str, float], None]) -> None:
         rec = self.record
         if name == "syn":
+            if rec.robot_id is None:
+                return  # the sync effector comes with the robot: before it exists (syn) does nothing
             self.synced = True
             self.discard_until_syn = False
             return

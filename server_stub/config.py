@@ -63,6 +63,9 @@ class StubConfig:
     start_any_field_position: bool = True
     referee: bool = False
     free_run: bool = False
+    #: Sync mode: how long one pass of the cycle's read loop waits for data from any agent before it
+    #: checks whether all are synced (rcssserver3d's ``mReadTimeout``: 1 s), s.
+    sync_read_timeout_s: float = 1.0
     render_dir: str | None = None
     #: With ``render_dir``: a PNG frame every this many cycles (5 = 10 frames per simulated second).
     render_every_cycles: int = 5
@@ -85,6 +88,8 @@ class StubConfig:
             raise ValueError(f"render_every_cycles must be an integer >= 1, got {self.render_every_cycles!r}")
         if self.max_frame_bytes <= 0:
             raise ValueError(f"max_frame_bytes must be > 0, got {self.max_frame_bytes}")
+        if not (self.sync_read_timeout_s > 0):
+            raise ValueError(f"sync_read_timeout_s must be > 0, got {self.sync_read_timeout_s}")
         if not (self.half_time_s > 0):
             raise ValueError(f"half_time_s must be > 0, got {self.half_time_s}")
 

@@ -53,7 +53,11 @@ def assemble_perceptions(conns: Iterable[AgentConnection], game: StubGameState, 
         rec = conn.record
         rid = rec.robot_id
         conn.synced = False
+        conn.perceptor_cycles += 1
         if rid is None:
+            continue
+        if conn.robot_just_built:
+            conn.robot_just_built = False
             continue
         if conn.report_team:
             gs = format_gs(game.score_left, game.score_right, game.game_time_s, game.play_mode,
@@ -64,9 +68,8 @@ def assemble_perceptions(conns: Iterable[AgentConnection], game: StubGameState, 
         tpl = template_for_type(rec.robot_type)
         angles = joint_angles_deg(world, rid, tpl.joint_names)
         see = ""
-        if conn.perceptions % VISION_EVERY_PERCEPTIONS == 0 and vision is not None:
+        if conn.perceptor_cycles % VISION_EVERY_PERCEPTIONS == 0 and vision is not None:
             see = vision.see(server, rec)
         text = tpl.frame(now_s, gs, hears.get(rec.agent_id, ()), np.asarray(world.gyro_deg_s(rid)).tolist(),
                          np.asarray(world.accel_m_s2(rid)).tolist(), angles, see, world.foot_forces(rid))
-        conn.perceptions += 1
         conn.next_frame = encode_frame(text)

@@ -58,6 +58,11 @@ _IDLE_TICK_S = 0.04
 _DEFAULT: Any = object()
 
 
+def _has_agent_data(ready: set[Any]) -> bool:
+    """Some agent socket (keys that are agent ids) is among the readable keys of a poll."""
+    return any(isinstance(key, int) for key in ready)
+
+
 @dataclass
 class AgentRecord:
     """Public state of one agent-port client (connection order kept in :attr:`StubServer.agents`).
@@ -103,6 +108,8 @@ class StubServer:
         self.structure_version = 0
         self._conns: dict[int, AgentConnection] = {}
         self._next_agent_id = 0
+        #: an agent waits on the listener (seen by an idle tick; the next cycle accepts it)
+        self._join_pending = False
         self._stop = threading.Event()
         self._sockets: ServerSockets | None = None
         self.monitor: MonitorPort | None = None
@@ -269,22 +276,32 @@ class StubServer:
                 conn.discard_until_syn = True
 
     def _idle(self) -> bool:
-        """Sync mode without free run: nothing to simulate while no robot exists or is being built."""
+        """Sync mode without free run: nothing to simulate while no agent is connected or joining.
+
+        (The real server free-runs then; with an agent connected, robot or not, it runs cycles,
+        each waiting for the agents' data as :meth:`_sync_start_cycle` does.)
+        """
         if not self.config.sync or self.config.free_run:
             return False
-        return not any(c.record.robot_id is not None or c.pending_scene is not None for c in self._conns.values())
+        return not self._conns and not self._join_pending
 
     def _idle_tick(self) -> None:
-        """Wait for traffic (no cycle runs); keep serving monitors at the monitor rate of wall time."""
+        """Wait for traffic (no cycle runs); keep serving monitors at the monitor rate of wall time.
+
+        A joining agent ends the tick unaccepted: the next cycle's read pass accepts it, so its
+        first frames are read a cycle later, as on the real server.
+        """
         end = time.monotonic() + _IDLE_TICK_S
         while not self._stop.is_set():
             left = end - time.monotonic()
             if left <= 0:
                 break
-            self._wait_readable(left)
-            self._accept_and_read()
-            if not self._idle():
+            ready = self._poll(left)
+            if AGENT_LISTENER in ready:
+                self._join_pending = True
                 return
+            if ready:
+                break  # a monitor: served below
         if self.monitor is not None:
             self.monitor.poll_accept()
             self.monitor.read_trainer_commands()
@@ -299,13 +316,11 @@ class StubServer:
         ready = self._poll(0.0)
         if self.monitor is not None and self._monitor_has_news(ready):
             self.monitor.poll_accept()
-        self._accept_and_read(ready)
         if self.config.sync:
-            while not self._stop.is_set() and not self._all_synced():
-                ready = self._poll(_SYNC_POLL_S)
-                self._accept_and_read(ready)
-                if self.monitor is not None and self._monitor_has_news(ready):
-                    self.monitor.poll_accept()
+            self._sync_start_cycle(ready)
+        else:
+            self._accept_and_read(ready)
+        self._join_pending = False
         if monitor_cycle and self.monitor is not None:
             self.monitor.read_trainer_commands()
         self._run_soon()
@@ -340,6 +355,29 @@ class StubServer:
             self._wait_realtime()
 
     # --- StartCycle helpers ------------------------------------------------------------------
+    def _sync_start_cycle(self, ready: set[Any]) -> None:
+        """Sync mode's StartCycle, as rcssserver3d's ``AgentControl::StartCycle`` loop.
+
+        Each pass waits up to ``StubConfig.sync_read_timeout_s`` (the real server's 1 s
+        ``mReadTimeout``) for data from any connected agent, reads what is there, then accepts new
+        agents; the loop ends when every agent is synced (:meth:`_all_synced`). So a cycle in which
+        no agent sends anything takes that long even while every agent is still in its first
+        perceptor cycles (an agent that waits for a perception before it speaks gets one cycle per
+        second), and it goes on until each agent past those cycles sent ``(syn)``.
+        """
+        while not self._stop.is_set():
+            if self._conns and not _has_agent_data(ready) and self._sockets is not None:
+                for conn in self._conns.values():
+                    conn.flush()
+                self._sockets.wait_for_agents(self.config.sync_read_timeout_s, self._stop)
+                ready = self._poll(0.0)
+            self._accept_and_read(ready)
+            if self.monitor is not None and self._monitor_has_news(ready):
+                self.monitor.poll_accept()
+            if self._all_synced():
+                return
+            ready = self._poll(0.0)
+
     def _wait_readable(self, timeout_s: float) -> None:
         if self._sockets is not None:
             self._sockets.wait_readable(timeout_s)
@@ -352,22 +390,19 @@ class StubServer:
         return self._sockets is None or self._sockets.monitor_may_have_news(ready)
 
     def _accept_and_read(self, ready: set[Any] | None = None) -> None:
-        """Accept pending agents and read every agent's pending frames.
+        """Read every agent's pending frames, then accept pending agents (rcssserver3d's order:
+        ``NetControl::StartCycle`` reads, then accepts, so a new agent's first frames are read on
+        the next pass).
 
         ``ready`` (from :meth:`_poll`): only the sockets in it are read (and the listener accepted
-        from only if it is in it); connections accepted now are read at once. None: try them all.
+        from only if it is in it). None: try them all.
         """
         assert self._sockets is not None
-        new: set[int] = set()
-        if ready is None or AGENT_LISTENER in ready:
-            for sock, peer in self._sockets.accept_all():
-                new.add(self._add_connection(sock, peer))
         for conn in list(self._conns.values()):
             if conn.closed or conn.eof:
                 continue
             conn.flush()
-            aid = conn.record.agent_id
-            if ready is not None and aid not in ready and aid not in new:
+            if ready is not None and conn.record.agent_id not in ready:
                 continue
             try:
                 frames = conn.read_frames()
@@ -379,6 +414,9 @@ class StubServer:
                 conn.handle_frames(frames, self._set_joint_velocity, self.world.set_joint_velocities)
             if conn.eof:
                 self._disconnect(conn)
+        if ready is None or AGENT_LISTENER in ready:
+            for sock, peer in self._sockets.accept_all():
+                self._add_connection(sock, peer)
 
     def _set_joint_velocity(self, rid: int, perceptor: str, speed_rad_s: float) -> None:
         self.world.set_joint_velocity(rid, perceptor, speed_rad_s)
@@ -418,11 +456,16 @@ class StubServer:
         log.info("agent %d (%s) disconnected %s", rec.agent_id, conn.peer, how)
 
     def _all_synced(self) -> bool:
+        """rcssserver3d's ``AgentsAreSynced``: every connection, with a robot or not, has sent
+        ``(syn)`` since its last perception or is in its first 4 perceptor cycles. A connection that
+        never builds a robot (it cannot send a valid ``(syn)``) stalls the loop after those 4
+        cycles, as on the real server, until it disconnects. Not waited for: connections being
+        closed, and agents removed by the trainer's ``kill`` (their socket stays open)."""
         for conn in self._conns.values():
-            if conn.record.robot_id is None:
-                continue  # no robot (yet, or killed): not waited for
-            if conn.perceptions < 5 or conn.synced:
-                continue  # first 4 perception cycles count as synced (AgentAspect::IsSynced)
+            if conn.record.killed or conn.eof or conn.closed:
+                continue
+            if conn.perceptor_cycles < 5 or conn.synced:
+                continue
             return False
         return True
 
@@ -437,7 +480,7 @@ class StubServer:
                 conn.pending_scene = None
                 rec.robot_id = self.world.add_robot(rtype, pos_m=BUILD_POS_M, yaw_deg=0.0)
                 rec.robot_type = rtype
-                conn.perceptions = 0
+                conn.robot_just_built = True
                 self.structure_version += 1
                 log.info("agent %d: robot type %d created (robot %d)", rec.agent_id, rtype, rec.robot_id)
             if rec.robot_id is None:

@@ -7,8 +7,11 @@ loop waits in ``select`` with a timeout.
 
 from __future__ import annotations
 
+import select
 import selectors
 import socket
+import threading
+import time
 from typing import Any
 
 from server_stub.agent_port import AgentListener
@@ -30,6 +33,7 @@ class ServerSockets:
         self._selector.register(listener.sock, selectors.EVENT_READ, AGENT_LISTENER)
         #: the monitor's listening socket is in the selector (else the monitor port polls at every poll)
         self.monitor_watched = monitor_listener is not None
+        self._agent_socks: dict[int, socket.socket] = {}
         if monitor_listener is not None:
             self._selector.register(monitor_listener, selectors.EVENT_READ, MONITOR_LISTENER)
 
@@ -57,11 +61,31 @@ class ServerSockets:
         """Every agent connection waiting on the agent port."""
         return self.listener.accept_all()
 
+    def wait_for_agents(self, timeout_s: float, stop: threading.Event, slice_s: float = 0.1) -> bool:
+        """Block until some agent socket (not the listeners) is readable, ``timeout_s`` passed or
+        ``stop`` is set (looked at every ``slice_s``); True if an agent socket is readable."""
+        socks = list(self._agent_socks.values())
+        if not socks:
+            return False
+        deadline = time.monotonic() + timeout_s
+        while not stop.is_set():
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return False
+            readable, _, _ = select.select(socks, [], [], min(left, slice_s))
+            if readable:
+                return True
+        return False
+
     def watch_agent(self, sock: socket.socket, agent_id: int) -> None:
         if self._selector is not None:
             self._selector.register(sock, selectors.EVENT_READ, agent_id)
+            self._agent_socks[agent_id] = sock
 
     def forget_agent(self, sock: socket.socket) -> None:
+        for aid, known in list(self._agent_socks.items()):
+            if known is sock:
+                del self._agent_socks[aid]
         if self._selector is not None:
             try:
                 self._selector.unregister(sock)

@@ -64,10 +64,14 @@ def scene_cmd(robot_type: int | None) -> str:
 class Harness:
     """Clients stepping in lockstep with a sync-mode stub, joined deterministically.
 
-    The server sends a new robot its first 4 perceptions without waiting for ``(syn)``; a
-    joining client therefore stays silent for perceptions 1-3 and answers perception 4 with
-    its init (+ syn). Clients already in the game keep answering every perception, and a new
-    client's scene command is sent before their replies, so it is read in a known cycle.
+    As on rcssserver3d 0.7.3 (tests/fixtures/handshake/): a connection is accepted at the end of
+    a cycle's read pass and its scene read in the next cycle, where the robot is built; the first
+    perception is computed one cycle after that and sent in the cycle after it. An agent counts as
+    synced in its first 4 perceptor cycles (counted from the accept), so it gets two perceptions
+    without ``(syn)``, and every sync-mode cycle waits up to 1 s for data from some agent. A lone
+    first client therefore sends ``(syn)`` every few ms until its first perception (as tfswalk's
+    agent does); a later one stays silent while the clients already in the game keep answering,
+    which paces the server. The reply to the first perception carries the init (+ syn).
     """
 
     def __init__(self, port: int) -> None:
@@ -76,27 +80,31 @@ class Harness:
 
     def join(self, robot_type: int | None = None, team: str | None = "Probe",
              unum: int = 0) -> tuple[Client, list[str]]:
-        """Connect a new agent; returns it and its first 4 perceptions (the reply to the 4th carries init)."""
-        c = Client(self.port)
+        """Connect a new agent; returns it and its first perception (the reply to it carries init)."""
         init = "" if team is None else f"(init (unum {unum})(teamname {team}))"
-        frames: list[str] = []
         if not self.clients:
+            c = Client(self.port)
             c.send(scene_cmd(robot_type))
-            frames = [c.recv() for _ in range(4)]
+            while not c.has_data():
+                c.send("(syn)")
+                select.select([c.sock], [], [], 0.005)
+            frames = [c.recv()]
             c.send(init + "(syn)")
         else:
             for o in self.clients:
                 o.recv()
+            # connected while the server waits for the others' replies: accepted in this cycle
+            c = Client(self.port)
             c.send(scene_cmd(robot_type))
             for o in self.clients:
                 o.send("(syn)")
-            for _ in range(4):
+            for _ in range(3):  # accept cycle, build cycle, the cycle that computes the first perception
                 for o in self.clients:
                     o.recv()
                     o.send("(syn)")
-                frames.append(c.recv())  # sent together with the others' next perception
+            frames = [c.recv()]  # sent together with the others' next perception
             c.send(init + "(syn)")
-            for o in self.clients:  # take the others' perception that went out with the 4th
+            for o in self.clients:  # take the others' perception that went out with it
                 o.recv()
                 o.send("(syn)")
         self.clients.append(c)

@@ -61,15 +61,21 @@ def test_parse_agent_frame_nested_init() -> None:
 
 
 # --- handshake and format -------------------------------------------------------------------
-def test_nothing_is_sent_before_the_scene_command() -> None:
-    with fake_stub() as stub:
+def test_nothing_is_sent_before_the_scene_command_and_a_silent_connection_stalls_sync_mode() -> None:
+    # rcssserver3d 0.7.3 measured: a connection that never sends its scene gets nothing, counts as
+    # synced for its first 4 cycles only, and then holds the whole simulation until it disconnects
+    with fake_stub(sync_read_timeout_s=0.2) as stub:
         h = Harness(stub.agent_port)
-        silent = Client(stub.agent_port)
         h.join()
-        for _ in range(6):
+        h.tick()  # the joined agent's reply is in before the silent one connects
+        silent = Client(stub.agent_port)
+        for _ in range(5):
             h.tick()
+        with pytest.raises(TimeoutError):
+            h.clients[0].conn.recv_frame(1.0)
         assert not silent.has_data()
         silent.close()
+        h.tick()
         h.close()
 
 
@@ -124,7 +130,7 @@ def test_hetero_type_4_perceptor_order_matches_capture() -> None:
 def test_see_every_third_perception_starting_with_the_first_after_hj2() -> None:
     with fake_stub(vision=FakeVision()) as stub:
         h = Harness(stub.agent_port)
-        frames = h.join(team=None)[1] + [h.tick()[0] for _ in range(5)]
+        frames = h.join(team=None)[1] + [h.tick()[0] for _ in range(8)]
         h.close()
     assert ["(See " in f for f in frames] == [i % 3 == 0 for i in range(9)]
     names = top_names(frames[0])
@@ -149,8 +155,8 @@ def test_init_assigns_unum_and_team_and_gs_reports_them_once() -> None:
     with_unum = [f for f in frames if "(unum" in f]
     assert len(with_unum) == 1
     assert "(GS (unum 1) (team left) (sl 0) (sr 0) (t 0.00) (pm BeforeKickOff))" in with_unum[0]
-    # init answered perception 4: it shows in perception 6 (one step of pipeline delay)
-    assert frames.index(with_unum[0]) == 5
+    # init answered perception 1: it shows in perception 3 (one step of pipeline delay)
+    assert frames.index(with_unum[0]) == 2
 
 
 def test_init_places_left_robot_at_init_position_facing_plus_x() -> None:
@@ -219,7 +225,7 @@ def test_sync_mode_steps_exactly_one_cycle_per_perception() -> None:
         frames = h.join()[1] + [h.tick()[0] for _ in range(30)]
         h.close()
     times = [now_of(f) for f in frames]
-    assert [round(b - a, 6) for a, b in zip(times, times[1:], strict=False)] == [0.02] * 33
+    assert [round(b - a, 6) for a, b in zip(times, times[1:], strict=False)] == [0.02] * 30
 
 
 def test_reply_to_perception_t_first_shows_at_t_plus_0_04() -> None:
@@ -306,7 +312,6 @@ def test_bad_input_from_one_client_does_not_stop_another() -> None:
         good, _ = h.join()
         bad, _ = h.join()
         cut, _ = h.join(team="Cut")
-        silent = Client(stub.agent_port)
         big = Client(stub.agent_port)
         for c in h.clients:
             c.recv()
@@ -327,12 +332,11 @@ def test_bad_input_from_one_client_does_not_stop_another() -> None:
         robots = stub.server.world.robot_ids
         angles = stub.server.world.joint_angles_deg(agents[1].robot_id)
         h.close()
-        silent.close()
         big.close()
     assert [round(b - a, 6) for a, b in zip(times, times[1:], strict=False)] == [0.02] * 9
     assert len(robots) == 2  # good + bad; cut's robot removed
     assert "Cut" not in {r.team_name for r in agents}
-    assert len(agents) == 3  # good, bad, silent
+    assert len(agents) == 2  # good, bad (a silent connection would hold the loop: see the handshake tests)
     assert angles["hj2"] > 1.0 and angles["hj1"] == 0.0
 
 

@@ -50,7 +50,7 @@ def test_sync_mode_steps_exactly_0_02_s_per_syn(harness: Harness) -> None:
     _, frames = harness.join()
     frames += [harness.tick()[0] for _ in range(20)]
     times = [now_of(f) for f in frames]
-    assert [round(b - a, 6) for a, b in zip(times, times[1:], strict=False)] == [0.02] * 23
+    assert [round(b - a, 6) for a, b in zip(times, times[1:], strict=False)] == [0.02] * 20
 
 
 def test_velocity_reply_to_t_shows_first_at_t_plus_0_04(harness: Harness) -> None:
