@@ -17,7 +17,8 @@ from trainer.training import stub_args
 def probes() -> dict[str, dict[str, float]]:
     with StubProcess.start(extra_args=stub_args()) as stub:
         return run_probes(stub.host, stub.agent_port, stub.monitor_port,
-                          ("stop_release", "hip_twist", "hip_pitch_hold", "step_contact_quick"))
+                          ("stop_release", "hip_twist", "hip_pitch_hold", "step_contact_quick", "ball_roll",
+                           "ball_bounce"))
 
 
 def test_a_joint_pushed_into_its_stop_takes_the_command_that_brings_it_back(probes: dict) -> None:
@@ -42,6 +43,22 @@ def test_a_quick_shuffle_lets_each_foot_go_as_soon_as_the_real_server_does(probe
     assert r["fell"] == 0.0
     assert 0.05 <= r["both_feet_frac"] <= 0.15
     assert r["contact_run_cycles"] == pytest.approx(3.5, abs=0.2)
+
+
+def test_a_rolled_ball_slows_and_stops_as_on_the_real_server(probes: dict) -> None:
+    # rcssserver3d 0.7.3: rolled at 1 m/s it is 0.27 m on after 0.5 s, 0.60 m after 2 s and stops
+    # at 0.68 m; at 3 m/s: 0.81 / 1.79 / 2.03 m (SimSpark's ball drag). Without the drag the stub's
+    # ball rolled 4.2 and 12.6 m.
+    r = probes["ball_roll"]
+    for key, real in (("v1_travel_0_5s_m", 0.27), ("v1_travel_2s_m", 0.60), ("v1_rest_m", 0.68),
+                      ("v3_travel_0_5s_m", 0.81), ("v3_travel_2s_m", 1.79), ("v3_rest_m", 2.03)):
+        assert r[key] == pytest.approx(real, rel=0.2), key
+
+
+def test_a_dropped_ball_bounces_as_on_the_real_server(probes: dict) -> None:
+    # rcssserver3d 0.7.3: dropped from 1 m the ball comes back up 0.345 m (ODE bounce 0.8 with its
+    # soft contact); the resting contact of the model before gave 0.014 m
+    assert probes["ball_bounce"]["first_rebound_top_m"] == pytest.approx(0.345, abs=0.07)
 
 
 def test_contact_runs_counts_only_the_runs_seen_from_start_to_end() -> None:

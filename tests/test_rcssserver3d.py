@@ -242,6 +242,19 @@ def test_a_joint_pushed_into_its_stop_comes_back_on_the_real_server_as_on_the_st
 
 
 @needs_real
+def test_a_rolled_and_a_dropped_ball_on_the_real_server_as_the_stub_is_checked_against() -> None:
+    """SimSpark's ball drag stops a ball rolled at 1 m/s after 0.68 m and its bouncy contact sends a
+    ball dropped from 1 m back up 0.345 m (tests/test_probes.py checks the stub against them)."""
+    from trainer.probes import run_probes
+
+    with RealServer.start(REAL) as server:
+        r = run_probes(server.host, server.agent_port, server.monitor_port, ("ball_roll", "ball_bounce"))
+    assert r["ball_roll"]["v1_rest_m"] == pytest.approx(0.68, abs=0.05)
+    assert r["ball_roll"]["v3_rest_m"] == pytest.approx(2.03, abs=0.1)
+    assert r["ball_bounce"]["first_rebound_top_m"] == pytest.approx(0.345, abs=0.05)
+
+
+@needs_real
 def test_a_quick_shuffle_lets_each_foot_go_on_the_real_server_as_on_the_stub() -> None:
     """ODE's stiff contacts let a lifting foot go at once: in the quick shuffle both feet touch in
     8-11 % of the cycles and a foot's contact lasts about 3.5 cycles (tests/test_probes.py checks

@@ -31,6 +31,10 @@ standing for 2 s under a P hold of its stand pose):
   its -1° stop), then commanded +1 rad/s for 0.5 s: how far it comes back (deg; the 0.7.3 rule
   ignores a command while the joint is at or past a stop, but ODE's hard stop keeps putting the
   joint back inside, so it comes back at once: about +20).
+* ``ball_roll``: the ball (far from the robot, PlayOn) launched along +x at 1 and 3 m/s by a
+  trainer ``ball`` command: its travel after 0.5 s and 2 s and where it is after 6 s (m), read
+  from every monitor frame. ``ball_bounce``: the ball dropped from 1 m: the top of its first
+  rebound above the resting height (m) and where it rests.
 * ``step_contact`` / ``step_contact_quick``: the TFS walk of the starter gait (omega 0.48 rad per
   cycle) / of a quick shuffle (the paper GA's kind: omega 0.976, ck -42) walked for 6 s after
   PlayOn, the FRP of both feet read every cycle from 2 s on: the fraction of cycles with both feet
@@ -326,6 +330,68 @@ def probe_step_contact_quick(rig: ProbeRig) -> dict[str, float]:
     return _step_contact(rig, QUICK_SHUFFLE_GENES)
 
 
+def _ball_track(rig: ProbeRig, seconds: float) -> list[tuple[float, float, float]]:
+    """Ball centre (m) in every monitor frame from now on, ``seconds`` of them (0.04 s apart).
+
+    Every frame counts, not the latest one at each cycle: rcssserver3d's monitor stream arrives
+    in bursts (the frames are all there, late), so sampling the latest frame would see a ball that
+    jumps every 0.7 s.
+    """
+    frames = round(seconds / 0.04)
+    out: list[tuple[float, float, float]] = []
+    for _ in range(round(seconds / CYCLE_S) + 200):
+        rig.cycle()
+        out += [s.ball_pos_m for s in rig.monitor.pop_snapshots() if s.ball_pos_m is not None]
+        if len(out) >= frames:
+            break
+    return out[:frames]
+
+
+def _ball_launch(rig: ProbeRig, pos_m: tuple[float, float, float], vel_m_s: tuple[float, float, float],
+                 seconds: float) -> list[tuple[float, float, float]]:
+    """The ball set at ``pos_m`` with ``vel_m_s`` in PlayOn; its track from the frame it first moves."""
+    from agent.field import BALL_RADIUS_M
+    from agent.protocol.trainer_commands import ball_command, play_mode_command
+
+    rig.place_standing()
+    rig.send(play_mode_command("PlayOn"), ball_command((pos_m[0], pos_m[1], BALL_RADIUS_M), (0.0, 0.0, 0.0)))
+    rig.run(0.5)
+    rig.run(1.0)  # settled where it was put
+    rig.monitor.pop_snapshots()
+    rig.send(ball_command(pos_m, vel_m_s))
+    track = _ball_track(rig, seconds + 2.5)
+    # the stream may lag (bursts): the launch is the last frame that shows the ball at its start
+    near = [i for i, p in enumerate(track) if math.dist(p, pos_m) < 0.02]
+    first = near[-1] if near else 0
+    return track[first:first + round(seconds / 0.04)]
+
+
+def probe_ball_roll(rig: ProbeRig) -> dict[str, float]:
+    from agent.field import BALL_RADIUS_M
+
+    start = (0.0, -5.0, BALL_RADIUS_M)
+    out: dict[str, float] = {}
+    for speed in (1.0, 3.0):
+        track = _ball_launch(rig, start, (speed, 0.0, 0.0), 6.0)
+        xs = [p[0] - start[0] for p in track]
+        # a monitor frame every 0.04 s from the launch: travel after 0.5 s and 2 s, and at 6 s
+        out[f"v{speed:g}_travel_0_5s_m"] = xs[min(len(xs) - 1, 12)] if xs else math.nan
+        out[f"v{speed:g}_travel_2s_m"] = xs[min(len(xs) - 1, 50)] if xs else math.nan
+        out[f"v{speed:g}_rest_m"] = xs[-1] if xs else math.nan
+    return out
+
+
+def probe_ball_bounce(rig: ProbeRig) -> dict[str, float]:
+    from agent.field import BALL_RADIUS_M
+
+    track = _ball_launch(rig, (0.0, -5.0, 1.0), (0.0, 0.0, 0.0), 3.0)
+    zs = [p[2] for p in track]
+    low = next((i for i in range(1, len(zs) - 1) if zs[i] <= zs[i - 1] and zs[i] < zs[i + 1]), None)
+    top = max(zs[low:]) if low is not None else math.nan
+    return {"first_rebound_top_m": top - BALL_RADIUS_M if low is not None else math.nan,
+            "rest_z_m": zs[-1] if zs else math.nan}
+
+
 PROBES: dict[str, Callable[[ProbeRig], dict[str, float]]] = {
     "hip_pitch_hold": probe_hip_pitch_hold,
     "arm_track": probe_arm_track,
@@ -338,6 +404,8 @@ PROBES: dict[str, Callable[[ProbeRig], dict[str, float]]] = {
     "stop_release": probe_stop_release,
     "step_contact": probe_step_contact,
     "step_contact_quick": probe_step_contact_quick,
+    "ball_roll": probe_ball_roll,
+    "ball_bounce": probe_ball_bounce,
 }
 
 #: What the real server should give (rcssserver3d 0.7.3, for the summary's "target" column).
@@ -351,6 +419,9 @@ EXPECTED: dict[str, str] = {
     "stop_release.laj2_change_deg": "25.8",
     "step_contact_quick.both_feet_frac": "0.08-0.11",
     "step_contact_quick.contact_run_cycles": "3.44-3.52",
+    "ball_roll.v1_rest_m": "0.68",
+    "ball_roll.v3_rest_m": "2.03",
+    "ball_bounce.first_rebound_top_m": "0.345",
 }
 
 

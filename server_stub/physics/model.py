@@ -31,7 +31,7 @@ from pathlib import Path
 
 from agent import field
 from agent.robot_types import MOTOR_MAX_TORQUE_NM, TYPE_GEOMETRY, JointSpec, joints_for_type
-from server_stub.physics.params import DEFAULT_PHYSICS, PhysicsParams
+from server_stub.physics.params import DEFAULT_PHYSICS, RESTING_BALL_SOLREF, PhysicsParams
 
 #: Directory of the committed MJCF files.
 MODEL_DIR = Path(__file__).resolve().parent.parent / "models" / "nao"
@@ -449,14 +449,16 @@ def field_xml(physics: PhysicsParams = DEFAULT_PHYSICS) -> str:
 
 
 def ball_xml(pos_m: Sequence[float] = (0.0, 0.0, field.BALL_RADIUS_M)) -> str:
-    """The ball: sphere r 0.042 m, 0.026 kg, free joint ``ball``."""
+    """The ball: sphere r 0.042 m, 0.026 kg, free joint ``ball``, with its resting contact (its
+    drag and in-play contact are switched on at run time: ``server_stub/physics/ball.py``)."""
     i = 0.4 * field.BALL_MASS_KG * field.BALL_RADIUS_M**2
     return (
         f'    <body name="ball" pos="{_v(pos_m)}">\n'
         '      <freejoint name="ball"/>\n'
         f'      <inertial pos="0 0 0" mass="{_f(field.BALL_MASS_KG)}" diaginertia="{_v((i, i, i))}"/>\n'
         f'      <geom name="ball" type="sphere" size="{_f(field.BALL_RADIUS_M)}" contype="{WORLD_BIT}" '
-        f'conaffinity="{ALL_BITS}" condim="3" friction="1 0 0" solref="0.02 0.3" rgba="1 1 1 1"/>\n'
+        f'conaffinity="{ALL_BITS}" condim="3" friction="1 0 0" solref="{_v(RESTING_BALL_SOLREF)}" '
+        'rgba="1 1 1 1"/>\n'
         "    </body>"
     )
 

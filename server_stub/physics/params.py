@@ -14,7 +14,8 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["DEFAULT_PHYSICS", "PhysicsParams", "parse_physics_overrides", "physics_variant_items"]
+__all__ = ["DEFAULT_PHYSICS", "RESTING_BALL_SOLREF", "PhysicsParams", "parse_physics_overrides",
+           "physics_variant_items"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -36,6 +37,11 @@ class PhysicsParams:
     ``auto_disable``: emulate ODE's auto-disable (a robot whose every body moved slower than
     ``auto_disable_speed`` m/s and rad/s for ``auto_disable_cycles`` cycles freezes until one of
     its hinges is commanded a non-zero speed; a trainer ``move`` does not wake it).
+    Ball (``ball.rsg``: a DragController with linear drag 0.01 and angular drag 0.00005, a contact
+    with bounce 0.8, soft ERP 0.35 and CFM 0.05): ``ball_linear_drag_n_s_m`` (force per m/s) and
+    ``ball_angular_drag_n_m_s`` (torque per rad/s) as the ball's dof damping, and
+    ``ball_contact_solref`` in MuJoCo's direct form (-stiffness 1/s^2, -damping 1/s) for the ball's
+    contacts with the field and the robots (the ball geom has the higher priority).
     """
 
     contact_friction: float = 100.0
@@ -54,6 +60,9 @@ class PhysicsParams:
     auto_disable: bool = True
     auto_disable_speed: float = 0.01
     auto_disable_cycles: int = 10
+    ball_linear_drag_n_s_m: float = 0.01
+    ball_angular_drag_n_m_s: float = 0.00006
+    ball_contact_solref: tuple[float, float] = (-1900.0, -14.0)
 
     def __post_init__(self) -> None:
         if self.contact_cone not in ("elliptic", "pyramidal"):
@@ -75,6 +84,10 @@ class PhysicsParams:
 
 
 DEFAULT_PHYSICS = PhysicsParams()
+
+#: The contact of a ball that is not in play (time constant s, damping ratio): the model's
+#: resting ball, which every committed walking trial was run with (``server_stub/physics/ball.py``).
+RESTING_BALL_SOLREF = (0.02, 0.3)
 
 
 def _convert(name: str, text: str, default: Any) -> Any:

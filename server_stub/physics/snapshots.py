@@ -2,7 +2,8 @@
 
 A snapshot is an ``.npz`` blob: MuJoCo's integration state (``mj_getState``), the motor
 commands in force and pending, each robot's accelerometer memory and auto-disable state, the
-cycle count and the robot layout (id, type, collision slot), which must match on restore.
+cycle count, whether the ball is in play (``ball.py``) and the robot layout (id, type, collision
+slot), which must match on restore.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ def robot_layout(robots: Sequence[RobotRecord]) -> np.ndarray:
 
 
 def encode_snapshot(m: mujoco.MjModel, d: mujoco.MjData, robots: Sequence[RobotRecord], cmd: np.ndarray,
-                    pending: np.ndarray, cycle: int) -> bytes:
+                    pending: np.ndarray, cycle: int, ball_in_play: bool = False) -> bytes:
     """The snapshot blob of the world's current state."""
     mj = np.empty(mujoco.mj_stateSize(m, STATE_SPEC))
     mujoco.mj_getState(m, d, mj, STATE_SPEC)
@@ -47,6 +48,7 @@ def encode_snapshot(m: mujoco.MjModel, d: mujoco.MjData, robots: Sequence[RobotR
         layout=robot_layout(robots),
         sleep=np.array([(int(r.asleep), r.idle_cycles) for r in robots], dtype=np.int64).reshape(-1, 2),
         sleep_feet=np.array([_pack_feet(r) for r in robots]).reshape(-1, 4, 8),
+        ball=np.array([int(ball_in_play)], dtype=np.int64),
     )
     return buf.getvalue()
 
@@ -56,6 +58,12 @@ class Snapshot:
     """A decoded snapshot, checked against the world it is restored into."""
 
     arrays: dict[str, np.ndarray]
+
+    @property
+    def ball_in_play(self) -> bool:
+        """The ball had its in-play physics (False in snapshots made before it was recorded)."""
+        ball = self.arrays.get("ball")
+        return bool(ball[0]) if ball is not None else False
 
     def apply_to_robots(self, robots: Sequence[RobotRecord]) -> None:
         """Each robot's accelerometer memory and auto-disable state from the snapshot."""
@@ -73,6 +81,8 @@ def decode_snapshot(state: bytes, m: mujoco.MjModel, robots: Sequence[RobotRecor
     try:
         with np.load(io.BytesIO(state), allow_pickle=False) as z:
             arrays = {k: z[k] for k in _ARRAYS}
+            if "ball" in z.files:
+                arrays["ball"] = z["ball"]
     except (OSError, ValueError, KeyError, EOFError) as exc:
         raise ValueError(f"not a NaoWorld state: {exc}") from exc
     if not np.array_equal(arrays["layout"], robot_layout(robots)):

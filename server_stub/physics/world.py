@@ -24,8 +24,10 @@ from collections.abc import Mapping, Sequence
 import mujoco
 import numpy as np
 
+from agent.field import BALL_RADIUS_M
 from agent.robot_types import TYPE_GEOMETRY, joints_for_type
 from server_stub.physics.auto_disable import apply_auto_disable
+from server_stub.physics.ball import BallPhysics
 from server_stub.physics.blowup import BlowUpGuard
 from server_stub.physics.compile import compile_world
 from server_stub.physics.contacts import ContactDecoder, FootForces, touched_robots
@@ -92,6 +94,9 @@ class NaoWorld:
         self._ball_qadr, self._ball_dadr, self._ball_geom = c.ball_qadr, c.ball_dadr, c.ball_geom
         self._foot_owner, self._geom_robot = c.foot_owner, c.geom_robot
         self._robot_dofs = c.robot_dofs
+        in_play = self._ball.in_play if old is not None else False
+        self._ball = BallPhysics(c.model, c.ball_dadr, c.ball_geom,
+                                 np.array(sorted(c.geom_robot), dtype=np.intp), self.physics, in_play)
         self._motors.configure(c)
         self._kin_dirty = False
         self._drop_derived()
@@ -215,9 +220,15 @@ class NaoWorld:
             apply_auto_disable(m, d, self._robots.values(), sleepers, qpos0, self.physics,
                                lambda: touched_robots(d, self._geom_robot, self._ball_geom),
                                self._all_foot_forces)
+        self._ball.after_step(d)
         self._cycle += 1
         self._kin_dirty = True
         self._drop_derived()
+
+    @property
+    def ball_in_play(self) -> bool:
+        """The ball has its in-play drag and contact (``server_stub/physics/ball.py``)."""
+        return self._ball.in_play
 
     @property
     def recoveries(self) -> int:
@@ -355,6 +366,7 @@ class NaoWorld:
         m, d = self.model, self.data
         if len(self._robots) == 1:
             mujoco.mj_resetData(m, d)
+            self._ball.set_in_play(False)  # the reset put it back at rest on the centre spot
             self._guard.bad_seen = 0  # mj_resetData zeroes MuJoCo's warning counters too
             d.qvel[self._clock_dadr] = 1.0
         else:
@@ -376,6 +388,7 @@ class NaoWorld:
             d.qpos[self._ball_qadr : self._ball_qadr + 3] = [float(x) for x in ball_pos_m]
             d.qpos[self._ball_qadr + 3 : self._ball_qadr + 7] = (1.0, 0.0, 0.0, 0.0)
             d.qvel[self._ball_dadr : self._ball_dadr + 6] = 0.0
+            self._ball.set_in_play(False)
         self._motors.hold_still(r, m)
         r.wake()
         r.v_prev = np.zeros(3)
@@ -407,13 +420,20 @@ class NaoWorld:
         return pose
 
     def set_ball(self, pos_m: Sequence[float] | None = None, vel_m_s: Sequence[float] | None = None) -> None:
-        """Trainer ``ball``: ``pos_m`` moves the ball (velocity kept); ``vel_m_s`` sets its velocity, zeroing spin."""
+        """Trainer ``ball``: ``pos_m`` moves the ball (velocity kept); ``vel_m_s`` sets its velocity, zeroing spin.
+
+        Afterwards the ball is in play (``ball_in_play``) if it moves or is off the ground
+        (centre more than 1 cm above its resting height), else it rests.
+        """
         d = self.data
         if pos_m is not None:
             d.qpos[self._ball_qadr : self._ball_qadr + 3] = [float(x) for x in pos_m]
         if vel_m_s is not None:
             d.qvel[self._ball_dadr : self._ball_dadr + 3] = [float(x) for x in vel_m_s]
             d.qvel[self._ball_dadr + 3 : self._ball_dadr + 6] = 0.0
+        moving = bool(np.any(d.qvel[self._ball_dadr : self._ball_dadr + 6] != 0.0))
+        lifted = float(d.qpos[self._ball_qadr + 2]) > BALL_RADIUS_M + 0.01
+        self._ball.set_in_play(moving or lifted)
         self._kin_dirty = True
         self._drop_derived()
 
@@ -421,7 +441,7 @@ class NaoWorld:
     def save_state(self) -> bytes:
         """Exact snapshot of the simulation (MuJoCo integration state + motor and sensor state)."""
         return encode_snapshot(self.model, self.data, list(self._robots.values()), self._motors.cmd,
-                               self._motors.pending, self._cycle)
+                               self._motors.pending, self._cycle, self._ball.in_play)
 
     def restore_state(self, state: bytes) -> None:
         """Restore a ``save_state`` snapshot of this world (same robots). Raises ``ValueError`` otherwise."""
@@ -432,6 +452,7 @@ class NaoWorld:
         self._motors.restore(snap.arrays["cmd"], snap.arrays["pending"])
         snap.apply_to_robots(robots)
         self._cycle = int(snap.arrays["cycle"][0])
+        self._ball.set_in_play(snap.ball_in_play)
         self._motors.apply(m)
         mujoco.mj_forward(m, d)
         self._kin_dirty = False
