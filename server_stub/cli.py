@@ -17,6 +17,7 @@ import click
 
 from agent.protocol.framing import DEFAULT_MAX_FRAME_BYTES
 from server_stub.config import CYCLE_S, StubConfig, check_substep
+from server_stub.listen import PortBindError
 from server_stub.physics.model import DEFAULT_TIMESTEP_S
 
 __all__ = ["main", "stub"]
@@ -101,7 +102,11 @@ def stub(agent_port: int, monitor_port: int, host: str, sync: bool, free_run: bo
         server.bind()
     except OSError as exc:
         server.close()
-        if exc.errno == errno.EADDRINUSE:
+        if exc.errno == errno.EADDRINUSE and isinstance(exc, PortBindError):
+            which = "agent port" if exc.port == agent_port else "monitor port"
+            click.echo(f"tfswalk stub: port in use: the {which} {exc.port} on {host} is taken ({exc.strerror}); "
+                       f"give another with --{which.replace(' ', '-')}", err=True)
+        elif exc.errno == errno.EADDRINUSE:
             click.echo(f"tfswalk stub: port in use: cannot bind agent port {agent_port} / monitor port "
                        f"{monitor_port} on {host} ({exc.strerror})", err=True)
         else:

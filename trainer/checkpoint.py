@@ -268,6 +268,14 @@ class ResultsDir:
         return data["config"]
 
     # ---------------------------------------------------------------- writing
+    def update_config(self, config: Mapping[str, Any]) -> None:
+        """Replace the stored configuration (``config.yaml``, atomically): a resume that moved the run
+        to another back end stores it, so the next resume goes on there."""
+        plain = _normalise(dict(config))
+        _atomic_write_text(self.path / CONFIG_FILE,
+                           yaml.safe_dump({"format": FORMAT_TAG, "config": plain}, sort_keys=False))
+        self.config = plain
+
     def log_evaluation(self, record: EvaluationRecord) -> None:
         """Append one line to ``evaluations.jsonl`` and flush it."""
         if self._log is None:

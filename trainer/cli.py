@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import logging
+import shlex
 import signal
 import sys
 from pathlib import Path
@@ -76,8 +76,12 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default="runs/train", show_default=True,
               help="Results folder (must be new or empty).")
 @click.option("--resume", "resume_dir", type=click.Path(exists=True, file_okay=False),
-              help="Continue a killed run in this folder (its stored settings and template win; "
+              help="Continue a killed run in this folder (its stored settings, back end and template win; "
                    "a finished run only prints its report).")
+@click.option("--override-backend", "override_backend", is_flag=True,
+              help="With --resume: go on on the back end this command names (--real-servers, --server, "
+                   "--workers, --engine; none: own stubs) instead of the run's; the report says where each "
+                   "generation ran.")
 @click.option("--final-repeats", type=click.IntRange(1),
               help="Trials of each final candidate at the end.  [default: 10]")
 @click.option("--final-candidates", type=click.IntRange(1),
@@ -104,6 +108,7 @@ def train(config_path: str | None, generations: int | None, population: int | No
           servers: tuple[str, ...], real_servers: int | None, rcssserver3d: str | None, seed: int | None,
           optimizer: str | None, repeats: int | None, trial: str | None,
           trial_duration_s: float | None, template: str | None, out_dir: str, resume_dir: str | None,
+          override_backend: bool,
           final_repeats: int | None, final_candidates: int | None, stub_timestep_s: float | None,
           engine: str | None, physics_variants: tuple[str, ...],
           backend: str | None, cluster_address: str | None, log_level: str) -> None:
@@ -116,9 +121,13 @@ def train(config_path: str | None, generations: int | None, population: int | No
     --optimizer cmaes trains with CMA-ES instead of the GA on the same budget (generations x
     population); --physics-variant adds robustness trials.
     """
-    logging.basicConfig(level=log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
+    from trainer.worker import LOG_FORMAT
+
+    logging.basicConfig(level=log_level.upper(), format=LOG_FORMAT)
     from trainer.checkpoint import ResultsDirError
     from trainer.cluster import ClusterError
+    from trainer.pool import NoServerLeft
+    from trainer.rcssserver3d import Rcssserver3dError
     from trainer.training import TrainConfig, run_training
 
     settings = _load_config_file(config_path)
@@ -137,6 +146,12 @@ def train(config_path: str | None, generations: int | None, population: int | No
         raise click.UsageError("--real-servers starts its own servers: it cannot go with --server")
     if real_servers is not None and settings.get("stub_timestep_s") is not None:
         raise click.UsageError("--stub-timestep sets the trainer's own stubs: it cannot go with --real-servers")
+    if override_backend and resume_dir is None:
+        raise click.UsageError("--override-backend changes the back end of a resumed run: it needs --resume")
+    if real_servers is not None:
+        settings["real_servers"] = real_servers
+    if real_servers is not None or rcssserver3d is not None:
+        settings["rcssserver3d"] = str(_find_install(rcssserver3d).executable)
     if stub_timestep_s is not None:
         from server_stub.config import check_substep
 
@@ -162,21 +177,19 @@ def train(config_path: str | None, generations: int | None, population: int | No
         raise click.UsageError("--server and --real-servers need the local back end "
                                "(Dask workers start their own stubs)")
     target = resume_dir or out_dir
-    signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM like Ctrl-C: the pool stops its workers and stubs
-    group = _start_real_servers(real_servers, rcssserver3d) if real_servers else None
-    if group is not None:
-        cfg = dataclasses.replace(cfg, servers=group.addresses)
+    signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM like Ctrl-C: the pool stops its workers and servers
+    resume_command = f"tfswalk train --resume {shlex.quote(target)}"
     try:
         summary = run_training(cfg, target, resume=resume_dir is not None, backend=backend,
-                               cluster_address=cluster_address, given=given)
-    except (ResultsDirError, ClusterError) as exc:
+                               cluster_address=cluster_address, given=given, override_backend=override_backend)
+    except (ResultsDirError, ClusterError, Rcssserver3dError) as exc:
         raise click.ClickException(str(exc)) from None
+    except NoServerLeft as exc:
+        raise click.ClickException(f"{exc}. The run stopped; once its servers run again continue with  "
+                                   f"{resume_command}  (or move it: --override-backend)") from None
     except KeyboardInterrupt:
-        click.echo(f"\ninterrupted: continue with  tfswalk train --resume {target}", err=True)
+        click.echo(f"\ninterrupted: continue with  {resume_command}", err=True)
         sys.exit(130)
-    finally:
-        if group is not None:
-            group.stop()
     if summary.get("finished_before"):
         click.echo(f"{target}: the run is finished ({summary.get('generations_done')} generations); "
                    "nothing to resume. Its report:", err=True)
@@ -186,12 +199,12 @@ def train(config_path: str | None, generations: int | None, population: int | No
         click.echo(json.dumps({k: summary[k] for k in ("speed_m_s", "distance_m", "deviation_m", "final_falls")}))
 
 
-def _start_real_servers(count: int, executable: str | None) -> Any:
-    """``count`` local rcssserver3d servers (``trainer.rcssserver3d.RealServerGroup``), or a one-line error."""
-    from trainer.rcssserver3d import Rcssserver3dError, RealServerGroup, find_rcssserver3d
+def _find_install(executable: str | None) -> Any:
+    """The rcssserver3d install (``trainer.rcssserver3d.find_rcssserver3d``), or a one-line error."""
+    from trainer.rcssserver3d import Rcssserver3dError, find_rcssserver3d
 
     try:
-        return RealServerGroup(count, find_rcssserver3d(executable))
+        return find_rcssserver3d(executable)
     except Rcssserver3dError as exc:
         raise click.ClickException(str(exc)) from None
 
@@ -229,10 +242,13 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
              rcssserver3d: str | None, repeats: int,
              seed: int, stub_timestep_s: float | None, as_json: bool, record_path: str | None, log_level: str) -> None:
     """Walk one gait: prints distance, speed, deviation and fall time per trial."""
-    logging.basicConfig(level=log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
+    from trainer.worker import LOG_FORMAT
+
+    logging.basicConfig(level=log_level.upper(), format=LOG_FORMAT)
     from agent.cli import check_output_file
     from agent.gait.gait_file import GaitFileError, gait_to_dict, load_gait
     from server_stub.config import check_substep
+    from trainer.rcssserver3d import Rcssserver3dError
     from trainer.session import ServerSettingsError, TrialSession
     from trainer.training import jitter_for, stub_args
     from trainer.trial_spec import trial_by_name
@@ -257,13 +273,11 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
             check_substep(stub_timestep_s, "--stub-timestep")
         except ValueError as exc:
             raise click.UsageError(str(exc)) from exc
-    group = _start_real_servers(1, rcssserver3d) if real_server else None
-    if group is not None:
-        address = group.addresses[0]
+    executable = str(_find_install(rcssserver3d).executable) if real_server else None
     spec = WorkerSpec(trial=spec_trial, gait_template=gait_to_dict(gait),
                       server=ServerAddress.parse(address) if address else None,
-                      stub_args=stub_args(stub_timestep_s))
-    session = TrialSession(spec)
+                      stub_args=stub_args(stub_timestep_s), rcssserver3d=executable)
+    session = TrialSession(spec)  # it starts (and stops) its own stub or real server
     if record_path is not None:
         from agent.recording import TrajectoryRecorder
 
@@ -271,10 +285,8 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
             session.recorder = TrajectoryRecorder(record_path)
         except OSError as exc:
             session.close()
-            if group is not None:
-                group.stop()
             raise click.ClickException(f"cannot write --record {record_path}: {exc}") from None
-    rows = []
+    rows: list[Any] = []
     try:
         for r in range(repeats):
             res = session.evaluate(gait.genes, jitter_for(seed, 0, 0, r, 5.0, 0.5))
@@ -291,20 +303,32 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
                            f"{res.mean_speed_m_s:.3f} m/s, deviation {res.deviation_m:+.2f} m, {fall}, "
                            f"fitness {res.fitness:.2f}{note}")
     except ServerSettingsError as exc:
-        raise click.ClickException(f"the server is not set up for trials: {exc}") from exc
-    except (ConnectionError, TimeoutError) as exc:
-        raise click.ClickException(f"trial failed: {exc}") from exc
+        raise click.ClickException(f"the server is not set up for trials: {exc}") from None
+    except (ConnectionError, TimeoutError, Rcssserver3dError) as exc:
+        cause = session.failure_cause(exc)
+        _echo_mean(rows, repeats, as_json)
+        raise click.ClickException(f"trial {len(rows)} failed: {cause}") from None
+    except KeyboardInterrupt:
+        _echo_mean(rows, repeats, as_json, always=True)
+        click.echo(f"interrupted after {len(rows)} of {repeats} trials", err=True)
+        sys.exit(130)
     finally:
         if session.recorder is not None:
             session.recorder.close()
         session.close()
-        if group is not None:
-            group.stop()
-    if repeats > 1 and not as_json:
-        import statistics
+    _echo_mean(rows, repeats, as_json)
 
-        click.echo(f"mean over {repeats}: speed {statistics.mean(r.mean_speed_m_s for r in rows):.3f} m/s, "
-                   f"distance {statistics.mean(r.distance_m for r in rows):.2f} m, "
-                   f"|deviation| {statistics.mean(abs(r.deviation_m) for r in rows):.2f} m, "
-                   f"falls {sum(r.fell for r in rows)}/{repeats}")
+
+def _echo_mean(rows: list[Any], repeats: int, as_json: bool, always: bool = False) -> None:
+    """The mean line of ``evaluate`` over the trials walked (``rows``, TrialResults): when more than one
+    was asked for (``always``: whenever one or more were walked, e.g. after an interrupt)."""
+    import statistics
+
+    if as_json or not rows or (repeats <= 1 and not always):
+        return
+    click.echo(f"mean over {len(rows)}{'' if len(rows) == repeats else f' of {repeats}'}: "
+               f"speed {statistics.mean(r.mean_speed_m_s for r in rows):.3f} m/s, "
+               f"distance {statistics.mean(r.distance_m for r in rows):.2f} m, "
+               f"|deviation| {statistics.mean(abs(r.deviation_m) for r in rows):.2f} m, "
+               f"falls {sum(r.fell for r in rows)}/{len(rows)}")
 from trainer.render_cli import render  # noqa: E402, F401

@@ -112,6 +112,9 @@ class _GuardedSession:
     def restart(self) -> None:
         self._session.restart()
 
+    def recover(self, exc: BaseException) -> str:
+        return str(self._session.recover(exc))
+
     def use_physics(self, variant: str) -> None:
         self._session.use_physics(variant)
 

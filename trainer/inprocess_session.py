@@ -92,5 +92,10 @@ class InProcessSession:
         """Throw the world away (a failed trial); the next trial builds a new one."""
         self._trial = None
 
+    def recover(self, exc: BaseException) -> str:
+        """After a failed trial: :meth:`restart`; what happened and what was done, in words."""
+        self.restart()
+        return f"{str(exc) or type(exc).__name__}; building a new world"
+
     def close(self) -> None:
         self._trial = None

@@ -4,13 +4,22 @@ The parent hands one task at a time to each worker over its own pipe, so it alwa
 which evaluation a worker holds. A worker that dies (its process sentinel fires) or stops
 answering has its task re-queued and is replaced; no evaluation is lost and the run never
 stalls. Servers are owned by the workers: a stub the worker started on ports it checked
-free (through ``server_stub.launcher``), or a real rcssserver3d given by address.
+free (through ``server_stub.launcher``), a real rcssserver3d it started
+(``trainer.rcssserver3d``), or a real rcssserver3d given by address. A worker whose given server
+is gone (``("lost", reason)``) is retired: its task goes to the others, the loss is logged once
+at WARNING, and :class:`NoServerLeft` ends the evaluation when no worker is left.
+
+Workers are spawned with SIGINT ignored (a Ctrl-C in the terminal reaches the whole process
+group; the main process alone turns it into ``KeyboardInterrupt``); leaving the pool's ``with``
+on an exception stops them at once (SIGTERM: each closes its server), not after their trials.
 """
 
 from __future__ import annotations
 
 import logging
 import multiprocessing as mp
+import signal
+import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
@@ -48,6 +57,10 @@ class PoolStats:
     per_worker: dict[int, int] = field(default_factory=dict)
 
 
+class NoServerLeft(RuntimeError):
+    """Every worker's given server is gone: the run cannot go on."""
+
+
 class WorkerPool:
     """Evaluate tasks on ``len(specs)`` worker processes.
 
@@ -62,6 +75,8 @@ class WorkerPool:
             raise ValueError("a worker pool needs at least one worker")
         self._task_timeout_s = task_timeout_s
         self._workers: list[_Worker] = []
+        #: why each retired worker's server was given up
+        self.lost: list[str] = []
         self.stats = PoolStats()
 
     # -- lifecycle -------------------------------------------------------------------
@@ -69,8 +84,8 @@ class WorkerPool:
         self.start()
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+    def __exit__(self, exc_type: type[BaseException] | None, *exc: object) -> None:
+        self.close(at_once=exc_type is not None)
 
     def start(self) -> None:
         for i, spec in enumerate(self._specs):
@@ -79,16 +94,26 @@ class WorkerPool:
     def _spawn(self, index: int, spec: WorkerSpec, restarts: int = 0) -> _Worker:
         parent, child = self._ctx.Pipe(duplex=True)
         proc = self._ctx.Process(target=worker_main, args=(child, spec), name=f"tfswalk-worker-{index}", daemon=True)
-        proc.start()
+        main_thread = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
+        try:
+            proc.start()  # the spawned interpreter inherits SIG_IGN: no KeyboardInterrupt while it boots
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
         child.close()
         return _Worker(index=index, spec=spec, process=proc, conn=parent, restarts=restarts)
 
-    def close(self) -> None:
+    def close(self, at_once: bool = False) -> None:
+        """Stop every worker: ask each to finish (up to 10 s), else SIGTERM, then SIGKILL.
+        ``at_once`` (an interrupt): SIGTERM straight away, without waiting for the trials in progress."""
         for w in self._workers:
             try:
                 w.conn.send(None)
             except (OSError, ValueError):
                 pass
+            if at_once and w.process.is_alive():
+                w.process.terminate()
         deadline = time.monotonic() + 10.0
         for w in self._workers:
             w.process.join(timeout=max(0.0, deadline - time.monotonic()))
@@ -132,6 +157,8 @@ class WorkerPool:
             ready = wait(list(by_handle), timeout=1.0)
             for handle in ready:
                 w = by_handle[handle]
+                if w not in self._workers:
+                    continue  # retired by an earlier handle of this round
                 if handle is w.conn:
                     try:
                         msg = w.conn.recv()
@@ -146,12 +173,32 @@ class WorkerPool:
                         if on_result is not None:
                             on_result(task, payload)
                         yield task, payload
+                    elif kind == "lost":
+                        self._retire(w, queue, str(payload))
                     elif kind == "log":
                         log.info("worker %d: %s", w.index, payload)
             for w in list(self._workers):
                 hung = w.task is not None and time.monotonic() - w.started_at > self._task_timeout_s
                 if not w.process.is_alive() or hung:
                     self._replace(w, queue, reason="hung" if hung else f"exit code {w.process.exitcode}")
+
+    def _retire(self, w: _Worker, queue: deque[EvalTask], reason: str) -> None:
+        """Give up a worker whose given server is gone; its task goes back to the queue."""
+        if w.task is not None:
+            queue.appendleft(w.task)
+            self.stats.requeued += 1
+            w.task = None
+        w.process.join(timeout=5.0)
+        if w.process.is_alive():
+            w.process.kill()
+            w.process.join(timeout=5.0)
+        w.conn.close()
+        self._workers.remove(w)
+        self.lost.append(reason)
+        if not self._workers:
+            raise NoServerLeft("no server left: " + "; ".join(self.lost))
+        left = len(self._workers)
+        log.warning("%s: dropped; going on with the other %d server%s", reason, left, "s" if left != 1 else "")
 
     def _replace(self, w: _Worker, queue: deque[EvalTask], reason: str) -> None:
         log.warning("worker %d lost (%s); restarting it and re-queueing its task", w.index, reason)

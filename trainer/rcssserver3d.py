@@ -325,11 +325,32 @@ class RealServer:
                 pass
 
     def alive(self) -> bool:
+        """Whether the process runs (a dead one is reaped here: no zombie stays behind)."""
         return self._proc.poll() is None
+
+    def death_text(self, lines: int = 5) -> str:
+        """How the process ended and the end of its log (a server that died under a trial), e.g.
+        ``rcssserver3d pid 12 (agents 3100, monitor 3200) was killed by SIGKILL; its log RUN/server.log ends: ...``."""
+        code = self._proc.poll()
+        if code is None:
+            status = "is still running"
+        elif code < 0:
+            try:
+                status = f"was killed by {signal.Signals(-code).name}"
+            except ValueError:
+                status = f"was killed by signal {-code}"
+        else:
+            status = f"exited with status {code}"
+        tail = [line for line in self.log_tail().splitlines() if line.strip()][-lines:]
+        where = f"rcssserver3d pid {self.pid} (agents {self.agent_port}, monitor {self.monitor_port}) {status}"
+        if not tail:
+            return f"{where}; its log {self.log_path} is empty"
+        return f"{where}; its log {self.log_path} ends:\n" + "\n".join(f"  | {line}" for line in tail)
 
     def log_tail(self, max_bytes: int = 3000) -> str:
         """The end of the server's log."""
-        self._log_file.flush()
+        if not self._log_file.closed:
+            self._log_file.flush()
         return log_tail(self.log_path, max_bytes)
 
     def stop(self, timeout_s: float = 3.0) -> int | None:

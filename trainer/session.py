@@ -74,6 +74,16 @@ class ServerSettingsError(RuntimeError):
     """A real server is not configured the way training needs (sync on, real time off)."""
 
 
+class ServerLost(RuntimeError):
+    """A given server (an address, not started by this session) failed a trial and did not take a
+    reconnect: the worker gives it up."""
+
+
+#: What a given server's closed connection most likely means (a session cannot see its process).
+CLOSED_BY_GIVEN_SERVER = ("the server closed the connection: did it crash (see its log) or is it not in "
+                          "sync mode?")
+
+
 class WakeNudge:
     """A behaviour (the trial's walk) whose next two actions can carry a small head-yaw nudge.
 
@@ -114,6 +124,8 @@ class TrialSession:
         #: the torso height (m) the last real-server settle ended at (None on the stub)
         self.settled_z_m: float | None = None
         self._stub: Any = None
+        #: the own real rcssserver3d (``trainer.rcssserver3d.RealServer``) when ``spec.rcssserver3d`` names one
+        self._real: Any = None
         self._agent: AgentSession | None = None
         self._monitor: MonitorClient | None = None
         self._address: ServerAddress | None = spec.server
@@ -133,7 +145,17 @@ class TrialSession:
 
     @property
     def is_stub(self) -> bool:
-        return self.spec.server is None
+        return self.spec.server is None and self.spec.rcssserver3d is None
+
+    @property
+    def owns_real_server(self) -> bool:
+        """Whether this session starts (and replaces) its own real rcssserver3d."""
+        return self.spec.server is None and self.spec.rcssserver3d is not None
+
+    @property
+    def real_server(self) -> Any:
+        """The own real server running now (``trainer.rcssserver3d.RealServer``), or None."""
+        return self._real
 
     # -- lifecycle ---------------------------------------------------------------------
     def open(self) -> None:
@@ -148,6 +170,9 @@ class TrialSession:
             physics_args = tuple(arg for item in self._physics for arg in ("--physics", item))
             self._stub = StubProcess.start(extra_args=self.spec.stub_args + physics_args, log_path=log_path)
             self._address = ServerAddress(self._stub.host, self._stub.agent_port, self._stub.monitor_port)
+        elif self.owns_real_server and self._real is None:
+            self._real = self._start_real_server()
+            self._address = ServerAddress(self._real.host, self._real.agent_port, self._real.monitor_port)
         addr = self._address
         assert addr is not None
         self._monitor = MonitorClient(addr.host, addr.monitor_port, timeout_s=10.0)
@@ -174,12 +199,66 @@ class TrialSession:
         if self._stub is not None:
             self._stub.stop()
             self._stub = None
+        if self._real is not None:
+            self._real.stop()
+            self._real = None
 
     def restart(self) -> None:
-        """Throw away the connections (and the own stub) and start again."""
+        """Throw away the connections (and the own stub or real server) and start again."""
         self.close()
         self._outbox = []
         self.server_restarts += 1
+
+    def _start_real_server(self) -> Any:
+        """A new own rcssserver3d on checked-free ports, in a new run directory (under ``spec.log_dir``
+        when given, where its log stays; else a temporary one)."""
+        import tempfile
+        from pathlib import Path
+
+        from trainer.rcssserver3d import Rcssserver3dInstall, RealServer
+
+        run_dir = None
+        if self.spec.log_dir:
+            base = Path(self.spec.log_dir) / "rcssserver3d"
+            base.mkdir(parents=True, exist_ok=True)
+            run_dir = tempfile.mkdtemp(prefix="server-", dir=base)
+        return RealServer.start(Rcssserver3dInstall.from_executable(self.spec.rcssserver3d or ""), run_dir=run_dir)
+
+    def failure_cause(self, exc: BaseException) -> str:
+        """What made a trial fail, in words: an own real server that died says so with its exit
+        status and the end of its log; a given server that closed the connection gets
+        :data:`CLOSED_BY_GIVEN_SERVER`; anything else is the error itself."""
+        real = self._real
+        if real is not None and not real.alive():
+            return real.death_text()
+        if isinstance(exc, ConnectionError) and self.spec.server is not None and "closed" in str(exc):
+            return CLOSED_BY_GIVEN_SERVER
+        return str(exc) or type(exc).__name__
+
+    def recover(self, exc: BaseException) -> str:
+        """After a failed trial (``exc``): restart what this session owns, or reconnect to a given
+        server; returns one line (more for a dead server's log) saying what happened and what was
+        done. A given server that does not take the reconnect raises :class:`ServerLost`."""
+        cause = self.failure_cause(exc)
+        self.restart()
+        if self.spec.server is not None:
+            try:
+                self.open()
+            except Exception as again:
+                self.close()
+                raise ServerLost(f"server {self.spec.server}: {cause}; the reconnect failed too "
+                                 f"({self.failure_cause(again)})") from again
+            return f"{cause}; reconnected to {self.spec.server}, repeating the trial"
+        if self.owns_real_server:
+            try:
+                self.open()
+            except Exception as again:
+                self.close()
+                return f"{cause}; a new rcssserver3d did not come up either ({again}): trying again"
+            real = self._real
+            return (f"{cause}\nreplaced by a new rcssserver3d (pid {real.pid}, agents {real.agent_port}, monitor "
+                    f"{real.monitor_port}, run directory {real.run_dir}); repeating the trial")
+        return f"{cause}; restarting the stub"
 
     # -- cycle driving -------------------------------------------------------------------
     def _cycle(self) -> int:
@@ -365,8 +444,9 @@ def check_sync_and_fast(agent: AgentSession, probe_cycles: int = 100) -> None:
     sim_rate = ((world.sim_time_s or 0.0) - t_sim0) / max(1e-9, time.perf_counter() - t_wall0)
     if sim_rate < 2.0:
         raise ServerSettingsError(
-            f"the server runs at {sim_rate:.1f}x real time: real-time mode looks ON. Set $enableRealTimeMode = false "
-            "in a copy of rcssserver3d.rb and start the server with --script-path that copy")
+            f"the server runs at {sim_rate:.1f}x real time: real-time mode looks ON. A tfswalk stub: start it "
+            "without --realtime (tfswalk stub); an rcssserver3d: set $enableRealTimeMode = false in a copy of "
+            "rcssserver3d.rb and start it with --script-path that copy (or let tfswalk start it: --real-server)")
     assert agent.conn is not None
     deadline = time.monotonic() + 0.3
     extra = 0
@@ -379,6 +459,7 @@ def check_sync_and_fast(agent: AgentSession, probe_cycles: int = 100) -> None:
     if extra > 2:
         raise ServerSettingsError(
             f"the server sent {extra} perceptions while the agent withheld (syn): sync mode looks OFF. "
-            "Set $agentSyncMode = true in spark.rb (mind the copy in ~/.simspark/spark.rb)")
+            "A tfswalk stub: start it without --realtime; an rcssserver3d: set $agentSyncMode = true right before "
+            "sparkSetupServer() in a copy of rcssserver3d.rb (mind a ~/.simspark/spark.rb)")
     if extra:
         agent.conn.send("(syn)")  # answer the perception we read unprocessed, so the server carries on

@@ -75,7 +75,13 @@ class TrainConfig:
     #: last generation) from the final_repeats starts and keeps the best mean (1 = the optimiser's best)
     final_candidates: int = 10
     workers: int | None = None  # None = one per core (own stubs) / one per server
+    #: given servers (``--server HOST:AGENTPORT:MONITORPORT``), one worker each
     servers: list[str] = field(default_factory=list)
+    #: real rcssserver3d servers the trainer starts itself (``--real-servers N``), one worker each;
+    #: 0 = none (own stubs or given servers)
+    real_servers: int = 0
+    #: the rcssserver3d executable of ``real_servers`` (an absolute path)
+    rcssserver3d: str | None = None
     template: str | None = None
     elite_count: int = 2
     crossover_fraction: float = 0.8
@@ -113,7 +119,39 @@ class TrainConfig:
         cfg.check_ranges()
         cfg.check_stub_timestep()
         cfg.check_physics_variants()
+        cfg.check_backend()
         return cfg
+
+    def check_backend(self) -> None:
+        """``ValueError`` unless the trials run on one back end: own stubs, ``real_servers`` started
+        from ``rcssserver3d``, or given ``servers``."""
+        if self.real_servers and self.servers:
+            raise ValueError("real_servers starts its own servers: it cannot go with servers")
+        if self.real_servers and self.rcssserver3d is None:
+            raise ValueError("real_servers needs the rcssserver3d executable (setting 'rcssserver3d')")
+        if self.real_servers and self.stub_timestep_s is not None:
+            raise ValueError("stub_timestep_s sets the trainer's own stubs: it cannot go with real_servers")
+        if self.real_servers and self.physics_variants:
+            raise ValueError("physics_variants vary the trainer's own stubs: they cannot go with real_servers")
+
+    @property
+    def on_stubs(self) -> bool:
+        """Whether the trials walk the trainer's own stubs (deterministic), not real or given servers."""
+        return not self.servers and not self.real_servers
+
+    def backend(self) -> dict[str, Any]:
+        """The settings that say where the trials run (:data:`BACKEND_KEYS`)."""
+        return {k: getattr(self, k) for k in BACKEND_KEYS}
+
+    def backend_text(self) -> str:
+        """Where the trials run, in words: ``"2 real rcssserver3d servers (/opt/bin/rcssserver3d)"``."""
+        if self.real_servers:
+            return (f"{self.real_servers} real rcssserver3d server{'s' if self.real_servers != 1 else ''} "
+                    f"({self.rcssserver3d})")
+        if self.servers:
+            return f"given server{'s' if len(self.servers) != 1 else ''} {', '.join(self.servers)}"
+        workers = self.workers or default_workers()
+        return f"own stubs ({self.engine}, {workers} worker{'s' if workers != 1 else ''})"
 
     def check_physics_variants(self) -> None:
         """``ValueError`` for a bad physics variant, or for variants with servers (their physics is their own)."""
@@ -179,16 +217,21 @@ class TrainConfig:
                         repeats=self.trials_per_individual)
 
     def result_affecting(self) -> dict[str, Any]:
-        """The settings a resume must match (workers/servers may change between runs)."""
+        """The settings a resume keeps from the run and names when typed otherwise (the back end,
+        :data:`BACKEND_KEYS`, is checked on its own: :func:`backend_differs`)."""
         d = self.to_dict()
-        for k in ("workers", "servers", "final_repeats", "final_candidates", "engine"):
+        for k in BACKEND_KEYS:
             d.pop(k)
         return d
 
 
+#: The settings that say where a run's trials run (a resume keeps them unless told ``override_backend``).
+BACKEND_KEYS: tuple[str, ...] = ("real_servers", "rcssserver3d", "servers", "workers", "engine")
+
+
 #: Lowest value of each numeric setting (``TrainConfig.check_ranges``).
 _MINIMA: dict[str, float] = {"generations": 1, "population": 2, "repeats": 1, "final_repeats": 1, "final_candidates": 1,
-                             "workers": 1,
+                             "workers": 1, "real_servers": 0,
                              "elite_count": 0, "jitter_xy_mm": 0.0, "jitter_heading_deg": 0.0}
 
 
@@ -246,6 +289,9 @@ def worker_specs(cfg: TrainConfig, template: Gait, log_dir: str | None = None) -
         addresses = [ServerAddress.parse(s) for s in cfg.servers]
         return [WorkerSpec(trial=trial, gait_template=tdict, server=a, robot_type=cfg.robot_type, log_dir=log_dir)
                 for a in addresses]
+    if cfg.real_servers:
+        return [WorkerSpec(trial=trial, gait_template=tdict, rcssserver3d=cfg.rcssserver3d, robot_type=cfg.robot_type,
+                           log_dir=log_dir) for _ in range(cfg.real_servers)]
     n = cfg.workers or default_workers()
     return [WorkerSpec(trial=trial, gait_template=tdict, robot_type=cfg.robot_type, log_dir=log_dir,
                        stub_args=stub_args(cfg.stub_timestep_s), engine=cfg.engine) for _ in range(n)]
@@ -320,6 +366,11 @@ def resume_differences(stored: TrainConfig, requested: TrainConfig, given: Colle
             note = _RESUME_NOTES.get(key, "the folder's stored value is used")
             out.append(f"{key} {new[key]!r} (the run has {old[key]!r}: {note})")
     return out
+
+
+def backend_differs(stored: TrainConfig, requested: TrainConfig, given: Collection[str] | None = None) -> bool:
+    """Whether ``requested`` names (in ``given``; all when None) another back end than the run's ``stored`` one."""
+    return any(getattr(stored, k) != getattr(requested, k) for k in BACKEND_KEYS if given is None or k in given)
 
 
 def finished_summary(results: ResultsDir) -> dict[str, Any] | None:
@@ -424,7 +475,8 @@ def evaluate_generation(pool: Any, population: np.ndarray, generation: int, cfg:
 def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: bool = False,
                  stream: IO[str] = sys.stderr, task_timeout_s: float = 300.0,
                  backend: str = "local", cluster_address: str | None = None,
-                 given: Collection[str] | None = None, optimizer: Optimizer | None = None) -> dict[str, Any]:
+                 given: Collection[str] | None = None, optimizer: Optimizer | None = None,
+                 override_backend: bool = False) -> dict[str, Any]:
     """Run (or resume) the optimisation into ``out_dir``; returns the summary of the final evaluation.
 
     A new run loads its template before the folder is made (a bad template leaves nothing
@@ -434,6 +486,13 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
     (checkpoint of the last generation and a report) runs nothing and returns the stored
     summary with ``finished_before: True``. A resume that asks for another optimizer than the
     run's (``cfg.optimizer``, when ``given`` names it or is None) is refused (``ResultsDirError``).
+
+    A resume walks where the run walked (its stored :data:`BACKEND_KEYS`: own stubs, real servers
+    with their count and executable, given servers; workers, engine) and with its stored final
+    settings. One whose ``cfg`` names another back end (in ``given``) is refused
+    (``ResultsDirError``) unless ``override_backend``: then the run goes on on ``cfg``'s back end,
+    config.yaml stores it, and the report lists where each generation ran (``checkpoint.json``
+    keeps that list under ``extra.backends``).
 
     ``optimizer``: the optimiser to drive (any :class:`~trainer.optimizers.Optimizer`, fresh: no
     generation told); default :func:`~trainer.optimizers.make_optimizer` of ``cfg`` (the one
@@ -457,20 +516,36 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
             diffs = resume_differences(stored, cfg, given)
             if diffs:
                 log.warning("resuming %s with its stored settings; ignored: %s", out, "; ".join(diffs))
-            cfg = TrainConfig(**{**stored.to_dict(), "workers": cfg.workers, "servers": cfg.servers,
-                                 "final_repeats": cfg.final_repeats, "final_candidates": cfg.final_candidates,
-                                 "engine": cfg.engine})
             finished = finished_summary(results)
             if finished is not None:
                 results.close()
                 return finished
+            requested = cfg
+            cfg = stored
+            if backend_differs(stored, requested, given):
+                if not override_backend:
+                    raise ResultsDirError(
+                        f"{out}: the run walks on {stored.backend_text()}, this resume asks for "
+                        f"{requested.backend_text()}: resume without back-end options to go on there, or add "
+                        "--override-backend to continue on the new one")
+                cfg = dataclasses.replace(stored, **requested.backend())
+                cfg.check_backend()
+                log.warning("resuming %s on %s instead of %s (--override-backend; the report says where each "
+                            "generation ran)", out, cfg.backend_text(), stored.backend_text())
+                results.update_config({**results.config, "train": cfg.to_dict()})
             template = load_resume_template(out, cfg, results)
         except BaseException:
             results.close()
             raise
         extra = (results.checkpoint_data or {}).get("extra") or {}
         wall_before_s = float(extra.get("wall_time_s", 0.0) or 0.0)
+        done = results.optimizer.generation if results.optimizer is not None else 0
+        backends = [str(b) for b in (extra.get("backends") or [])][:done]
+        backends += [stored.backend_text()] * (done - len(backends))  # runs from before the list was kept
+        before_text = stored.backend_text()
     else:
+        backends = []
+        before_text = cfg.backend_text()
         check_injected_optimizer(optimizer, cfg)
         template = load_template(cfg)
         results = ResultsDir.create(out, {"train": cfg.to_dict()})
@@ -484,6 +559,10 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
     except BaseException:
         results.close()
         raise
+    if cfg.real_servers:
+        from trainer.rcssserver3d import Rcssserver3dInstall
+
+        Rcssserver3dInstall.from_executable(cfg.rcssserver3d or "")  # a one-line Rcssserver3dError before any trial
     specs = worker_specs(cfg, template, log_dir=str(out))
     total = cfg.generations * cfg.population * cfg.trials_per_individual
     progress = ProgressBar(total, stream, label="trials")
@@ -492,7 +571,8 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
 
     # Trials on stubs are deterministic: a repeated (genes, start) is not walked again.
     known: dict[TrialKey, EvaluationRecord] | None = None
-    if not cfg.servers:
+    here = cfg.backend_text()
+    if cfg.on_stubs and all(b == here for b in backends):  # trials of another back end are no stub results
         known = {}
         for rec in results.evaluations():
             if rec.end_reason != "error" and rec.generation >= 0:
@@ -510,7 +590,10 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
             t_gen = time.perf_counter()
             fitness, recs = evaluate_generation(pool, population, gen, cfg, results, progress, reuse, known)
             stats = opt.tell(fitness)
-            results.write_checkpoint(opt, {"wall_time_s": wall_before_s + time.perf_counter() - t_start})
+            backends.append(here if not reuse or before_text == here
+                            else f"{here} ({len(reuse)} trials logged before on {before_text})")
+            results.write_checkpoint(opt, {"wall_time_s": wall_before_s + time.perf_counter() - t_start,
+                                           "backends": backends})
             summary = summarize_generation(recs, gen)
             stream.write(("\n" if progress.is_tty else "") + format_generation_line(summary, cfg.generations)
                          + f"  {time.perf_counter() - t_gen:.1f} s\n")
@@ -518,7 +601,7 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
             log.info("generation %d: best %.3f", gen + 1, stats.best_fitness)
         train_wall_s = wall_before_s + time.perf_counter() - t_start
         choice = final_evaluation(pool, opt, cfg, template, out, results.evaluations())
-    return write_reports(opt, cfg, template, out, choice, train_wall_s, total)
+    return write_reports(opt, cfg, template, out, choice, train_wall_s, total, backends=backends, final_backend=here)
 
 
 def final_candidates(best_genes: Sequence[float], records: Sequence[EvaluationRecord], count: int
@@ -613,9 +696,11 @@ def final_evaluation(pool: WorkerPool, opt: Optimizer, cfg: TrainConfig, templat
 
 
 def write_reports(opt: Optimizer, cfg: TrainConfig, template: Gait, out: Path, choice: FinalChoice,
-                  train_wall_s: float, trials: int) -> dict[str, Any]:
+                  train_wall_s: float, trials: int, backends: Sequence[str] = (),
+                  final_backend: str | None = None) -> dict[str, Any]:
     """``report.txt`` and ``summary.json`` of the gait the final re-evaluation kept, from its
-    trials, and ``fitness.png``."""
+    trials, and ``fitness.png``. ``backends``: where each generation ran; ``final_backend``: where
+    the final re-evaluation did (default ``cfg.backend_text()``); the report names them."""
     final = choice.trials
     ok = [f for f in final if "error" not in f]
     summary = {
@@ -639,6 +724,24 @@ def write_reports(opt: Optimizer, cfg: TrainConfig, template: Gait, out: Path, c
     report += (f"\nfinal re-evaluation: {len(ok)} trials from jittered starts, "
                f"{summary['final_falls']} fell\n")
     report += choice.report_line()
+    report += backends_report(backends, final_backend or cfg.backend_text())
+    summary["backends"] = list(backends)
     (out / "report.txt").write_text(report, encoding="utf-8")
     (out / "summary.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
     return summary
+
+
+def backends_report(backends: Sequence[str], final_backend: str) -> str:
+    """The report's lines on where the trials ran: one line when every generation and the final
+    re-evaluation ran on one back end, else one line per run of generations on the same one."""
+    if all(b == final_backend for b in backends):
+        return f"trials walked on: {final_backend}\n"
+    lines = ["where each generation ran:"]
+    start = 0
+    for i in range(1, len(backends) + 1):
+        if i == len(backends) or backends[i] != backends[start]:
+            span = f"generation {start + 1}" if i - start == 1 else f"generations {start + 1}-{i}"
+            lines.append(f"  {span}: {backends[start]}")
+            start = i
+    lines.append(f"  final re-evaluation: {final_backend}")
+    return "\n".join(lines) + "\n"

@@ -2,15 +2,21 @@
 one agent, and evaluates gaits sent to it by the pool.
 
 Runs in its own process (``worker_main``). A trial whose server dies or stops sending
-frames makes the worker restart its server (when it owns one) or reconnect, and re-run
-the trial; after ``max_attempts`` failures the task is answered with an error result so the
-run never stalls.
+frames makes the worker restart its server (when it owns one: a stub, or a real rcssserver3d
+that is reaped and replaced by a new one on checked-free ports in a new run directory) or
+reconnect, and re-run the trial; after ``max_attempts`` failures the task is answered with an
+error result so the run never stalls. A given server that does not take one reconnect is given
+up: the worker answers ``("lost", reason)`` and ends (the pool re-queues the task elsewhere).
+
+Workers ignore SIGINT (a Ctrl-C reaches the whole process group: the main process alone handles
+it and stops the workers) and end cleanly on SIGTERM (their servers stopped by their own handles).
 """
 
 from __future__ import annotations
 
 import logging
 import os
+import signal
 import time
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
@@ -85,6 +91,9 @@ class WorkerSpec:
     max_attempts: int = 3
     log_dir: str | None = None
     check_server_settings: bool = True
+    #: ``server`` None and this set: the worker starts its own real rcssserver3d from this executable
+    #: (``trainer.rcssserver3d.RealServer``) and replaces it when it dies
+    rcssserver3d: str | None = None
     #: own stubs only: ``socket`` (a stub process, an agent and a monitor over TCP) or ``inprocess``
     #: (``trainer.inprocess_session``: the same trials, bit for bit, in the worker's own process)
     engine: str = "socket"
@@ -108,7 +117,7 @@ def make_session(spec: WorkerSpec) -> Any:
     """The trial session of a worker: :class:`trainer.inprocess_session.InProcessSession` for own stubs
     with ``engine`` ``inprocess``, else a :class:`trainer.session.TrialSession` (imported here: the
     parent process needs no MuJoCo)."""
-    if spec.engine == "inprocess" and spec.server is None:
+    if spec.engine == "inprocess" and spec.server is None and spec.rcssserver3d is None:
         from trainer.inprocess_session import InProcessSession
 
         return InProcessSession(spec)
@@ -117,9 +126,29 @@ def make_session(spec: WorkerSpec) -> Any:
     return TrialSession(spec)
 
 
+#: The one log format of every tfswalk command and its workers (stderr).
+LOG_FORMAT = "%(levelname)s %(name)s: %(message)s"
+
+
+def _ignore_sigint(signum: int, frame: object) -> None:
+    """SIGINT in a worker: nothing (the main process stops the workers). A Python handler, not
+    SIG_IGN, so that the servers a worker starts get the default SIGINT back (their stop)."""
+
+
+def _end_on_sigterm(signum: int, frame: object) -> None:
+    raise SystemExit(128 + signum)  # unwinds through worker_main's finally: the session closes its server
+
+
 def worker_main(conn: Connection, spec: WorkerSpec) -> None:
-    """Process entry point: serve tasks from ``conn`` until it sends ``None`` or closes."""
-    logging.basicConfig(level=os.environ.get("TFSWALK_WORKER_LOG", "WARNING"))
+    """Process entry point: serve tasks from ``conn`` until it sends ``None`` or closes.
+
+    Answers each task with ``("result", dict)``, or ``("lost", reason)`` when its given server is
+    gone (:class:`trainer.session.ServerLost`) and then ends."""
+    signal.signal(signal.SIGINT, _ignore_sigint)
+    signal.signal(signal.SIGTERM, _end_on_sigterm)
+    logging.basicConfig(level=os.environ.get("TFSWALK_WORKER_LOG", "WARNING"), format=LOG_FORMAT)
+    from trainer.session import ServerLost
+
     session = make_session(spec)
     try:
         while True:
@@ -129,16 +158,24 @@ def worker_main(conn: Connection, spec: WorkerSpec) -> None:
                 break
             if task is None:
                 break
-            result = _evaluate_with_retries(session, task, spec.max_attempts)
             try:
-                conn.send(("result", result))
+                message: tuple[str, Any] = ("result", _evaluate_with_retries(session, task, spec.max_attempts))
+            except ServerLost as exc:
+                message = ("lost", str(exc))
+            try:
+                conn.send(message)
             except (OSError, ValueError):
+                break
+            if message[0] == "lost":
                 break
     finally:
         session.close()
 
 
 def _evaluate_with_retries(session: Any, task: EvalTask, max_attempts: int) -> dict[str, Any]:
+    """One task to a result dict (``error`` after ``max_attempts`` failed trials). A failed trial is
+    logged once at WARNING with its cause and what ``session.recover`` did about it (a given server
+    that is gone raises ``trainer.session.ServerLost`` from there)."""
     errors: list[str] = []
     try:
         session.use_physics(str(task.extra.get("physics", "")))
@@ -148,10 +185,10 @@ def _evaluate_with_retries(session: Any, task: EvalTask, max_attempts: int) -> d
         t0 = time.perf_counter()
         try:
             result = session.evaluate(task.genes, task.jitter)
-        except Exception as exc:  # a dead or hung server: restart it and re-run the trial
+        except Exception as exc:  # a dead or hung server: restart it (or reconnect) and re-run the trial
             errors.append(f"attempt {attempt}: {type(exc).__name__}: {exc}")
-            log.warning("trial %s failed (%s); restarting the server", task.task_id, exc)
-            session.restart()
+            what = session.recover(exc)
+            log.warning("trial %s failed: %s", task.task_id, what)
             continue
         out = result.as_dict()
         out["wall_time_s"] = time.perf_counter() - t0

@@ -251,6 +251,10 @@ def _gains(v: Any, where: str, key: str, base: PdGains) -> PdGains:
 def gait_from_dict(data: Any, where: str = "<dict>") -> Gait:
     """Build and validate a :class:`Gait` from parsed YAML; ``where`` names the source."""
     d = _mapping(data, where, "the document")
+    if "gaits" in d and "params" not in d:
+        count = len(d["gaits"]) if isinstance(d["gaits"], list) else "several"
+        raise GaitFileError(f"{where}: a gait set ({count} gaits), not one gait: walk a set with tfswalk compare "
+                            "SET.yaml --a stub --b real (or save one of its gaits on its own)")
     _check_keys(d, _TOP_KEYS, where, "")
     if "format" in d and d["format"] != FORMAT_TAG:
         raise GaitFileError(f"{where}: format must be {FORMAT_TAG!r}, got {d['format']!r}")
