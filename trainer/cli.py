@@ -185,7 +185,7 @@ def train(config_path: str | None, generations: int | None, population: int | No
     except (ResultsDirError, ClusterError, Rcssserver3dError) as exc:
         raise click.ClickException(str(exc)) from None
     except NoServerLeft as exc:
-        raise click.ClickException(f"{exc}. The run stopped; once its servers run again continue with  "
+        raise click.ClickException(f"{exc}the run stopped; once its servers run again continue with  "
                                    f"{resume_command}  (or move it: --override-backend)") from None
     except KeyboardInterrupt:
         click.echo(f"\ninterrupted: continue with  {resume_command}", err=True)

@@ -196,9 +196,9 @@ class WorkerPool:
         self._workers.remove(w)
         self.lost.append(reason)
         if not self._workers:
-            raise NoServerLeft("no server left: " + "; ".join(self.lost))
+            raise NoServerLeft("no server left:\n" + "".join(f"  {reason}\n" for reason in self.lost))
         left = len(self._workers)
-        log.warning("%s: dropped; going on with the other %d server%s", reason, left, "s" if left != 1 else "")
+        log.warning("%s; going on with the other %d server%s", reason, left, "s" if left != 1 else "")
 
     def _replace(self, w: _Worker, queue: deque[EvalTask], reason: str) -> None:
         log.warning("worker %d lost (%s); restarting it and re-queueing its task", w.index, reason)

@@ -42,6 +42,7 @@ from agent.behaviours.base import Action
 from agent.behaviours.walk import WalkBehaviour
 from agent.gait.gait_file import Gait, gait_from_dict
 from agent.loop import AgentConfig, AgentSession
+from agent.protocol.framing import ConnectionClosed
 from agent.protocol.scene_graph.reader import AgentPose, MonitorSnapshot
 from agent.protocol.timing import CYCLE_S
 from agent.protocol.trainer_commands import (
@@ -231,7 +232,7 @@ class TrialSession:
         real = self._real
         if real is not None and not real.alive():
             return real.death_text()
-        if isinstance(exc, ConnectionError) and self.spec.server is not None and "closed" in str(exc):
+        if self.spec.server is not None and isinstance(exc, (ConnectionClosed, ConnectionResetError, BrokenPipeError)):
             return CLOSED_BY_GIVEN_SERVER
         return str(exc) or type(exc).__name__
 
@@ -246,8 +247,8 @@ class TrialSession:
                 self.open()
             except Exception as again:
                 self.close()
-                raise ServerLost(f"server {self.spec.server}: {cause}; the reconnect failed too "
-                                 f"({self.failure_cause(again)})") from again
+                raise ServerLost(f"server {self.spec.server} dropped after a failed reconnect: {cause} "
+                                 f"(the reconnect: {self.failure_cause(again)})") from again
             return f"{cause}; reconnected to {self.spec.server}, repeating the trial"
         if self.owns_real_server:
             try:
