@@ -278,3 +278,128 @@ def test_a_real_trial_starts_from_a_robot_standing_on_the_ground_not_hanging_whe
         finally:
             session.close()
     assert all(z is not None and 0.36 < z < 0.385 for z in heights), heights
+
+
+# ----------------------------------------------------------------------------- servers that die, resumes, Ctrl-C
+def _server_pids(run_dirs: Path) -> dict[Path, int]:
+    """The rcssserver3d processes running in the run directories under ``run_dirs`` (by their cwd)."""
+    dirs = {d.resolve() for d in run_dirs.iterdir()} if run_dirs.is_dir() else set()
+    found: dict[Path, int] = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            cwd = Path(os.readlink(entry / "cwd"))
+        except OSError:
+            continue
+        if cwd in dirs:
+            found[cwd] = int(entry.name)
+    return found
+
+
+def _logged(run: Path) -> list[dict]:
+    import json
+
+    path = run / "evaluations.jsonl"
+    return [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+
+
+@needs_real
+def test_an_own_real_server_that_dies_is_reaped_and_replaced_and_the_trial_walked_there(tmp_path: Path) -> None:
+    from agent.gait.gait_file import gait_to_dict, load_gait
+    from trainer.session import TrialSession
+    from trainer.training import DEFAULT_TEMPLATE
+    from trainer.trial_spec import PAPER_TRIAL
+    from trainer.worker import WorkerSpec
+
+    gait = load_gait(DEFAULT_TEMPLATE)
+    session = TrialSession(WorkerSpec(trial=PAPER_TRIAL.with_duration(1.0), gait_template=gait_to_dict(gait),
+                                      rcssserver3d=str(REAL.executable), log_dir=str(tmp_path)))
+    try:
+        session.evaluate(gait.genes)
+        first = session.real_server
+        os.kill(first.pid, signal.SIGKILL)
+        with pytest.raises(Exception) as failed:
+            session.evaluate(gait.genes)
+        cause = session.failure_cause(failed.value)
+        assert cause.startswith(f"rcssserver3d pid {first.pid} (agents {first.agent_port}, monitor "
+                                f"{first.monitor_port}) was killed by SIGKILL; its log {first.log_path}")
+        what = session.recover(failed.value)
+        second = session.real_server
+        assert not Path(f"/proc/{first.pid}").exists()  # reaped: no zombie left
+        assert second.pid != first.pid and second.run_dir != first.run_dir and first.log_path.exists()
+        assert f"replaced by a new rcssserver3d (pid {second.pid}" in what
+        assert not session.evaluate(gait.genes).fell
+    finally:
+        session.close()
+    assert not second.alive()
+
+
+TINY_REAL = ["--real-servers", "2", "--population", "6", "--generations", "2", "--trial-duration", "2",
+             "--final-candidates", "2", "--final-repeats", "2", "--seed", "5"]
+
+
+@needs_real
+def test_a_train_run_replaces_a_real_server_killed_under_it_and_says_so_once(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    run = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "agent.cli", "train", *TINY_REAL, "--out", str(run)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 300
+        while len(_logged(run)) < 3 and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        victim_dir, victim = sorted(_server_pids(run / "rcssserver3d").items())[0]
+        os.kill(victim, signal.SIGKILL)
+        out, err = proc.communicate(timeout=600)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 0, err
+    warnings = [line for line in err.replace("\r", "\n").splitlines() if line.startswith("WARNING")]
+    assert len(warnings) == 1, warnings
+    assert f"rcssserver3d pid {victim} " in warnings[0] and "was killed by SIGKILL" in warnings[0]
+    assert "replaced by a new rcssserver3d" in err
+    assert len(list((run / "rcssserver3d").iterdir())) == 3  # the two first servers and the one that replaced one
+    rows = _logged(run)
+    assert len(rows) == 12 and all(r["end_reason"] != "error" for r in rows)
+    assert "trials walked on: 2 real rcssserver3d servers" in out
+
+
+@needs_real
+def test_an_interrupted_real_server_run_resumes_on_real_servers_with_its_stored_settings(tmp_path: Path) -> None:
+    import json
+    import subprocess
+
+    from interrupts import TFSWALK, interrupt_when
+
+    run = tmp_path / "run"
+    res = interrupt_when(["train", *TINY_REAL, "--out", str(run)], lambda: len(_logged(run)) >= 8, tmp_path,
+                         limit_s=300)
+    assert res.returncode == 130 and "Traceback" not in res.stderr and "KeyboardInterrupt" not in res.stderr
+    assert res.stderr.rstrip().endswith(f"interrupted: continue with  tfswalk train --resume {run}")
+    assert not _server_pids(run / "rcssserver3d")  # every server stopped with the run
+    servers_before, logged_before = len(list((run / "rcssserver3d").iterdir())), len(_logged(run))
+    again = subprocess.run(TFSWALK + ["train", "--resume", str(run)], capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr
+    assert len(list((run / "rcssserver3d").iterdir())) == servers_before + 2  # the resume started two real servers
+    walked = _logged(run)[logged_before:]
+    assert walked and all(r["worker"] != "repeat" for r in walked)  # real trials: all walked
+    candidates = json.loads((run / "final_candidates.json").read_text())
+    assert len(candidates) == 2 and all(len(c["fitness"]) == 2 for c in candidates)  # the stored final settings
+    assert "trials walked on: 2 real rcssserver3d servers" in again.stdout
+
+
+@needs_real
+def test_ctrl_c_of_evaluate_on_a_real_server_prints_the_finished_trials_mean(tmp_path: Path) -> None:
+    from interrupts import interrupt_when
+
+    gait = str(Path(__file__).resolve().parent.parent / "gaits" / "starter.yaml")
+    res = interrupt_when(["evaluate", gait, "--real-server", "--repeats", "30", "--trial-duration", "2"],
+                         lambda: "trial 1:" in (tmp_path / "stdout.txt").read_text(), tmp_path, limit_s=300)
+    assert res.returncode == 130 and "Traceback" not in res.stderr and "Aborted!" not in res.stderr
+    assert "mean over " in res.stdout and " of 30: speed" in res.stdout
+    assert res.stderr.strip().startswith("interrupted after ")
