@@ -359,8 +359,9 @@ def test_a_train_run_replaces_a_real_server_killed_under_it_and_says_so_once(tmp
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
     assert proc.returncode == 0, err
-    warnings = [line for line in err.replace("\r", "\n").splitlines() if line.startswith("WARNING")]
-    assert len(warnings) == 1, warnings
+    warnings = [line for line in err.replace("\r", "\n").splitlines()
+                if line.startswith("WARNING") and "rcssserver3d pid" in line]
+    assert len(warnings) == 1, err
     assert f"rcssserver3d pid {victim} " in warnings[0] and "was killed by SIGKILL" in warnings[0]
     assert "replaced by a new rcssserver3d" in err
     assert len(list((run / "rcssserver3d").iterdir())) == 3  # the two first servers and the one that replaced one

@@ -328,6 +328,15 @@ class RealServer:
         """Whether the process runs (a dead one is reaped here: no zombie stays behind)."""
         return self._proc.poll() is None
 
+    def ended_within(self, timeout_s: float) -> bool:
+        """Whether the process has ended, waiting up to ``timeout_s`` for it (a server whose connections
+        just closed may take a moment to be reaped); reaps it."""
+        try:
+            self._proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            return False
+        return True
+
     def death_text(self, lines: int = 5) -> str:
         """How the process ended and the end of its log (a server that died under a trial), e.g.
         ``rcssserver3d pid 12 (agents 3100, monitor 3200) was killed by SIGKILL; its log RUN/server.log ends: ...``."""

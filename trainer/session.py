@@ -67,6 +67,8 @@ PLACE_TOL_DEG = 5.0
 STEP_TIMEOUT_S = 10.0
 #: Torso height a move places the robot at (the server's AgentRadius), m.
 PLACE_Z_M = 0.4
+#: How long a closed connection waits for the own real server's process to end before it counts as alive, s.
+DEATH_WAIT_S = 2.0
 #: Name of the saved start state on a stub.
 START_STATE = "tfswalk_trial_start"
 
@@ -230,7 +232,7 @@ class TrialSession:
         status and the end of its log; a given server that closed the connection gets
         :data:`CLOSED_BY_GIVEN_SERVER`; anything else is the error itself."""
         real = self._real
-        if real is not None and not real.alive():
+        if real is not None and real.ended_within(DEATH_WAIT_S if isinstance(exc, ConnectionError) else 0.0):
             return real.death_text()
         if self.spec.server is not None and isinstance(exc, (ConnectionClosed, ConnectionResetError, BrokenPipeError)):
             return CLOSED_BY_GIVEN_SERVER
@@ -308,9 +310,10 @@ class TrialSession:
             try:
                 self._run_until(lambda: self._pose_near(x_m, y_m, heading_deg), max_cycles=40, what="the placement")
                 return
-            except TimeoutError:
-                log.warning("placement at (%.3f, %.3f, %.1f deg) not confirmed (attempt %d)", x_m, y_m,
-                            heading_deg, attempt)
+            except TimeoutError:  # a fallen robot on the real server often needs a second move: INFO for that one
+                log.log(logging.INFO if attempt == 1 else logging.WARNING,
+                        "placement at (%.3f, %.3f, %.1f deg) not confirmed (attempt %d of %d)", x_m, y_m,
+                        heading_deg, attempt, attempts)
         raise TimeoutError(f"could not place the robot at ({x_m:.3f}, {y_m:.3f}) heading {heading_deg:.1f} deg")
 
     def _settle(self) -> None:
