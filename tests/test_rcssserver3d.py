@@ -404,3 +404,33 @@ def test_ctrl_c_of_evaluate_on_a_real_server_prints_the_finished_trials_mean(tmp
     assert res.returncode == 130 and "Traceback" not in res.stderr and "Aborted!" not in res.stderr
     assert "mean over " in res.stdout and " of 30: speed" in res.stdout
     assert res.stderr.strip().startswith("interrupted after ")
+
+
+@needs_real
+def test_a_relative_run_directory_is_made_absolute(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The server runs in its run directory: paths relative to the caller's folder would not be found there."""
+    monkeypatch.chdir(tmp_path)
+    with RealServer.start(REAL, run_dir="relative") as server:
+        assert server.run_dir == tmp_path / "relative"
+        assert process_listens_on(server.pid, server.agent_port, server.monitor_port)
+
+
+def test_a_train_run_whose_real_servers_cannot_start_stops_with_their_log(tmp_path: Path) -> None:
+    """An executable that exits at once: each worker tries a second server, gives up, and the run stops."""
+    import subprocess
+    import sys
+
+    exe = tmp_path / "inst" / "bin" / "rcssserver3d"
+    exe.parent.mkdir(parents=True)
+    exe.write_text("#!/bin/sh\necho 'cannot open display: the reason is here'\nexit 3\n")
+    exe.chmod(0o755)
+    for rel in ("share/simspark/spark.rb", "share/rcssserver3d/rcssserver3d.rb"):
+        (tmp_path / "inst" / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / "inst" / rel).write_text(STOCK_SERVER)
+    res = subprocess.run([sys.executable, "-m", "agent.cli", "train", "--real-servers", "2", "--rcssserver3d",
+                          str(exe), "--population", "4", "--generations", "1", "--trial-duration", "1",
+                          "--out", str(tmp_path / "run")], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 1 and "Traceback" not in res.stderr
+    assert "no server left:" in res.stderr and "exited with code 3 during start-up" in res.stderr
+    assert "the reason is here" in res.stderr
+    assert len(list((tmp_path / "run" / "rcssserver3d").iterdir())) == 4  # two tries per worker

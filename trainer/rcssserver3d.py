@@ -280,7 +280,8 @@ class RealServer:
     def _start_once(cls, inst: Rcssserver3dInstall, host: str, ap: int, mp: int, mode: Mode, rules: Rules,
                     run_dir: str | os.PathLike[str] | None, timeout_s: float) -> RealServer:
         owns = run_dir is None
-        rdir = Path(tempfile.mkdtemp(prefix="tfswalk-rcssserver3d-")) if run_dir is None else Path(run_dir)
+        # absolute: the server runs in it and reads the paths below from there
+        rdir = Path(tempfile.mkdtemp(prefix="tfswalk-rcssserver3d-")) if run_dir is None else Path(run_dir).resolve()
         init_dir = rdir / ".simspark"
         init_dir.mkdir(parents=True, exist_ok=True)
         (init_dir / "spark.rb").write_text(spark_script_text(inst.spark_rb.read_text()))

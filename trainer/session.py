@@ -79,7 +79,7 @@ class ServerSettingsError(RuntimeError):
 
 class ServerLost(RuntimeError):
     """A given server (an address, not started by this session) failed a trial and did not take a
-    reconnect: the worker gives it up."""
+    reconnect, or an own real server failed and no new one starts: the worker gives it up."""
 
 
 #: What a given server's closed connection most likely means (a session cannot see its process).
@@ -239,9 +239,10 @@ class TrialSession:
         return str(exc) or type(exc).__name__
 
     def recover(self, exc: BaseException) -> str:
-        """After a failed trial (``exc``): restart what this session owns, or reconnect to a given
-        server; returns one line (more for a dead server's log) saying what happened and what was
-        done. A given server that does not take the reconnect raises :class:`ServerLost`."""
+        """After a failed trial (``exc``): restart what this session owns (an own real server: a new
+        one, started at once), or reconnect to a given server; returns one line (more for a dead
+        server's log) saying what happened and what was done. A given server that does not take the
+        reconnect, or an own real server whose replacement does not start, raises :class:`ServerLost`."""
         cause = self.failure_cause(exc)
         self.restart()
         if self.spec.server is not None:
@@ -253,11 +254,16 @@ class TrialSession:
                                  f"(the reconnect: {self.failure_cause(again)})") from again
             return f"{cause}; reconnected to {self.spec.server}, repeating the trial"
         if self.owns_real_server:
+            from trainer.rcssserver3d import Rcssserver3dError
+
             try:
                 self.open()
+            except Rcssserver3dError as again:  # a server that cannot start: a setup problem, not bad luck
+                self.close()
+                raise ServerLost(f"{cause}\na new rcssserver3d did not start either: {again}") from again
             except Exception as again:
                 self.close()
-                return f"{cause}; a new rcssserver3d did not come up either ({again}): trying again"
+                return f"{cause}; the new rcssserver3d failed too ({self.failure_cause(again)}): trying again"
             real = self._real
             return (f"{cause}\nreplaced by a new rcssserver3d (pid {real.pid}, agents {real.agent_port}, monitor "
                     f"{real.monitor_port}, run directory {real.run_dir}); repeating the trial")
