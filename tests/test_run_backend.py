@@ -190,3 +190,17 @@ def test_the_cli_moves_a_run_with_override_backend(tmp_path: Path, fake_pool: ty
 def test_override_backend_needs_a_resume() -> None:
     res = CliRunner().invoke(main, ["train", "--override-backend"])
     assert res.exit_code == 2 and "needs --resume" in res.output
+
+
+def test_a_stub_run_moved_to_other_stubs_still_skips_the_trials_it_walked(tmp_path: Path,
+                                                                         fake_pool: type[FakePool]) -> None:
+    """Stub trials are deterministic on any number of workers: moved from 2 to 3 workers, the elites'
+    trials are still copied (``worker: "repeat"``), and the report names both."""
+    out = tmp_path / "run"
+    _interrupted_run(out, TrainConfig(workers=2, **TINY), fake_pool, after=2)
+    run_training(TrainConfig(workers=3), out, resume=True, given={"workers"}, override_backend=True, stream=_quiet())
+    rows = [json.loads(line) for line in (out / "evaluations.jsonl").read_text().splitlines()]
+    assert any(r["worker"] == "repeat" for r in rows if r["generation"] == 1)
+    report = (out / "report.txt").read_text()
+    assert ("generation 1: own stubs (inprocess, 3 workers) (2 trials logged before on own stubs (inprocess, "
+            "2 workers))") in report

@@ -151,7 +151,7 @@ class TrainConfig:
         if self.servers:
             return f"given server{'s' if len(self.servers) != 1 else ''} {', '.join(self.servers)}"
         workers = self.workers or default_workers()
-        return f"own stubs ({self.engine}, {workers} worker{'s' if workers != 1 else ''})"
+        return f"{OWN_STUBS} ({self.engine}, {workers} worker{'s' if workers != 1 else ''})"
 
     def check_physics_variants(self) -> None:
         """``ValueError`` for a bad physics variant, or for variants with servers (their physics is their own)."""
@@ -225,6 +225,8 @@ class TrainConfig:
         return d
 
 
+#: How :meth:`TrainConfig.backend_text` of a run on the trainer's own stubs begins.
+OWN_STUBS = "own stubs"
 #: The settings that say where a run's trials run (a resume keeps them unless told ``override_backend``).
 BACKEND_KEYS: tuple[str, ...] = ("real_servers", "rcssserver3d", "servers", "workers", "engine")
 
@@ -366,6 +368,18 @@ def resume_differences(stored: TrainConfig, requested: TrainConfig, given: Colle
             note = _RESUME_NOTES.get(key, "the folder's stored value is used")
             out.append(f"{key} {new[key]!r} (the run has {old[key]!r}: {note})")
     return out
+
+
+def check_runnable(out: Path, cfg: TrainConfig, backend: str) -> None:
+    """Before any trial: ``ResultsDirError`` for servers on a Dask back end (its workers start their own
+    stubs), ``trainer.rcssserver3d.Rcssserver3dError`` when the run's rcssserver3d is not usable."""
+    if backend != "local" and not cfg.on_stubs:
+        raise ResultsDirError(f"{out}: the run walks on {cfg.backend_text()}: that needs the local back end "
+                              "(--backend local)")
+    if cfg.real_servers:
+        from trainer.rcssserver3d import Rcssserver3dInstall
+
+        Rcssserver3dInstall.from_executable(cfg.rcssserver3d or "")
 
 
 def backend_differs(stored: TrainConfig, requested: TrainConfig, given: Collection[str] | None = None) -> bool:
@@ -559,10 +573,11 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
     except BaseException:
         results.close()
         raise
-    if cfg.real_servers:
-        from trainer.rcssserver3d import Rcssserver3dInstall
-
-        Rcssserver3dInstall.from_executable(cfg.rcssserver3d or "")  # a one-line Rcssserver3dError before any trial
+    try:
+        check_runnable(out, cfg, backend)
+    except BaseException:
+        results.close()
+        raise
     specs = worker_specs(cfg, template, log_dir=str(out))
     total = cfg.generations * cfg.population * cfg.trials_per_individual
     progress = ProgressBar(total, stream, label="trials")
@@ -572,7 +587,7 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
     # Trials on stubs are deterministic: a repeated (genes, start) is not walked again.
     known: dict[TrialKey, EvaluationRecord] | None = None
     here = cfg.backend_text()
-    if cfg.on_stubs and all(b == here for b in backends):  # trials of another back end are no stub results
+    if cfg.on_stubs and all(b.startswith(OWN_STUBS) for b in backends):  # a server's trials are no stub results
         known = {}
         for rec in results.evaluations():
             if rec.end_reason != "error" and rec.generation >= 0:
