@@ -88,13 +88,13 @@ def test_a_resume_walks_on_the_runs_own_real_servers_with_its_final_settings(tmp
                                                                             fake_pool: type[FakePool]) -> None:
     exe = fake_install(tmp_path)
     out = tmp_path / "run"
-    _interrupted_run(out, TrainConfig(real_servers=2, rcssserver3d=exe, **TINY), fake_pool, after=6)
+    _interrupted_run(out, TrainConfig(real_servers=2, rcssserver3d=exe, robot_type=2, **TINY), fake_pool, after=6)
     stored = ResultsDir.read_config(out)["train"]
-    assert (stored["real_servers"], stored["rcssserver3d"], stored["servers"]) == (2, exe, [])
-    # the resume as the interrupt message prints it: no options (so the defaults: own stubs, 10 x 10 final)
+    assert (stored["real_servers"], stored["rcssserver3d"], stored["servers"], stored["robot_type"]) == (2, exe, [], 2)
+    # the resume as the interrupt message prints it: no options (so the defaults: own stubs, 10 x 10 final, type 0)
     run_training(TrainConfig(), out, resume=True, given=set(), stream=_quiet())
     specs = fake_pool.made[-1]
-    assert len(specs) == 2 and all(s.rcssserver3d == exe and s.server is None for s in specs)
+    assert len(specs) == 2 and all(s.rcssserver3d == exe and s.server is None and s.robot_type == 2 for s in specs)
     candidates = json.loads((out / "final_candidates.json").read_text())
     assert len(candidates) == 2 and all(len(c["fitness"]) == 3 for c in candidates)
     assert "trials walked on: 2 real rcssserver3d servers" in (out / "report.txt").read_text()
