@@ -235,7 +235,9 @@ def run_side(spec: SideSpec, gait_set: GaitSet) -> list[GaitOutcome]:
 
 
 def _side_main(spec: SideSpec, gait_set: GaitSet) -> list[GaitOutcome]:
-    logging.basicConfig(level=logging.WARNING)
+    from trainer.worker import LOG_FORMAT
+
+    logging.basicConfig(level=logging.WARNING, format=LOG_FORMAT)  # the format of the tfswalk command
     return run_side(spec, gait_set)
 
 

@@ -304,6 +304,15 @@ class RealServer:
             log_file.close()
             raise Rcssserver3dError(f"cannot run {inst.executable}: {exc}") from exc
         server = cls(proc, host, ap, mp, rdir, owns, log_file)
+        try:
+            return cls._wait_listening(server, proc, host, ap, mp, mode, rules, timeout_s)
+        except BaseException:  # an interrupt while it starts: stopped here, by its own handle
+            server.stop()
+            raise
+
+    @staticmethod
+    def _wait_listening(server: RealServer, proc: subprocess.Popen[bytes], host: str, ap: int, mp: int, mode: Mode,
+                        rules: Rules, timeout_s: float) -> RealServer:
         deadline = time.monotonic() + timeout_s
         while True:
             if proc.poll() is not None:
