@@ -280,7 +280,8 @@ class RealServer:
     def _start_once(cls, inst: Rcssserver3dInstall, host: str, ap: int, mp: int, mode: Mode, rules: Rules,
                     run_dir: str | os.PathLike[str] | None, timeout_s: float) -> RealServer:
         owns = run_dir is None
-        rdir = Path(tempfile.mkdtemp(prefix="tfswalk-rcssserver3d-")) if run_dir is None else Path(run_dir)
+        # absolute: the server runs in it and reads the paths below from there
+        rdir = Path(tempfile.mkdtemp(prefix="tfswalk-rcssserver3d-")) if run_dir is None else Path(run_dir).resolve()
         init_dir = rdir / ".simspark"
         init_dir.mkdir(parents=True, exist_ok=True)
         (init_dir / "spark.rb").write_text(spark_script_text(inst.spark_rb.read_text()))
@@ -303,6 +304,15 @@ class RealServer:
             log_file.close()
             raise Rcssserver3dError(f"cannot run {inst.executable}: {exc}") from exc
         server = cls(proc, host, ap, mp, rdir, owns, log_file)
+        try:
+            return cls._wait_listening(server, proc, host, ap, mp, mode, rules, timeout_s)
+        except BaseException:  # an interrupt while it starts: stopped here, by its own handle
+            server.stop()
+            raise
+
+    @staticmethod
+    def _wait_listening(server: RealServer, proc: subprocess.Popen[bytes], host: str, ap: int, mp: int, mode: Mode,
+                        rules: Rules, timeout_s: float) -> RealServer:
         deadline = time.monotonic() + timeout_s
         while True:
             if proc.poll() is not None:
@@ -325,11 +335,41 @@ class RealServer:
                 pass
 
     def alive(self) -> bool:
+        """Whether the process runs (a dead one is reaped here: no zombie stays behind)."""
         return self._proc.poll() is None
+
+    def ended_within(self, timeout_s: float) -> bool:
+        """Whether the process has ended, waiting up to ``timeout_s`` for it (a server whose connections
+        just closed may take a moment to be reaped); reaps it."""
+        try:
+            self._proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            return False
+        return True
+
+    def death_text(self, lines: int = 5) -> str:
+        """How the process ended and the end of its log (a server that died under a trial), e.g.
+        ``rcssserver3d pid 12 (agents 3100, monitor 3200) was killed by SIGKILL; its log RUN/server.log ends: ...``."""
+        code = self._proc.poll()
+        if code is None:
+            status = "is still running"
+        elif code < 0:
+            try:
+                status = f"was killed by {signal.Signals(-code).name}"
+            except ValueError:
+                status = f"was killed by signal {-code}"
+        else:
+            status = f"exited with status {code}"
+        tail = [line for line in self.log_tail().splitlines() if line.strip()][-lines:]
+        where = f"rcssserver3d pid {self.pid} (agents {self.agent_port}, monitor {self.monitor_port}) {status}"
+        if not tail:
+            return f"{where}; its log {self.log_path} is empty"
+        return f"{where}; its log {self.log_path} ends:\n" + "\n".join(f"  | {line}" for line in tail)
 
     def log_tail(self, max_bytes: int = 3000) -> str:
         """The end of the server's log."""
-        self._log_file.flush()
+        if not self._log_file.closed:
+            self._log_file.flush()
         return log_tail(self.log_path, max_bytes)
 
     def stop(self, timeout_s: float = 3.0) -> int | None:

@@ -42,6 +42,7 @@ from agent.behaviours.base import Action
 from agent.behaviours.walk import WalkBehaviour
 from agent.gait.gait_file import Gait, gait_from_dict
 from agent.loop import AgentConfig, AgentSession
+from agent.protocol.framing import ConnectionClosed
 from agent.protocol.scene_graph.reader import AgentPose, MonitorSnapshot
 from agent.protocol.timing import CYCLE_S
 from agent.protocol.trainer_commands import (
@@ -66,12 +67,24 @@ PLACE_TOL_DEG = 5.0
 STEP_TIMEOUT_S = 10.0
 #: Torso height a move places the robot at (the server's AgentRadius), m.
 PLACE_Z_M = 0.4
+#: How long a closed connection waits for the own real server's process to end before it counts as alive, s.
+DEATH_WAIT_S = 2.0
 #: Name of the saved start state on a stub.
 START_STATE = "tfswalk_trial_start"
 
 
 class ServerSettingsError(RuntimeError):
     """A real server is not configured the way training needs (sync on, real time off)."""
+
+
+class ServerLost(RuntimeError):
+    """A given server (an address, not started by this session) failed a trial and did not take a
+    reconnect, or an own real server failed and no new one starts: the worker gives it up."""
+
+
+#: What a given server's closed connection most likely means (a session cannot see its process).
+CLOSED_BY_GIVEN_SERVER = ("the server closed the connection: did it crash (see its log) or is it not in "
+                          "sync mode?")
 
 
 class WakeNudge:
@@ -114,6 +127,8 @@ class TrialSession:
         #: the torso height (m) the last real-server settle ended at (None on the stub)
         self.settled_z_m: float | None = None
         self._stub: Any = None
+        #: the own real rcssserver3d (``trainer.rcssserver3d.RealServer``) when ``spec.rcssserver3d`` names one
+        self._real: Any = None
         self._agent: AgentSession | None = None
         self._monitor: MonitorClient | None = None
         self._address: ServerAddress | None = spec.server
@@ -133,7 +148,17 @@ class TrialSession:
 
     @property
     def is_stub(self) -> bool:
-        return self.spec.server is None
+        return self.spec.server is None and self.spec.rcssserver3d is None
+
+    @property
+    def owns_real_server(self) -> bool:
+        """Whether this session starts (and replaces) its own real rcssserver3d."""
+        return self.spec.server is None and self.spec.rcssserver3d is not None
+
+    @property
+    def real_server(self) -> Any:
+        """The own real server running now (``trainer.rcssserver3d.RealServer``), or None."""
+        return self._real
 
     # -- lifecycle ---------------------------------------------------------------------
     def open(self) -> None:
@@ -148,6 +173,9 @@ class TrialSession:
             physics_args = tuple(arg for item in self._physics for arg in ("--physics", item))
             self._stub = StubProcess.start(extra_args=self.spec.stub_args + physics_args, log_path=log_path)
             self._address = ServerAddress(self._stub.host, self._stub.agent_port, self._stub.monitor_port)
+        elif self.owns_real_server and self._real is None:
+            self._real = self._start_real_server()
+            self._address = ServerAddress(self._real.host, self._real.agent_port, self._real.monitor_port)
         addr = self._address
         assert addr is not None
         self._monitor = MonitorClient(addr.host, addr.monitor_port, timeout_s=10.0)
@@ -174,12 +202,72 @@ class TrialSession:
         if self._stub is not None:
             self._stub.stop()
             self._stub = None
+        if self._real is not None:
+            self._real.stop()
+            self._real = None
 
     def restart(self) -> None:
-        """Throw away the connections (and the own stub) and start again."""
+        """Throw away the connections (and the own stub or real server) and start again."""
         self.close()
         self._outbox = []
         self.server_restarts += 1
+
+    def _start_real_server(self) -> Any:
+        """A new own rcssserver3d on checked-free ports, in a new run directory (under ``spec.log_dir``
+        when given, where its log stays; else a temporary one)."""
+        import tempfile
+        from pathlib import Path
+
+        from trainer.rcssserver3d import Rcssserver3dInstall, RealServer
+
+        run_dir = None
+        if self.spec.log_dir:
+            base = Path(self.spec.log_dir) / "rcssserver3d"
+            base.mkdir(parents=True, exist_ok=True)
+            run_dir = tempfile.mkdtemp(prefix="server-", dir=base)
+        return RealServer.start(Rcssserver3dInstall.from_executable(self.spec.rcssserver3d or ""), run_dir=run_dir)
+
+    def failure_cause(self, exc: BaseException) -> str:
+        """What made a trial fail, in words: an own real server that died says so with its exit
+        status and the end of its log; a given server that closed the connection gets
+        :data:`CLOSED_BY_GIVEN_SERVER`; anything else is the error itself."""
+        real = self._real
+        if real is not None and real.ended_within(DEATH_WAIT_S if isinstance(exc, ConnectionError) else 0.0):
+            return real.death_text()
+        if self.spec.server is not None and isinstance(exc, (ConnectionClosed, ConnectionResetError, BrokenPipeError)):
+            return CLOSED_BY_GIVEN_SERVER
+        return str(exc) or type(exc).__name__
+
+    def recover(self, exc: BaseException) -> str:
+        """After a failed trial (``exc``): restart what this session owns (an own real server: a new
+        one, started at once), or reconnect to a given server; returns one line (more for a dead
+        server's log) saying what happened and what was done. A given server that does not take the
+        reconnect, or an own real server whose replacement does not start, raises :class:`ServerLost`."""
+        cause = self.failure_cause(exc)
+        self.restart()
+        if self.spec.server is not None:
+            try:
+                self.open()
+            except Exception as again:
+                self.close()
+                raise ServerLost(f"server {self.spec.server} dropped after a failed reconnect: {cause} "
+                                 f"(the reconnect: {self.failure_cause(again)})") from again
+            return f"{cause}; reconnected to {self.spec.server}, repeating the trial"
+        if self.owns_real_server:
+            from trainer.rcssserver3d import Rcssserver3dError
+
+            try:
+                self.open()
+            except Rcssserver3dError as again:  # a server that cannot start: a setup problem, not bad luck
+                self.close()
+                raise ServerLost(f"{cause}\na new rcssserver3d did not start either: {again}") from again
+            except Exception as again:
+                self.close()
+                return f"{cause}; the new rcssserver3d failed too ({self.failure_cause(again)}): trying again"
+            real = self._real
+            return (f"{cause}\nreplaced by a new rcssserver3d (pid {real.pid}, agents {real.agent_port}, monitor "
+                    f"{real.monitor_port}, run directory {real.run_dir}); repeating the trial")
+        return f"{cause}; restarting the stub"
 
     # -- cycle driving -------------------------------------------------------------------
     def _cycle(self) -> int:
@@ -228,9 +316,10 @@ class TrialSession:
             try:
                 self._run_until(lambda: self._pose_near(x_m, y_m, heading_deg), max_cycles=40, what="the placement")
                 return
-            except TimeoutError:
-                log.warning("placement at (%.3f, %.3f, %.1f deg) not confirmed (attempt %d)", x_m, y_m,
-                            heading_deg, attempt)
+            except TimeoutError:  # a fallen robot on the real server often needs a second move: INFO for that one
+                log.log(logging.INFO if attempt == 1 else logging.WARNING,
+                        "placement at (%.3f, %.3f, %.1f deg) not confirmed (attempt %d of %d)", x_m, y_m,
+                        heading_deg, attempt, attempts)
         raise TimeoutError(f"could not place the robot at ({x_m:.3f}, {y_m:.3f}) heading {heading_deg:.1f} deg")
 
     def _settle(self) -> None:
@@ -365,8 +454,9 @@ def check_sync_and_fast(agent: AgentSession, probe_cycles: int = 100) -> None:
     sim_rate = ((world.sim_time_s or 0.0) - t_sim0) / max(1e-9, time.perf_counter() - t_wall0)
     if sim_rate < 2.0:
         raise ServerSettingsError(
-            f"the server runs at {sim_rate:.1f}x real time: real-time mode looks ON. Set $enableRealTimeMode = false "
-            "in a copy of rcssserver3d.rb and start the server with --script-path that copy")
+            f"the server runs at {sim_rate:.1f}x real time: real-time mode looks ON. A tfswalk stub: start it "
+            "without --realtime (tfswalk stub); an rcssserver3d: set $enableRealTimeMode = false in a copy of "
+            "rcssserver3d.rb and start it with --script-path that copy (or let tfswalk start it: --real-server)")
     assert agent.conn is not None
     deadline = time.monotonic() + 0.3
     extra = 0
@@ -379,6 +469,7 @@ def check_sync_and_fast(agent: AgentSession, probe_cycles: int = 100) -> None:
     if extra > 2:
         raise ServerSettingsError(
             f"the server sent {extra} perceptions while the agent withheld (syn): sync mode looks OFF. "
-            "Set $agentSyncMode = true in spark.rb (mind the copy in ~/.simspark/spark.rb)")
+            "A tfswalk stub: start it without --realtime; an rcssserver3d: set $agentSyncMode = true right before "
+            "sparkSetupServer() in a copy of rcssserver3d.rb (mind a ~/.simspark/spark.rb)")
     if extra:
         agent.conn.send("(syn)")  # answer the perception we read unprocessed, so the server carries on
