@@ -28,15 +28,25 @@ def test_every_pattern_has_a_real_server_recording_of_its_current_definition() -
         assert recorded(name)["digest"] == pattern_digest(name), f"{name}: re-record it (bench/handshake_patterns.py)"
 
 
+def _lost_a_drain_race(summary: dict) -> bool:
+    """Some client read its first two perceptions in one receive and then waited for a third
+    without (syn): the agent's own race, as on the real server (it loses it when the other agents
+    pace the server faster than it reads), not the server's."""
+    return any(not c["completed"] and any(n >= 2 for n in c["handshake"]) for c in summary["clients"].values())
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(PATTERNS))
 def test_the_stub_answers_each_handshake_pattern_as_the_real_server(name: str) -> None:
     real = recorded(name)
-    # a stub process of its own, as agents meet it (in this process the clients' threads would
-    # share the interpreter with the server and wake late, which can reorder what they read)
-    with StubProcess.start(extra_args=["--sync", "--no-vision"]) as stub:
-        result = run_pattern(name, "127.0.0.1", stub.agent_port, deadline_s=12.0 if real["completed"] else 5.0)
-    mine = summarise(result)
+    for _ in range(3):
+        # a stub process of its own, as agents meet it (in this process the clients' threads would
+        # share the interpreter with the server and wake late, which can reorder what they read)
+        with StubProcess.start(extra_args=["--sync", "--no-vision"]) as stub:
+            result = run_pattern(name, "127.0.0.1", stub.agent_port, deadline_s=12.0 if real["completed"] else 5.0)
+        mine = summarise(result)
+        if not _lost_a_drain_race(mine):
+            break
     assert mine["completed"] == (real["completed"] == real["tries"]), mine
     for client, want in real["clients"].items():
         got = mine["clients"][client]

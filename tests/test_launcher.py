@@ -33,7 +33,8 @@ def test_stub_process_starts_serves_an_agent_and_stops_cleanly() -> None:
             conn = FramedConnection(sock)
             conn.send("(scene rsg/agent/nao/nao.rsg)(syn)")
             first = conn.recv_frame(20).decode()
-        assert first.startswith("(time (now 0.02))(GS ")
+        # accepted in cycle 1, built in cycle 2, first perception computed in cycle 3 (as rcssserver3d)
+        assert first.startswith("(time (now 0.06))(GS ")
         code = stub.stop()
     assert code == 0 and not stub.alive()
 

@@ -123,7 +123,7 @@ def test_an_agent_without_sync_on_a_sync_server_says_why_it_stalls(stub: StubPro
     from agent.loop import run_agent
 
     stop = threading.Event()
-    timer = threading.Timer(1.5, stop.set)
+    timer = threading.Timer(4.5, stop.set)  # two perceptions come without (syn), 1 s apart after 2 s
     timer.start()
     try:
         config = AgentConfig(host=stub.host, port=stub.agent_port, sync=False, no_sync_stall_warn_s=0.5)

@@ -1,10 +1,16 @@
-"""The ball's response: SimSpark's drag and bouncy contact, switched on once the ball is in play.
+"""The ball's response: SimSpark's drag, bouncy contact and kick restitution, switched on once the ball is in play.
 
 rcssserver3d 0.7.3 (``ball.rsg``) gives the ball a DragController (force ``-0.01 v`` N, torque
 ``-0.00005 w`` N*m) and a bouncy soft contact (bounce 0.8, ERP 0.35, CFM 0.05): a ball rolled at
 1 m/s stops after 0.68 m, dropped from 1 m it comes back up to 0.35 m. The stub sets the
 drag as the ball's dof damping and the contact as ``PhysicsParams.ball_contact_solref``
 (``server_stub/models/nao/README.md``, "The ball"; the ``ball_roll`` / ``ball_bounce`` probes).
+
+A kick is ODE's bounce too: a robot part that hits the ball at more than 0.8 m/s (relative,
+along the contact normal) sends it off at 0.8 times that speed relative to the part (ODE applies
+the bounce as a velocity constraint in one step). MuJoCo's soft contact cannot do that at the
+20 ms step (a contact stiff enough for it is unstable for a 26 g ball), so on the cycle a robot
+part starts touching the ball the ball gets that separation speed along the contact normal.
 
 Those settings change MuJoCo's solve of the whole world, even for a ball lying still far from
 every robot, so they apply only while the ball is *in play*: from the first contact with a
@@ -24,17 +30,32 @@ from server_stub.physics.params import RESTING_BALL_SOLREF, PhysicsParams
 __all__ = ["BallPhysics"]
 
 
-class BallPhysics:
-    """Switches the ball of one compiled model between its resting and its in-play settings."""
+#: ODE's bounce between a NAO part and the ball (``ball.rsg``: bounce 0.8 from 0.8 m/s)
+KICK_RESTITUTION = 0.8
+KICK_MIN_SPEED_M_S = 0.8
+#: robots whose root is farther from the ball than this cannot touch it (m): no contact scan
+_REACH_M = 1.0
 
-    def __init__(self, m: mujoco.MjModel, ball_dadr: int, ball_geom: int, robot_geoms: np.ndarray,
-                 physics: PhysicsParams, in_play: bool = False) -> None:
+
+class BallPhysics:
+    """The ball of one compiled model: its resting or in-play settings, and the kick restitution."""
+
+    def __init__(self, m: mujoco.MjModel, ball_qadr: int, ball_dadr: int, ball_geom: int,
+                 robot_geoms: np.ndarray, robot_root_qadrs: np.ndarray, physics: PhysicsParams,
+                 in_play: bool = False) -> None:
         self._m = m
         self._dofs = slice(ball_dadr, ball_dadr + 6)
+        self._lin = slice(ball_dadr, ball_dadr + 3)
+        self._xy = slice(ball_qadr, ball_qadr + 2)
         self._geom = ball_geom
         self._is_robot_geom = np.zeros(m.ngeom, dtype=bool)
         self._is_robot_geom[robot_geoms] = True
+        self._root_xy = np.stack([robot_root_qadrs, robot_root_qadrs + 1], axis=1) if len(robot_root_qadrs) \
+            else np.zeros((0, 2), dtype=np.intp)
         self._physics = physics
+        self._touching: frozenset[int] = frozenset()
+        self._v_before = np.zeros(3)
+        self._vel6 = np.zeros(6)
         self.in_play = False
         self.set_in_play(in_play)
 
@@ -49,15 +70,52 @@ class BallPhysics:
             m.dof_damping[self._dofs] = 0.0
             m.geom_solref[self._geom] = RESTING_BALL_SOLREF
             m.geom_priority[self._geom] = 0
+            self._touching = frozenset()
         self.in_play = on
 
+    def _within_reach(self, d: mujoco.MjData) -> bool:
+        if not len(self._root_xy):
+            return False
+        dxy = d.qpos[self._root_xy] - d.qpos[self._xy]
+        return bool((np.einsum("ij,ij->i", dxy, dxy) < _REACH_M * _REACH_M).any())
+
+    def before_step(self, d: mujoco.MjData) -> None:
+        """Remember the ball's velocity before the cycle's physics (for the kick restitution)."""
+        self._v_before[:] = d.qvel[self._lin]
+
     def after_step(self, d: mujoco.MjData) -> None:
-        """Put the ball in play when a robot touches it (called after each cycle's physics)."""
-        if self.in_play or d.ncon == 0:
+        """After the cycle's physics: a robot part touching the ball puts it in play, and a part
+        that newly hits it gives it ODE's bounce (see the module docstring)."""
+        if (not self._touching and not self._within_reach(d)) or d.ncon == 0:
+            self._touching = frozenset()
             return
         n = d.ncon
         g1, g2 = d.contact.geom1[:n], d.contact.geom2[:n]
         other = np.where(g1 == self._geom, g2, np.where(g2 == self._geom, g1, -1))
-        hit = other[other >= 0]
-        if hit.size and self._is_robot_geom[hit].any():
+        ks = np.nonzero((other >= 0) & self._is_robot_geom[np.maximum(other, 0)])[0]
+        if not ks.size:
+            self._touching = frozenset()
+            return
+        if not self.in_play:
             self.set_in_play(True)
+        touching = frozenset(int(other[k]) for k in ks)
+        for k in ks:
+            part = int(other[k])
+            if part in self._touching:
+                continue
+            self._kick(d, int(k), part, 1.0 if int(g2[k]) == self._geom else -1.0)
+        self._touching = touching
+
+    def _kick(self, d: mujoco.MjData, k: int, part: int, sign: float) -> None:
+        normal = sign * d.contact.frame[k][:3]  # from the robot part to the ball
+        mujoco.mj_objectVelocity(self._m, d, mujoco.mjtObj.mjOBJ_GEOM, part, self._vel6, 0)
+        w, v = self._vel6[:3], self._vel6[3:]
+        v_part = v + np.cross(w, d.contact.pos[k] - d.geom_xpos[part])
+        approach = float((v_part - self._v_before) @ normal)
+        if approach <= KICK_MIN_SPEED_M_S:
+            return
+        ball_v = d.qvel[self._lin]
+        wanted = float(v_part @ normal) + KICK_RESTITUTION * approach
+        now = float(ball_v @ normal)
+        if wanted > now:
+            d.qvel[self._lin] = ball_v + (wanted - now) * normal

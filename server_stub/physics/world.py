@@ -95,8 +95,10 @@ class NaoWorld:
         self._foot_owner, self._geom_robot = c.foot_owner, c.geom_robot
         self._robot_dofs = c.robot_dofs
         in_play = self._ball.in_play if old is not None else False
-        self._ball = BallPhysics(c.model, c.ball_dadr, c.ball_geom,
-                                 np.array(sorted(c.geom_robot), dtype=np.intp), self.physics, in_play)
+        self._ball = BallPhysics(c.model, c.ball_qadr, c.ball_dadr, c.ball_geom,
+                                 np.array(sorted(c.geom_robot), dtype=np.intp),
+                                 np.array([r.root_qadr for r in self._robots.values()], dtype=np.intp),
+                                 self.physics, in_play)
         self._motors.configure(c)
         self._kin_dirty = False
         self._drop_derived()
@@ -208,6 +210,7 @@ class NaoWorld:
         sleepers = [r for r in self._robots.values() if r.asleep] if self.physics.auto_disable else []
         for r in sleepers:
             d.qvel[r.dof_adrs] = 0.0
+        self._ball.before_step(d)
         if commands_changed and self.predict_warm_start:
             self._motors.step_after_command_change(m, d, self._nsub, warm0)
         else:
