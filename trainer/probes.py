@@ -35,6 +35,13 @@ standing for 2 s under a P hold of its stand pose):
   trainer ``ball`` command: its travel after 0.5 s and 2 s and where it is after 6 s (m), read
   from every monitor frame. ``ball_bounce``: the ball dropped from 1 m: the top of its first
   rebound above the resting height (m) and where it rests.
+* ``kick``: the standing robot, the ball 1 cm in front of its right toe (PlayOn), draws the right
+  leg back (hip -25, knee -50, ankle 20 deg, 0.4 s), then drives hip and knee forward at 7 rad/s
+  (clamped at the motor's speed) for 0.3 s: how far the ball goes in 3.5 s (m) and its direction
+  (deg from +x).
+* ``ball_rebound``: the standing robot, the ball thrown at its right shin at 3 m/s from 0.45 m
+  (0.16 m up): its speed back along +x in the frames after it hit (m/s; ODE's bounce 0.8 sends it
+  back at about 2.4) and where it came closest (m in front of the torso).
 * ``step_contact`` / ``step_contact_quick``: the TFS walk of the starter gait (omega 0.48 rad per
   cycle) / of a quick shuffle (the paper GA's kind: omega 0.976, ck -42) walked for 6 s after
   PlayOn, the FRP of both feet read every cycle from 2 s on: the fraction of cycles with both feet
@@ -392,6 +399,49 @@ def probe_ball_bounce(rig: ProbeRig) -> dict[str, float]:
             "rest_z_m": zs[-1] if zs else math.nan}
 
 
+def probe_kick(rig: ProbeRig) -> dict[str, float]:
+    from agent.field import BALL_RADIUS_M
+    from agent.protocol.trainer_commands import ball_command, play_mode_command
+
+    x0, y0 = PROBE_XY_M
+    ball = (x0 + 0.16, y0 - 0.055, BALL_RADIUS_M)  # 1 cm in front of the standing robot's right toe
+    rig.place_standing()
+    rig.send(play_mode_command("PlayOn"), ball_command(ball, (0.0, 0.0, 0.0)))
+    rig.run(0.5, rig.hold())
+    back = {**rig.stand, "rlj3": -25.0, "rlj4": -50.0, "rlj5": 20.0}
+    rig.run(0.4, rig.hold(back))
+    rig.monitor.pop_snapshots()
+    swing = {**rig.zero, "rlj3": 7.0, "rlj4": 7.0}
+    rig.run(0.3, lambda w: swing)
+    rig.behaviour.script = rig.hold()
+    track = _ball_track(rig, 3.5)
+    dists = [math.dist(p[:2], ball[:2]) for p in track]
+    far = max(range(len(dists)), key=lambda i: dists[i]) if dists else 0
+    return {"ball_travel_m": dists[far] if dists else math.nan,
+            "ball_heading_deg": math.degrees(math.atan2(track[far][1] - ball[1], track[far][0] - ball[0]))
+            if track else math.nan}
+
+
+def probe_ball_rebound(rig: ProbeRig) -> dict[str, float]:
+    from agent.protocol.trainer_commands import ball_command, play_mode_command
+
+    x0, y0 = PROBE_XY_M
+    start = (x0 + 0.45, y0 - 0.055, 0.16)  # in front of the right shin, thrown back at it
+    rig.place_standing()
+    rig.send(play_mode_command("PlayOn"), ball_command((start[0], start[1], 0.042), (0.0, 0.0, 0.0)))
+    rig.run(0.5, rig.hold())
+    rig.monitor.pop_snapshots()
+    rig.send(ball_command(start, (-3.0, 0.0, 0.0)))
+    track = _ball_track(rig, 2.0)
+    first = next((i for i, p in enumerate(track) if p[2] > 0.1), 0)  # thrown: it rested at 0.042 before
+    track = track[first:]
+    xs = [p[0] for p in track]
+    hit = min(range(len(xs)), key=lambda i: xs[i]) if xs else 0
+    after = xs[hit + 1:hit + 4]
+    speed = (after[-1] - after[0]) / (0.04 * (len(after) - 1)) if len(after) >= 2 else math.nan
+    return {"rebound_speed_m_s": speed, "closest_x_m": xs[hit] - x0 if xs else math.nan}
+
+
 PROBES: dict[str, Callable[[ProbeRig], dict[str, float]]] = {
     "hip_pitch_hold": probe_hip_pitch_hold,
     "arm_track": probe_arm_track,
@@ -406,6 +456,8 @@ PROBES: dict[str, Callable[[ProbeRig], dict[str, float]]] = {
     "step_contact_quick": probe_step_contact_quick,
     "ball_roll": probe_ball_roll,
     "ball_bounce": probe_ball_bounce,
+    "kick": probe_kick,
+    "ball_rebound": probe_ball_rebound,
 }
 
 #: What the real server should give (rcssserver3d 0.7.3, for the summary's "target" column).

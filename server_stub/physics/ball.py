@@ -108,9 +108,15 @@ class BallPhysics:
 
     def _kick(self, d: mujoco.MjData, k: int, part: int, sign: float) -> None:
         normal = sign * d.contact.frame[k][:3]  # from the robot part to the ball
-        mujoco.mj_objectVelocity(self._m, d, mujoco.mjtObj.mjOBJ_GEOM, part, self._vel6, 0)
+        # the part's velocity at the end of the cycle's step (it hits the ball during the step)
+        m = self._m
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_comVel(m, d)
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_GEOM, part, self._vel6, 0)
         w, v = self._vel6[:3], self._vel6[3:]
-        v_part = v + np.cross(w, d.contact.pos[k] - d.geom_xpos[part])
+        contact_pos = d.geom_xpos[self._geom] - normal * float(m.geom_size[self._geom][0])
+        v_part = v + np.cross(w, contact_pos - d.geom_xpos[part])
         approach = float((v_part - self._v_before) @ normal)
         if approach <= KICK_MIN_SPEED_M_S:
             return
