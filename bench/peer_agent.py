@@ -1,17 +1,19 @@
 """A team's own agent on the stub and on the real rcssserver3d: FC Portugal's public player, side by side.
 
-    python bench/peer_agent.py --fcp DIR [--runs N] [--unum U ...] [--distance D ...] [--no-real]
+    python bench/peer_agent.py (--fcp DIR | --ut DIR) [--runs N] [--unum U ...] [--distance D ...] [--no-real]
                                [--duel-s S] [--json OUT]
 
-DIR is a folder prepared by ``../shared/tools/peers/fcp.sh setup SOURCE DIR`` (FCPCodebase is not
-a dependency and is never installed by the project; this is a development bench, not a test).
+``--fcp DIR``: a folder prepared by ``../shared/tools/peers/fcp.sh setup SOURCE DIR``; ``--ut DIR``: the
+UT Austin Villa base code built in DIR (``bench/peers/build_utaustinvilla.sh``). Neither is a
+dependency or installed by the project; this is a development bench, not a test.
 Each run starts a fresh server (a ``tfswalk stub`` process, or the rcssserver3d of
 ``$RCSSSERVER3D``, both in sync mode), one FCPCodebase player (its unum picks the robot type:
 1 -> 0, 2-4 -> 1, 5 -> 2, 6-8 -> 3, 9-11 -> 4), and reads the monitor stream:
 
 * ``approach``: the player moved to (-D, 0) facing the ball on the centre spot, PlayOn: the time
-  until the ball first moves (s), the torso's mean speed until then (m/s), and how far the ball
-  went in the 3 s after that first touch (m, its kick or dribble);
+  until the ball first moves (s), the torso's mean speed until then (m/s), and its first kick
+  within 8 s of that touch (the ball faster than 1.2 m/s: a dribble's pushes are slower): the
+  ball's speed then (m/s) and how far it went in the next 3 s (m);
 * ``duel``: a ``--duel-s`` 1-vs-0 from (-3, 0) toward the right goal: goals, the ball's largest x
   (m); after a goal the ball is put back on the centre spot and play goes on;
 * in both, falls (torso below 0.25 m) and get-ups (back above 0.32 m) per minute of game time.
@@ -47,6 +49,9 @@ TEAM = "FCPortugal"
 FALL_Z_M, UP_Z_M = 0.25, 0.32
 #: game seconds an approach may take before it counts as not reached
 APPROACH_LIMIT_S = 60.0
+#: a kick: the ball faster than this between two frames (m/s), within this long after the first touch (s)
+KICK_SPEED_M_S = 1.2
+KICK_WINDOW_S = 8.0
 
 
 def robot_type_of_unum(unum: int) -> int:
@@ -86,12 +91,23 @@ class Track:
 
 
 class Player:
-    """One FCPCodebase player process, stopped by its own handle."""
+    """One peer agent process (FCPCodebase or UT Austin Villa's base code), stopped by its own handle."""
 
-    def __init__(self, fcp_dir: str, agent_port: int, monitor_port: int, unum: int, log_path: Path) -> None:
+    def __init__(self, agent: str, agent_dir: str, agent_port: int, monitor_port: int, unum: int,
+                 log_path: Path) -> None:
         self._log = open(log_path, "wb")  # noqa: SIM115 - closed in stop()
-        self.proc = subprocess.Popen(["bash", str(FCP_SH), "run", fcp_dir, str(agent_port), str(monitor_port),
-                                      str(unum), TEAM], stdin=subprocess.DEVNULL, stdout=self._log,
+        env = dict(os.environ)
+        if agent == "fcp":
+            cmd = ["bash", str(FCP_SH), "run", agent_dir, str(agent_port), str(monitor_port), str(unum), TEAM]
+            cwd = None
+        else:  # UT Austin Villa base code, built in agent_dir (agentspark); its unum picks no type
+            rtype = robot_type_of_unum(unum)
+            cmd = ["./agentspark", "--host=127.0.0.1", "--port", str(agent_port), "--team", TEAM, "--unum",
+                   str(unum), "--type", str(rtype), "--paramsfile", "paramfiles/defaultParams.txt",
+                   "--paramsfile", f"paramfiles/defaultParams_t{rtype}.txt"]
+            cwd = agent_dir
+            env["LD_LIBRARY_PATH"] = f"{agent_dir}/libs:{env.get('LD_LIBRARY_PATH', '')}"
+        self.proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdin=subprocess.DEVNULL, stdout=self._log,
                                      stderr=subprocess.STDOUT, start_new_session=True)
 
     def stop(self) -> None:
@@ -143,9 +159,28 @@ def _set_up(mon: MonitorClient, unum: int, x_m: float) -> None:
     mon.pop_snapshots()
 
 
-def run_approach(kind: str, fcp_dir: str, unum: int, distance_m: float, work: Path) -> dict[str, float]:
+def first_kick(track: Track) -> tuple[float, float]:
+    """The first kick in ``track``: the first frame where the ball moves faster than
+    ``KICK_SPEED_M_S`` within ``KICK_WINDOW_S`` (a dribble's pushes are slower): its speed (m/s) and
+    how far the ball went in the 3 s from there (m); NaN, NaN if the player did not kick."""
+    t, b = track.t_s, track.ball
+    for i in range(1, len(b)):
+        if t[i] - t[0] > KICK_WINDOW_S:
+            break
+        dt = t[i] - t[i - 1]
+        if dt <= 0:
+            continue
+        v = math.dist(b[i][:2], b[i - 1][:2]) / dt
+        if v > KICK_SPEED_M_S:
+            start = b[i - 1]
+            rest = [p for tt, p in zip(t[i:], b[i:], strict=True) if tt - t[i - 1] <= 3.0]
+            return v, max(math.dist(p[:2], start[:2]) for p in rest)
+    return math.nan, math.nan
+
+
+def run_approach(kind: str, agent: tuple[str, str], unum: int, distance_m: float, work: Path) -> dict[str, float]:
     with _start_server(kind) as server:
-        player = Player(fcp_dir, server.agent_port, server.monitor_port, unum, work / f"fcp-{kind}-{unum}.log")
+        player = Player(*agent, server.agent_port, server.monitor_port, unum, work / f"{agent[0]}-{kind}-{unum}.log")
         try:
             with MonitorClient(server.host, server.monitor_port, timeout_s=30.0) as mon:
                 _set_up(mon, unum, -distance_m)
@@ -160,20 +195,22 @@ def run_approach(kind: str, fcp_dir: str, unum: int, distance_m: float, work: Pa
                 start = track.torso[0] if track.torso else (math.nan,) * 3
                 end = track.torso[-1] if track.torso else (math.nan,) * 3
                 speed = math.dist(start[:2], end[:2]) / t_touch if reached and t_touch > 0 else math.nan
-                kick = Track()
+                after = Track()
                 if reached:
-                    _follow(mon, unum, t_touch + 3.0, kick)
-                travel = max((math.dist(b[:2], (0.0, 0.0)) for b in kick.ball), default=math.nan)
+                    _follow(mon, unum, t_touch + KICK_WINDOW_S + 3.0, after)
+                launch, travel = first_kick(after)
                 falls, getups = track.falls_and_getups()
-                return {"time_to_ball_s": t_touch, "speed_m_s": speed, "kick_travel_m": travel,
+                return {"time_to_ball_s": t_touch, "speed_m_s": speed, "kick_speed_m_s": launch,
+                        "kick_travel_m": travel,
                         "falls_per_min": falls / track.minutes(), "getups_per_min": getups / track.minutes()}
         finally:
             player.stop()
 
 
-def run_duel(kind: str, fcp_dir: str, unum: int, duration_s: float, work: Path) -> dict[str, float]:
+def run_duel(kind: str, agent: tuple[str, str], unum: int, duration_s: float, work: Path) -> dict[str, float]:
     with _start_server(kind) as server:
-        player = Player(fcp_dir, server.agent_port, server.monitor_port, unum, work / f"fcp-duel-{kind}-{unum}.log")
+        player = Player(*agent, server.agent_port, server.monitor_port, unum,
+                        work / f"{agent[0]}-duel-{kind}-{unum}.log")
         try:
             with MonitorClient(server.host, server.monitor_port, timeout_s=30.0) as mon:
                 _set_up(mon, unum, -3.0)
@@ -196,7 +233,8 @@ def _summary(rows: list[dict[str, float]]) -> dict[str, tuple[float, float]]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--fcp", required=True, help="folder made by fcp.sh setup")
+    ap.add_argument("--fcp", help="folder made by fcp.sh setup (FC Portugal's player)")
+    ap.add_argument("--ut", help="a built UT Austin Villa base code folder (its agentspark binary)")
     ap.add_argument("--runs", type=int, default=2)
     ap.add_argument("--unum", type=int, action="append", help="uniform numbers (default 1)")
     ap.add_argument("--distance", type=float, action="append", help="approach distances, m (default 5 10 15)")
@@ -207,8 +245,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument("--work", type=Path, default=Path("runs/peer"))
     args = ap.parse_args(argv)
-    if not (Path(args.fcp) / "FCPCodebase").is_dir():
+    if (args.fcp is None) == (args.ut is None):
+        ap.error("give one peer agent: --fcp DIR or --ut DIR")
+    if args.fcp is not None and not (Path(args.fcp) / "FCPCodebase").is_dir():
         ap.error(f"{args.fcp}: no FCPCodebase there (prepare it with {FCP_SH} setup SOURCE DIR)")
+    if args.ut is not None and not (Path(args.ut) / "agentspark").is_file():
+        ap.error(f"{args.ut}: no agentspark binary there (build the UT Austin Villa base code with cmake . && make)")
+    agent = ("fcp", args.fcp) if args.fcp is not None else ("ut", str(Path(args.ut).resolve()))
     args.work.mkdir(parents=True, exist_ok=True)
     for item in args.stub_physics:
         STUB_ARGS.extend(["--physics", item])
@@ -217,13 +260,13 @@ def main(argv: list[str] | None = None) -> int:
     for unum in args.unum or [1]:
         for d in args.distance or [5.0, 10.0, 15.0]:
             for kind in kinds:
-                rows = [run_approach(kind, args.fcp, unum, d, args.work) for _ in range(args.runs)]
+                rows = [run_approach(kind, agent, unum, d, args.work) for _ in range(args.runs)]
                 results[f"approach {d:g} m|{kind}|{unum}"] = {"runs": rows, "summary": _summary(rows)}
                 print(f"approach {d:4.1f} m  {kind:4s} unum {unum} (type {robot_type_of_unum(unum)}): "
                       + "  ".join(f"{k} {m:.2f}±{s:.2f}" for k, (m, s) in _summary(rows).items()), flush=True)
         if args.duel_s > 0:
             for kind in kinds:
-                rows = [run_duel(kind, args.fcp, unum, args.duel_s, args.work) for _ in range(args.runs)]
+                rows = [run_duel(kind, agent, unum, args.duel_s, args.work) for _ in range(args.runs)]
                 results[f"duel {args.duel_s:g} s|{kind}|{unum}"] = {"runs": rows, "summary": _summary(rows)}
                 print(f"duel {args.duel_s:g} s  {kind:4s} unum {unum}: "
                       + "  ".join(f"{k} {m:.2f}±{s:.2f}" for k, (m, s) in _summary(rows).items()), flush=True)

@@ -154,6 +154,11 @@ PATTERNS: dict[str, tuple[ClientScript, ...]] = {
     "never_syn": (ClientScript("a", (Step("send", SCENE), Step("recv", drain=False),
                                      Step("send", _INIT.format(unum=1)), _lockstep(3, drain=False,
                                                                                 reply="(say hello)"))),),
+    # UT Austin Villa's base code: scene with (syn), block; its first reply carries init, every
+    # reply ends in (syn), one frame per receive
+    "ut_base": (ClientScript("a", (Step("send", SCENE + "(syn)"), Step("recv", drain=False),
+                                   Step("send", _INIT.format(unum=1) + "(syn)"),
+                                   _lockstep(30, drain=False))),),
     # scene and init at once, then block (agents that do not wait between the two)
     "scene_init": (ClientScript("a", (Step("send", SCENE), Step("send", _INIT.format(unum=1)),
                                       Step("recv"), _lockstep(30))),),
