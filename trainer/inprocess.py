@@ -40,6 +40,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
+from itertools import repeat
 
 import numpy as np
 
@@ -67,8 +68,12 @@ __all__ = ["PLAY_ON", "CycleState", "InProcessTrial", "perception_of", "wire_spe
 PLAY_ON = "PlayOn"
 
 
+_TWO = 2
+
+
 def _r2(v: np.ndarray | tuple[float, ...]) -> tuple[float, float, float]:
-    return (round(float(v[0]), 2), round(float(v[1]), 2), round(float(v[2]), 2))
+    a, b, c = v.tolist() if isinstance(v, np.ndarray) else v
+    return (round(float(a), _TWO), round(float(b), _TWO), round(float(c), _TWO))
 
 
 def perception_of(world: NaoWorld, rid: int, joint_names: tuple[str, ...], sim_time_s: float,
@@ -76,13 +81,17 @@ def perception_of(world: NaoWorld, rid: int, joint_names: tuple[str, ...], sim_t
     """The perception robot ``rid`` gets of the world's current state, as the stub writes it
     (2 decimals; ``joint_names`` in the server's ``HJ`` order; no ``See``, no ``hear``)."""
     angles = world.joint_angles_deg(rid)
+    if tuple(angles) == joint_names:  # the world's order is the server's: no look-ups
+        hj = dict(zip(joint_names, map(round, angles.values(), repeat(_TWO)), strict=True))
+    else:
+        hj = {n: round(float(angles[n]), _TWO) for n in joint_names}
     feet = world.foot_forces(rid)
     return Perception(
-        sim_time_s=round(sim_time_s, 2),
-        game_state=PerceivedGameState(game_time_s=round(game_time_s, 2), play_mode=play_mode),
+        sim_time_s=round(sim_time_s, _TWO),
+        game_state=PerceivedGameState(game_time_s=round(game_time_s, _TWO), play_mode=play_mode),
         gyro=GyroRate("torso", _r2(world.gyro_deg_s(rid))),
         accel=Acceleration("torso", _r2(world.accel_m_s2(rid))),
-        joint_angles_deg={n: round(float(angles[n]), 2) for n in joint_names},
+        joint_angles_deg=hj,
         foot_forces={k: ForceResistance(k, _r2(c), _r2(f)) for k, (c, f) in feet.items()},
     )
 
@@ -90,11 +99,13 @@ def perception_of(world: NaoWorld, rid: int, joint_names: tuple[str, ...], sim_t
 def wire_speeds(max_speed_rad_s: Mapping[str, float], speeds_rad_s: Mapping[str, float]) -> dict[str, float]:
     """Hinge speeds as the server reads them from the agent's ``he`` effectors: clamped to each
     joint's maximum and rounded to the effector's :data:`~agent.protocol.effectors.HINGE_DECIMALS`
-    (``round`` gives the float the server parses from ``%.4f``; -0 is written 0)."""
+    (``round`` gives the float the server parses from ``%.4f``; -0 is written 0; NaN reads as
+    the lower bound, as ``min(vmax, max(-vmax, nan))`` gives)."""
     out: dict[str, float] = {}
     for name, v in speeds_rad_s.items():
         vmax = max_speed_rad_s[name]
-        out[name] = round(min(vmax, max(-vmax, float(v))), HINGE_DECIMALS) + 0.0
+        v = float(v)
+        out[name] = round(v if -vmax <= v <= vmax else (vmax if v > vmax else -vmax), HINGE_DECIMALS) + 0.0
     return out
 
 
@@ -106,7 +117,7 @@ class MonitorTorsoView:
 
     def __init__(self) -> None:
         self._sent: np.ndarray | None = None
-        self._seen: np.ndarray = np.eye(4)
+        self._seen: tuple[tuple[float, float, float], float] = ((0.0, 0.0, 0.0), 1.0)
 
     def full_state(self) -> None:
         """The next frame is a full state (the stub requests one after a stand reset)."""
@@ -117,9 +128,9 @@ class MonitorTorsoView:
         sent = self._sent
         if sent is None or bool(np.any(np.abs(torso_world_4x4 - sent) > SLT_CHANGE_THRESHOLD)):
             self._sent = torso_world_4x4.copy()
-            self._seen = np.array([[float(format_g(float(v))) for v in row] for row in torso_world_4x4])
-        m = self._seen
-        return (float(m[0, 3]), float(m[1, 3]), float(m[2, 3])), float(m[2, 2])
+            (_, _, _, x), (_, _, _, y), (_, _, up_z, z) = torso_world_4x4[:3].tolist()
+            self._seen = ((float(format_g(x)), float(format_g(y)), float(format_g(z))), float(format_g(up_z)))
+        return self._seen
 
 
 @dataclass(frozen=True, slots=True)
@@ -233,7 +244,7 @@ class InProcessTrial:
         if judge is not None:
             judge.perceive(float(self.world_model.game_time_s or 0.0), self.world_model.foot_forces)
             if (self.walk_cycles - 1) % MONITOR_EVERY_CYCLES == 0 and not self.judged:
-                seen_pos, seen_up_z = self.monitor.frame(self.world.body_pose_array(self.robot_id)[self._torso_part])
+                seen_pos, seen_up_z = self.monitor.frame(self.world.body_part_pose(self.robot_id, self._torso_part))
                 self.judged = judge.update(float(format_g(self.game_time_s)), seen_pos, seen_up_z)
 
     def torso(self) -> tuple[np.ndarray, float]:

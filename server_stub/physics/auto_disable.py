@@ -47,7 +47,7 @@ def apply_auto_disable(m: mujoco.MjModel, d: mujoco.MjData, robots: Iterable[Rob
         # the torso is one of the bodies: its own speed decides at once while the robot moves
         # (free joint: world linear velocity of the torso centre, and its angular velocity)
         a = r.root_dadr
-        vx, vy, vz, wx, wy, wz = qvel[a : a + 6]
+        vx, vy, vz, wx, wy, wz = qvel[a : a + 6].tolist()
         if vx * vx + vy * vy + vz * vz > limit2 or wx * wx + wy * wy + wz * wz > limit2:
             r.idle_cycles = 0
             continue

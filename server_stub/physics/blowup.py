@@ -37,14 +37,16 @@ class BlowUpGuard:
 
     def unstable(self, d: mujoco.MjData, robot_dofs: np.ndarray) -> bool:
         """The last cycle blew up (a new bad-state warning, or a robot dof too fast or NaN)."""
-        bad = sum(d.warning[w].number for w in _BAD_WARNINGS)
+        counts = d.warning.number
+        bad = sum(int(counts[w]) for w in _BAD_WARNINGS)
         if bad != self.bad_seen:
             self.bad_seen = bad
             return True
         if robot_dofs.size == 0:
             return False
-        speed = float(np.max(np.abs(d.qvel[robot_dofs])))
-        return not speed <= MAX_SANE_ROBOT_SPEED  # also catches NaN
+        v = d.qvel[robot_dofs]
+        # not (|v| <= limit) for every dof: also catches NaN (a NaN maximum compares False)
+        return not (v.max() <= MAX_SANE_ROBOT_SPEED and -MAX_SANE_ROBOT_SPEED <= v.min())
 
     def recover(self, m: mujoco.MjModel, d: mujoco.MjData, robots: Sequence[RobotRecord], nsub: int,
                 cycle_s: float, start: tuple[np.ndarray, np.ndarray, np.ndarray, float],

@@ -107,7 +107,7 @@ class MotorBank:
         if not self.any_pending:
             return False
         cmd = resolve_commands(self.pending, self.cmd, d.qpos[self.hinge_qadr], self.rule_lo, self.rule_hi)
-        changed = not np.array_equal(cmd, self.cmd)
+        changed = bool((cmd != self.cmd).any())  # np.array_equal's answer (no NaN in force), cheaper
         self.cmd = cmd
         self.pending.fill(np.nan)
         self.any_pending = False
@@ -149,7 +149,7 @@ class MotorBank:
         dadr = self.hinge_dadr
         reach = (self.cmd - d.qvel[dadr]) / m.opt.timestep
         limit = MOTOR_MAX_TORQUE_NM / d.M[self.hinge_mdiag]
-        d.qacc_warmstart[dadr] = np.clip(reach, -limit, limit)
+        d.qacc_warmstart[dadr] = np.minimum(np.maximum(reach, -limit), limit)  # np.clip, cheaper
         mujoco.mj_step(m, d, 1)
         if nsub > 1:
             d.qacc_warmstart[:] = steady_qacc

@@ -307,6 +307,17 @@ class NaoWorld:
             cache = self._pose_cache = all_body_poses(self.data, list(self._robots.values()))
         return cache[r.rid].copy()
 
+    def body_part_pose(self, rid: int, index: int) -> np.ndarray:
+        """World 4x4 pose of robot ``rid``'s body part ``body_part_names(rid)[index]`` (a new array;
+        the same numbers as that row of :meth:`body_pose_array`, without computing the others)."""
+        body = int(self._robot(rid).body_ids[index])
+        self._ensure_kinematics()
+        t = np.empty((4, 4))
+        t[:3, :3] = self.data.xmat[body].reshape(3, 3)
+        t[:3, 3] = self.data.xpos[body]
+        t[3, :] = (0.0, 0.0, 0.0, 1.0)
+        return t
+
     def body_part_names(self, rid: int) -> tuple[str, ...]:
         """SimSpark body part names of robot ``rid``, in the order of :meth:`body_pose_array`."""
         return self._robot(rid).part_names
