@@ -117,6 +117,18 @@ def test_a_trial_does_not_depend_on_the_trials_before_it() -> None:
 
 @pytest.mark.parametrize("trial_spec", [PAPER_TRIAL.with_duration(3.0), RUN_TRIAL.with_duration(3.0)],
                          ids=["paper", "run"])
+def test_leaving_the_feet_out_of_perceptions_no_judge_reads_changes_no_result(trial_spec) -> None:  # type: ignore[no-untyped-def]
+    with_feet = InProcessTrial(STARTER, trial_spec)
+    lean = InProcessTrial(STARTER, trial_spec, perceive_feet=False)
+    for genes in (STARTER.genes, WILD):
+        assert lean.evaluate(genes, (0.002, -0.001, 0.3)) == with_feet.evaluate(genes, (0.002, -0.001, 0.3))
+    # the run challenge scores the feet: its perceptions keep them; the paper trial's do not
+    assert bool(lean.world_model.foot_forces) == lean.judge.reads_foot_forces
+    assert with_feet.world_model.foot_forces
+
+
+@pytest.mark.parametrize("trial_spec", [PAPER_TRIAL.with_duration(3.0), RUN_TRIAL.with_duration(3.0)],
+                         ids=["paper", "run"])
 def test_in_process_and_socket_trials_are_the_same_on_the_trainers_own_stub(trial_spec) -> None:  # type: ignore[no-untyped-def]
     """Bit for bit (measured: 20 of 20 trials, 10 random Table I gaits and the starter, paper-ga and a
     falling gait, 8 s paper and 6 s run trials, random start jitter)."""

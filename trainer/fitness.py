@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
+from typing import ClassVar
 
 from agent.field import (
     FIELD_HALF_LENGTH_M,
@@ -177,6 +178,9 @@ class PaperTrialJudge:
     scored at the fall), or the torso within ``wall_margin_m`` of a wall/obstacle
     (``limit``, scored by :func:`extrapolated_fitness`). Then read :meth:`result`.
     """
+
+    #: the paper's fitness does not score the feet (``trainer.judges.Judge``)
+    reads_foot_forces: ClassVar[bool] = False
 
     start_xy: tuple[float, float]
     start_heading_deg: float

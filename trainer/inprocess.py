@@ -77,22 +77,23 @@ def _r2(v: np.ndarray | tuple[float, ...]) -> tuple[float, float, float]:
 
 
 def perception_of(world: NaoWorld, rid: int, joint_names: tuple[str, ...], sim_time_s: float,
-                  game_time_s: float, play_mode: str) -> Perception:
+                  game_time_s: float, play_mode: str, feet: bool = True) -> Perception:
     """The perception robot ``rid`` gets of the world's current state, as the stub writes it
-    (2 decimals; ``joint_names`` in the server's ``HJ`` order; no ``See``, no ``hear``)."""
+    (2 decimals; ``joint_names`` in the server's ``HJ`` order; no ``See``, no ``hear``; no
+    ``FRP`` at all when ``feet`` is False)."""
     angles = world.joint_angles_deg(rid)
     if tuple(angles) == joint_names:  # the world's order is the server's: no look-ups
         hj = dict(zip(joint_names, map(round, angles.values(), repeat(_TWO)), strict=True))
     else:
         hj = {n: round(float(angles[n]), _TWO) for n in joint_names}
-    feet = world.foot_forces(rid)
+    frp = {k: ForceResistance(k, _r2(c), _r2(f)) for k, (c, f) in world.foot_forces(rid).items()} if feet else {}
     return Perception(
         sim_time_s=round(sim_time_s, _TWO),
         game_state=PerceivedGameState(game_time_s=round(game_time_s, _TWO), play_mode=play_mode),
         gyro=GyroRate("torso", _r2(world.gyro_deg_s(rid))),
         accel=Acceleration("torso", _r2(world.accel_m_s2(rid))),
         joint_angles_deg=hj,
-        foot_forces={k: ForceResistance(k, _r2(c), _r2(f)) for k, (c, f) in feet.items()},
+        foot_forces=frp,
     )
 
 
@@ -153,10 +154,16 @@ class InProcessTrial:
     :meth:`start`, then :meth:`step` with any command (the behaviour's, or a policy's) per
     cycle, reading :attr:`world_model` (what the agent knows) and :meth:`torso` (the truth).
     ``world`` and ``robot_id`` are public for renderers and benchmarks.
+
+    ``perceive_feet`` False: the perceptions carry ``FRP`` only while the trial's judge reads the
+    feet (:attr:`trainer.judges.Judge.reads_foot_forces`); the walk behaviour never reads them,
+    so the judged results are the same, without the contact decoding per cycle (training's
+    workers). True (the default): every perception has the stub's ``FRP``.
     """
 
     def __init__(self, template: Gait, trial: TrialSpec, robot_type: int = 0,
-                 substep_s: float = DEFAULT_TIMESTEP_S, physics: PhysicsParams = DEFAULT_PHYSICS) -> None:
+                 substep_s: float = DEFAULT_TIMESTEP_S, physics: PhysicsParams = DEFAULT_PHYSICS,
+                 perceive_feet: bool = True) -> None:
         self.template = template
         self.trial = trial
         self.robot_type = robot_type
@@ -184,6 +191,8 @@ class InProcessTrial:
         self.judged = False
         self._queued: dict[str, float] = {}
         self._fell = False
+        self.perceive_feet = perceive_feet
+        self._feet = perceive_feet
 
     # ------------------------------------------------------------------ the start
     def start(self, gait: Gait | None = None, jitter: tuple[float, float, float] = (0.0, 0.0, 0.0),
@@ -210,6 +219,7 @@ class InProcessTrial:
             if on_settle_cycle is not None:
                 on_settle_cycle()
         self.judge = make_judge(trial, self.start_xy, self.start_heading_deg)
+        self._feet = self.perceive_feet or self.judge.reads_foot_forces
         self.monitor.full_state()
         self.world_model = WorldModel(self.robot_type)
         self._queued = {}
@@ -235,7 +245,7 @@ class InProcessTrial:
         self.game_time_s += CYCLE_S  # the stub's game clock: + one cycle per step in PlayOn
         self.walk_cycles += 1
         p = perception_of(self.world, self.robot_id, self.joint_names, now_s, self.game_time_s,
-                          PLAY_ON)
+                          PLAY_ON, self._feet)
         self.world_model.update(p)
         pos, up_z = self.torso()
         if not self._fell and is_fallen(up_z, float(pos[2])):

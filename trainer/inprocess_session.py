@@ -71,7 +71,7 @@ class InProcessSession:
         if self._trial is None:
             params = parse_physics_overrides(self._base_physics + self._physics)
             self._trial = InProcessTrial(self.template, self.spec.trial, robot_type=self.spec.robot_type,
-                                         substep_s=self._substep_s, physics=params)
+                                         substep_s=self._substep_s, physics=params, perceive_feet=False)
         return self._trial
 
     def use_physics(self, variant: str) -> None:

@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import ClassVar, Protocol
 
 from agent.protocol.perceptors import ForceResistance
 from trainer.fitness import (
@@ -46,6 +46,9 @@ MAX_EXTRA_PERCEPTIONS = 4
 
 class Judge(Protocol):
     """The referee of one trial (see the module docstring for the two input streams)."""
+
+    #: :meth:`perceive` reads the FRP (a driver may leave the feet out of the perceptions otherwise)
+    reads_foot_forces: ClassVar[bool]
 
     def update(self, t_s: float, pos_m: Sequence[float], up_z: float) -> bool:
         """One monitor sample: game time since PlayOn, torso world position (x, y, z), up-vector z.
@@ -84,6 +87,9 @@ class RunChallengeJudge:
     The track ends at a fall, at ``duration_s`` or at ``finish_x_m``. ``distance_m`` /
     ``deviation_m`` of the result are world x / y of the last sample from the start.
     """
+
+    #: the score counts the perceptions with both feet off the ground
+    reads_foot_forces: ClassVar[bool] = True
 
     start_xy: tuple[float, float]
     duration_s: float

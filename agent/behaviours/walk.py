@@ -110,13 +110,29 @@ class WalkBehaviour:
         #: time integral of heading_deg since PlayOn, deg*s
         self.heading_integral_deg_s = 0.0
         self._last_gyro_cycle: int | None = None
-        self.last_targets_deg: dict[str, float] = {}
+        self._last_targets_deg: dict[str, float] = {}
+        #: (PD, targets) of the last act, clamped into last_targets_deg when that is read
+        self._last_unclamped: tuple[PdController, dict[str, float]] | None = None
         self.last_target_rates_deg_s: dict[str, float] = {}
+        self._stand_cache: tuple[Gait, dict[str, float]] | None = None
         self._posture_cache: tuple[Gait, dict[str, float]] | None = None
         #: the play mode last reported at INFO while standing (the log names each change once)
         self._reported_mode: str | None = None
 
     # ------------------------------------------------------------------ public API
+
+    @property
+    def last_targets_deg(self) -> dict[str, float]:
+        """The joint targets (deg) the last :meth:`act` aimed at, clamped as the PD clamps them."""
+        if self._last_unclamped is not None:
+            pd, targets = self._last_unclamped
+            self._last_targets_deg = pd.clamp_targets(targets)
+            self._last_unclamped = None
+        return self._last_targets_deg
+
+    @last_targets_deg.setter
+    def last_targets_deg(self, targets_deg: dict[str, float]) -> None:
+        self._last_targets_deg, self._last_unclamped = targets_deg, None
 
     @property
     def gait(self) -> Gait:
@@ -182,7 +198,7 @@ class WalkBehaviour:
         else:
             targets, trates = self._stand_targets(self._pending)
         speeds = self._pd.speeds(targets, trates, angles, rates, self._in_flight)
-        self.last_targets_deg = self._pd.clamp_targets(targets)
+        self._last_unclamped = (self._pd, targets)
         self.last_target_rates_deg_s = trates
         self._in_flight = dict(speeds)
         return Action(joint_speeds_rad_s=speeds)
@@ -247,7 +263,9 @@ class WalkBehaviour:
         t = walk_clock_s(gait, elapsed_cycles)
         phase = self._phase(gait, t)
         self.phase_rad = wrap_phase(phase)
-        s_t, _ = self._stand_targets(gait)
+        if self._stand_cache is None or self._stand_cache[0] is not gait:
+            self._stand_cache = (gait, self._stand_targets(gait)[0])
+        s_t = self._stand_cache[1]  # read only
         targets, rates, self.ramp = walk_targets(gait, t, phase, s_t, self._posture(gait),
                                                  heading_correction(gait, self.heading_deg,
                                                                     self.heading_integral_deg_s))

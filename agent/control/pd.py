@@ -101,6 +101,10 @@ class PdController:
     stop_guard_deg: float | None = DEFAULT_STOP_GUARD_DEG
     _joints: dict[str, JointSpec] = field(init=False, repr=False)
     _rows: dict[str, tuple[float, float, float, float, float]] = field(init=False, repr=False)
+    #: per joint, for :meth:`speeds`: the row plus the clamp bounds of the target (or the midpoint
+    #: of an empty range) and the stop guard's bounds; built for the settings in ``_fast_key``
+    _fast_rows: dict[str, tuple[float, ...]] = field(init=False, repr=False, default_factory=dict)
+    _fast_key: tuple[float, float | None] | None = field(init=False, repr=False, default=None)
 
     def __post_init__(self) -> None:
         self._joints = joint_by_perceptor(self.robot_type)
@@ -139,13 +143,15 @@ class PdController:
         Same arithmetic as :meth:`speed` per joint (inlined: this runs for ~22 joints every cycle).
         """
         out: dict[str, float] = {}
-        rows = self._rows
+        key = (self.margin_deg, self.stop_guard_deg)
+        if key != self._fast_key:
+            self._fast_rows = self._build_fast_rows()
+            self._fast_key = key
+        rows = self._fast_rows
         fl_map = in_flight_rad_s or {}
-        margin = self.margin_deg
         delay = self.delay_s
         dt = self.cycle_s
-        guard = self.stop_guard_deg
-        use_guard = guard is not None and dt > 0.0
+        use_guard = self.stop_guard_deg is not None and dt > 0.0
         rate_get = rates_deg_s.get
         trate_get = target_rates_deg_s.get
         fl_get = fl_map.get
@@ -157,11 +163,10 @@ class PdController:
             angle = angle_get(name)
             if angle is None:
                 continue
-            lo, hi, vmax, kp, kd = row
+            lo, hi, vmax, kp, kd, t_lo, t_hi, mid, g_hi, g_lo = row
             # clamp_target_deg
-            t_lo, t_hi = lo + margin, hi - margin
-            if t_lo > t_hi:
-                tgt = 0.5 * (lo + hi)
+            if mid is not None:
+                tgt = mid
             else:
                 tgt = t_lo if target < t_lo else t_hi if target > t_hi else target
             rate = rate_get(name, 0.0)
@@ -170,8 +175,8 @@ class PdController:
             v = (kp * (tgt - pred) + kd * (trate_get(name, 0.0) - rate)) * DEG
             # limit_speed_rad_s
             if use_guard:
-                v_hi = (hi - guard - pred) * DEG / dt
-                v_lo = (lo + guard - pred) * DEG / dt
+                v_hi = (g_hi - pred) * DEG / dt
+                v_lo = (g_lo - pred) * DEG / dt
                 if v_lo <= v_hi:
                     v = v_hi if v > v_hi else v_lo if v < v_lo else v
             if v > vmax:
@@ -181,6 +186,18 @@ class PdController:
             if (angle >= hi and v > 0.0) or (angle <= lo and v < 0.0):
                 v = 0.0
             out[name] = v
+        return out
+
+    def _build_fast_rows(self) -> dict[str, tuple[float, ...]]:
+        """Per joint: (min, max, max speed, kp, kd, target low, target high, midpoint or None,
+        max - guard, min + guard), the same sums :meth:`speed` forms per call."""
+        margin = self.margin_deg
+        guard = 0.0 if self.stop_guard_deg is None else self.stop_guard_deg
+        out: dict[str, tuple[float, ...]] = {}
+        for name, (lo, hi, vmax, kp, kd) in self._rows.items():
+            t_lo, t_hi = lo + margin, hi - margin
+            mid = 0.5 * (lo + hi) if t_lo > t_hi else None
+            out[name] = (lo, hi, vmax, kp, kd, t_lo, t_hi, mid, hi - guard, lo + guard)  # type: ignore[assignment]
         return out
 
     def clamp_targets(self, targets_deg: Mapping[str, float]) -> dict[str, float]:
