@@ -222,12 +222,19 @@ def _check_template(cfg: Any) -> None:
               help="MuJoCo step of the own stub, s.  [default: 0.02]")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object per trial.")
 @click.option("--record", "record_path", type=click.Path(dir_okay=False),
-              help="Record the first trial's target and measured leg angles (CSV) for tfswalk plot-trajectory.")
+              help="Record the first trial's target and measured leg angles (CSV) for tfswalk plot-trajectory "
+                   "(the trials then walk one after the other on a stub process).")
+@click.option("--workers", type=click.IntRange(1), help="Processes walking the own stub's trials.  "
+              "[default: one per core; a server takes one trial at a time]")
+@click.option("--engine", type=click.Choice(["inprocess", "socket"]), default="inprocess", show_default=True,
+              help="How the own stub's trials run: in the worker processes (the same results bit for bit, faster) "
+                   "or on stub server processes over TCP.")
 @click.option("--log-level", default="WARNING", show_default=True, help="Logging level (stderr).",
               type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
 def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server: str | None, real_server: bool,
              rcssserver3d: str | None, repeats: int,
-             seed: int, stub_timestep_s: float | None, as_json: bool, record_path: str | None, log_level: str) -> None:
+             seed: int, stub_timestep_s: float | None, as_json: bool, record_path: str | None,
+             workers: int | None, engine: str, log_level: str) -> None:
     """Walk one gait: prints distance, speed, deviation and fall time per trial."""
     logging.basicConfig(level=log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
     from agent.cli import check_output_file
@@ -262,7 +269,16 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
         address = group.addresses[0]
     spec = WorkerSpec(trial=spec_trial, gait_template=gait_to_dict(gait),
                       server=ServerAddress.parse(address) if address else None,
-                      stub_args=stub_args(stub_timestep_s))
+                      stub_args=stub_args(stub_timestep_s), engine=engine)
+    if record_path is None:
+        try:
+            rows = _evaluate_batch(spec, gait.genes, [jitter_for(seed, 0, 0, r, 5.0, 0.5) for r in range(repeats)],
+                                   workers, as_json)
+        finally:
+            if group is not None:
+                group.stop()
+        _print_evaluate_mean(rows, as_json)
+        return
     session = TrialSession(spec)
     if record_path is not None:
         from agent.recording import TrajectoryRecorder
@@ -282,14 +298,7 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
                 session.recorder.close()
                 session.recorder = None
             rows.append(res)
-            if as_json:
-                click.echo(json.dumps(res.as_dict()))
-            else:
-                fall = f"fell at {res.fall_time_s:.2f} s" if res.fell else "no fall"
-                note = " (extrapolated at the wall)" if res.extrapolated else ""
-                click.echo(f"trial {r}: distance {res.distance_m:.2f} m in {res.sim_time_s:.2f} s, speed "
-                           f"{res.mean_speed_m_s:.3f} m/s, deviation {res.deviation_m:+.2f} m, {fall}, "
-                           f"fitness {res.fitness:.2f}{note}")
+            _echo_trial(r, res, as_json)
     except ServerSettingsError as exc:
         raise click.ClickException(f"the server is not set up for trials: {exc}") from exc
     except (ConnectionError, TimeoutError) as exc:
@@ -300,11 +309,68 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
         session.close()
         if group is not None:
             group.stop()
-    if repeats > 1 and not as_json:
+    _print_evaluate_mean(rows, as_json)
+
+
+def _echo_trial(index: int, res: Any, as_json: bool) -> None:
+    """One trial's line of ``tfswalk evaluate`` (or its JSON object)."""
+    if as_json:
+        click.echo(json.dumps(res.as_dict()))
+        return
+    fall = f"fell at {res.fall_time_s:.2f} s" if res.fell else "no fall"
+    note = " (extrapolated at the wall)" if res.extrapolated else ""
+    click.echo(f"trial {index}: distance {res.distance_m:.2f} m in {res.sim_time_s:.2f} s, speed "
+               f"{res.mean_speed_m_s:.3f} m/s, deviation {res.deviation_m:+.2f} m, {fall}, "
+               f"fitness {res.fitness:.2f}{note}")
+
+
+def _print_evaluate_mean(rows: list[Any], as_json: bool) -> None:
+    if len(rows) > 1 and not as_json:
         import statistics
 
-        click.echo(f"mean over {repeats}: speed {statistics.mean(r.mean_speed_m_s for r in rows):.3f} m/s, "
+        click.echo(f"mean over {len(rows)}: speed {statistics.mean(r.mean_speed_m_s for r in rows):.3f} m/s, "
                    f"distance {statistics.mean(r.distance_m for r in rows):.2f} m, "
                    f"|deviation| {statistics.mean(abs(r.deviation_m) for r in rows):.2f} m, "
-                   f"falls {sum(r.fell for r in rows)}/{repeats}")
+                   f"falls {sum(r.fell for r in rows)}/{len(rows)}")
+
+
+def _evaluate_batch(spec: Any, genes: tuple[float, ...], jitters: list[tuple[float, float, float]],
+                    workers: int | None, as_json: bool) -> list[Any]:
+    """The trials of ``tfswalk evaluate`` on all cores (``trainer.trial_batch``), each printed in order
+    as soon as the ones before it are in, with a progress bar on stderr; a failed trial is a one-line error."""
+    from trainer.fitness import TrialResult
+    from trainer.report import ProgressBar
+    from trainer.trial_batch import walk_batch
+    from trainer.worker import EvalTask
+
+    tasks = [EvalTask(r, 0, 0, r, tuple(genes), j) for r, j in enumerate(jitters)]
+    progress = ProgressBar(len(tasks), sys.stderr, label="trials") if len(tasks) > 1 else None
+    done: dict[int, TrialResult] = {}
+    errors: list[str] = []
+    shown = 0
+
+    def on_result(i: int, payload: dict[str, Any]) -> None:
+        nonlocal shown
+        if "error" in payload:
+            errors.append(f"trial {i}: {payload['error']}")
+            res = TrialResult.from_dict({**payload, "fitness": float("nan"), "distance_m": float("nan"),
+                                         "deviation_m": float("nan"), "fell": False, "fall_time_s": None,
+                                         "sim_time_s": 0.0, "end_reason": "error"})
+        else:
+            res = TrialResult.from_dict(payload)
+        done[i] = res
+        if progress is not None:
+            progress.update(best=res.fitness)
+        while shown in done and not errors:
+            if progress is not None and progress.is_tty and progress.done < progress.total:
+                sys.stderr.write("\n")
+            _echo_trial(shown, done[shown], as_json)
+            shown += 1
+
+    walk_batch(spec, tasks, workers, on_result)
+    if progress is not None:
+        progress.finish()
+    if errors:
+        raise click.ClickException(f"trial failed: {errors[0]}")
+    return [done[i] for i in range(len(tasks))]
 from trainer.render_cli import render  # noqa: E402, F401

@@ -159,3 +159,8 @@ def _evaluate_with_retries(session: Any, task: EvalTask, max_attempts: int) -> d
         out["worker_pid"] = os.getpid()
         return out
     return {"error": "; ".join(errors), "fitness": float("nan"), "attempts": max_attempts, "worker_pid": os.getpid()}
+
+
+def evaluate_task(session: Any, task: EvalTask, max_attempts: int) -> dict[str, Any]:
+    """One task on ``session`` as a worker walks it (retries, restarts, the error result); the payload."""
+    return _evaluate_with_retries(session, task, max_attempts)
