@@ -24,6 +24,7 @@ import multiprocessing as mp
 import statistics
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
+from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -170,6 +171,11 @@ class SideSpec:
     seed: int = 1
     template: dict[str, Any] = field(default_factory=dict)
     rcssserver3d: str | None = None
+    #: the own stub's trials: ``inprocess`` (in worker processes, the same results bit for bit as
+    #: over sockets; stub options it cannot follow walk over sockets) or ``socket`` (a stub process)
+    engine: str = "inprocess"
+    #: processes walking the own stub's trials (None: one per core); a server walks one at a time
+    workers: int | None = None
 
     @property
     def label(self) -> str:
@@ -192,12 +198,12 @@ def parse_side(server: str) -> tuple[str, tuple[str, ...]]:
     return "address", (str(ServerAddress.parse(server)),)
 
 
-def run_side(spec: SideSpec, gait_set: GaitSet) -> list[GaitOutcome]:
-    """Walk every gait of the set ``spec.repeats`` times on ``spec.server``; results in set order."""
+def side_worker_spec(spec: SideSpec, gait_set: GaitSet, address: Any = None) -> Any:
+    """The :class:`trainer.worker.WorkerSpec` the trials of ``spec`` run with (``address``: the
+    server of a ``real`` / ``HOST:AP:MP`` side)."""
     from agent.gait.gait_file import gait_to_dict, load_gait
-    from trainer.rcssserver3d import RealServer, find_rcssserver3d
-    from trainer.session import TrialSession
-    from trainer.training import DEFAULT_TEMPLATE, jitter_for, stub_args
+    from trainer.inprocess_session import world_settings
+    from trainer.training import DEFAULT_TEMPLATE, stub_args
     from trainer.trial_spec import trial_by_name
     from trainer.worker import ServerAddress, WorkerSpec
 
@@ -206,37 +212,73 @@ def run_side(spec: SideSpec, gait_set: GaitSet) -> list[GaitOutcome]:
     if spec.trial_duration_s is not None:
         trial = trial.with_duration(spec.trial_duration_s)
     template = spec.template or gait_to_dict(load_gait(gait_set.template or DEFAULT_TEMPLATE))
+    if kind == "address":
+        address = ServerAddress.parse(args[0])
+    engine = spec.engine
+    if kind == "stub" and engine == "inprocess":
+        try:
+            world_settings((*stub_args(), *args))
+        except ValueError:
+            engine = "socket"  # a stub option only a stub process follows
+    return WorkerSpec(trial=trial, gait_template=template, server=address if kind != "stub" else None,
+                      stub_args=(*stub_args(), *args) if kind == "stub" else (), engine=engine)
+
+
+def run_side(spec: SideSpec, gait_set: GaitSet, on_trial: Callable[[], None] | None = None) -> list[GaitOutcome]:
+    """Walk every gait of the set ``spec.repeats`` times on ``spec.server``; results in set order.
+
+    The trials go through :func:`trainer.trial_batch.walk_batch` (the own stub's on ``spec.workers``
+    processes); ``on_trial`` runs after each. A trial that fails after the worker's retries raises
+    :class:`trainer.trial_batch.TrialFailed`."""
+    from trainer.fitness import TrialResult
+    from trainer.rcssserver3d import RealServer, find_rcssserver3d
+    from trainer.training import jitter_for
+    from trainer.trial_batch import TrialFailed, walk_batch
+    from trainer.worker import EvalTask, ServerAddress
+
+    kind, _ = parse_side(spec.server)
     real: RealServer | None = None
     address: ServerAddress | None = None
     if kind == "real":
         real = RealServer.start(find_rcssserver3d(spec.rcssserver3d))
         address = ServerAddress.parse(real.address)
-    elif kind == "address":
-        address = ServerAddress.parse(args[0])
-    wspec = WorkerSpec(trial=trial, gait_template=template, server=address,
-                       stub_args=(*stub_args(), *args) if kind == "stub" else ())
-    session = TrialSession(wspec)
-    out = []
+    tasks = [EvalTask(gi * spec.repeats + r, 0, gi, r, tuple(g.genes), jitter_for(spec.seed, 0, gi, r, 5.0, 0.5))
+             for gi, g in enumerate(gait_set.gaits) for r in range(spec.repeats)]
     try:
-        for gi, g in enumerate(gait_set.gaits):
-            res = []
-            for r in range(spec.repeats):
-                res.append(session.evaluate(g.genes, jitter_for(spec.seed, 0, gi, r, 5.0, 0.5)))
-            out.append(GaitOutcome(g.name, g.genes, tuple(x.fitness for x in res), tuple(x.fell for x in res),
-                                   tuple(x.fall_time_s for x in res), tuple(x.distance_m for x in res),
-                                   tuple(x.sim_time_s for x in res), tuple(x.deviation_m for x in res)))
-            log.info("%s %s: fitness %.2f, %d/%d fell", spec.label, g.name, out[-1].mean_fitness, sum(out[-1].fell),
-                     spec.repeats)
+        wspec = side_worker_spec(spec, gait_set, address)
+        payloads = walk_batch(wspec, tasks, spec.workers, None if on_trial is None else lambda i, p: on_trial())
     finally:
-        session.close()
         if real is not None:
             real.stop()
+    out = []
+    for gi, g in enumerate(gait_set.gaits):
+        rows = payloads[gi * spec.repeats:(gi + 1) * spec.repeats]
+        failed = [p["error"] for p in rows if "error" in p]
+        if failed:
+            raise TrialFailed(f"{spec.label}: a trial of {g.name} failed: {failed[0]}")
+        res = [TrialResult.from_dict(p) for p in rows]
+        out.append(GaitOutcome(g.name, g.genes, tuple(x.fitness for x in res), tuple(x.fell for x in res),
+                               tuple(x.fall_time_s for x in res), tuple(x.distance_m for x in res),
+                               tuple(x.sim_time_s for x in res), tuple(x.deviation_m for x in res)))
+        log.info("%s %s: fitness %.2f, %d/%d fell", spec.label, g.name, out[-1].mean_fitness, sum(out[-1].fell),
+                 spec.repeats)
     return out
 
 
-def _side_main(spec: SideSpec, gait_set: GaitSet) -> list[GaitOutcome]:
+def _side_process(index: int, spec: SideSpec, gait_set: GaitSet, conn: Connection) -> None:
+    """A side in its own process: ``("trial", index)`` after each trial, then ``("done", index, outcomes)``
+    or ``("error", index, exception)``."""
     logging.basicConfig(level=logging.WARNING)
-    return run_side(spec, gait_set)
+    try:
+        outcomes = run_side(spec, gait_set, lambda: conn.send(("trial", index)))
+        conn.send(("done", index, outcomes))
+    except Exception as exc:  # handed to the parent, which raises it
+        try:
+            conn.send(("error", index, exc))
+        except Exception:  # an exception that does not pickle
+            conn.send(("error", index, RuntimeError(f"{type(exc).__name__}: {exc}")))
+    finally:
+        conn.close()
 
 
 def run_pair(fn: Callable[..., T], args_a: tuple[Any, ...], args_b: tuple[Any, ...], parallel: bool = True
@@ -250,10 +292,56 @@ def run_pair(fn: Callable[..., T], args_a: tuple[Any, ...], args_b: tuple[Any, .
         return fa.get(), fb.get()
 
 
-def run_both(a: SideSpec, b: SideSpec, gait_set: GaitSet, parallel: bool = True
-             ) -> tuple[list[GaitOutcome], list[GaitOutcome]]:
-    """Both sides of a comparison, in two processes at once unless ``parallel`` is False."""
-    return run_pair(_side_main if parallel else run_side, (a, gait_set), (b, gait_set), parallel)
+def run_both(a: SideSpec, b: SideSpec, gait_set: GaitSet, parallel: bool = True,
+             on_trial: Callable[[int], None] | None = None) -> tuple[list[GaitOutcome], list[GaitOutcome]]:
+    """Both sides of a comparison, in two processes at once unless ``parallel`` is False;
+    ``on_trial(side)`` (0 = ``a``, 1 = ``b``) after each trial. The side processes are not daemons
+    (a stub side runs its own worker pool); each is stopped by its handle if the other fails."""
+    if not parallel:
+        return (run_side(a, gait_set, None if on_trial is None else lambda: on_trial(0)),
+                run_side(b, gait_set, None if on_trial is None else lambda: on_trial(1)))
+    from trainer.trial_batch import TrialFailed
+
+    ctx = mp.get_context("spawn")
+    conns: list[Connection] = []
+    procs: list[mp.process.BaseProcess] = []
+    try:
+        for i, spec in enumerate((a, b)):
+            parent, child = ctx.Pipe(duplex=False)
+            proc = ctx.Process(target=_side_process, args=(i, spec, gait_set, child), name=f"tfswalk-compare-{i}")
+            proc.start()
+            child.close()
+            conns.append(parent)
+            procs.append(proc)
+        results: dict[int, list[GaitOutcome]] = {}
+        open_conns = list(conns)
+        while len(results) < 2:
+            for conn in wait(open_conns):
+                try:
+                    msg = conn.recv()  # type: ignore[union-attr]
+                except EOFError:
+                    open_conns.remove(conn)  # type: ignore[arg-type]
+                    side = conns.index(conn)  # type: ignore[arg-type]
+                    if side not in results:
+                        raise TrialFailed(f"the {(a, b)[side].label} side of the comparison died "
+                                          f"(exit code {procs[side].exitcode})") from None
+                    continue
+                if msg[0] == "trial":
+                    if on_trial is not None:
+                        on_trial(msg[1])
+                elif msg[0] == "done":
+                    results[msg[1]] = msg[2]
+                else:
+                    raise msg[2]
+        return results[0], results[1]
+    finally:
+        for proc in procs:
+            proc.join(timeout=10.0)
+            if proc.is_alive():
+                proc.terminate()
+                proc.join(timeout=5.0)
+        for conn in conns:
+            conn.close()
 
 
 def outcomes_to_json(outcomes: Sequence[GaitOutcome]) -> list[dict[str, Any]]:

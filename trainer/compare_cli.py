@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import logging
+import sys
 from pathlib import Path
 
 import click
@@ -31,10 +32,14 @@ _SERVER_HELP = ("stub (the trainer's own stub; stub:--opt=value,... passes tfswa
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default="runs/compare", show_default=True,
               help="Folder for the tables (.md), the data (.json) and the plots (.png).")
 @click.option("--sequential", is_flag=True, help="Run the two servers one after the other (default: at once).")
+@click.option("--engine", type=click.Choice(["inprocess", "socket"]), default="inprocess", show_default=True,
+              help="How a stub side's trials run: in worker processes on all cores (the same results bit for bit) "
+                   "or on one stub server process over TCP.")
 @click.option("--log-level", default="WARNING", show_default=True, help="Logging threshold.",
               type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
 def compare(gait_sets: tuple[str, ...], side_a: str, side_b: str, trial: str, trial_duration_s: float, repeats: int,
-            seed: int, probes: bool, rcssserver3d: str | None, out_dir: str, sequential: bool, log_level: str) -> None:
+            seed: int, probes: bool, rcssserver3d: str | None, out_dir: str, sequential: bool, engine: str,
+            log_level: str) -> None:
     """Walk gait sets (and probes) on two servers with the same agent and trial; print how they agree.
 
     Per gait set: a Markdown table (per gait: fitness, falls, speed on both) ending in the summary
@@ -45,6 +50,8 @@ def compare(gait_sets: tuple[str, ...], side_a: str, side_b: str, trial: str, tr
     from trainer.compare import SideSpec, parse_side, plot_comparison, run_both, save_comparison, table_text
     from trainer.gait_set import GaitSetError, load_gait_set
     from trainer.rcssserver3d import Rcssserver3dError
+    from trainer.report import ProgressGroup
+    from trainer.trial_batch import TrialFailed
 
     if not gait_sets and not probes:
         raise click.UsageError("give at least one gait set (SET.yaml) or --probes")
@@ -60,10 +67,13 @@ def compare(gait_sets: tuple[str, ...], side_a: str, side_b: str, trial: str, tr
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     specs = [SideSpec(server=s, trial=trial, trial_duration_s=trial_duration_s, repeats=repeats, seed=seed,
-                      rcssserver3d=rcssserver3d) for s in (side_a, side_b)]
+                      rcssserver3d=rcssserver3d, engine=engine) for s in (side_a, side_b)]
     try:
         for gs in sets:
-            ra, rb = run_both(specs[0], specs[1], gs, parallel=not sequential)
+            n = len(gs.gaits) * repeats
+            progress = ProgressGroup([(f"{gs.name}: {side_a}", n), (side_b, n)], sys.stderr)
+            ra, rb = run_both(specs[0], specs[1], gs, parallel=not sequential, on_trial=progress.update)
+            progress.finish()
             stem = out / f"{gs.name}"
             text = table_text(side_a, side_b, ra, rb)
             Path(f"{stem}.md").write_text(f"# {gs.name}: {side_a} vs {side_b}\n\n{text}\n", encoding="utf-8")
@@ -83,5 +93,5 @@ def compare(gait_sets: tuple[str, ...], side_a: str, side_b: str, trial: str, tr
             click.echo(f"## probes\n{text}")
     except Rcssserver3dError as exc:
         raise click.ClickException(str(exc)) from None
-    except (ConnectionError, TimeoutError) as exc:
+    except (ConnectionError, TimeoutError, TrialFailed) as exc:
         raise click.ClickException(f"a trial failed: {exc}") from None

@@ -7,6 +7,7 @@ only by :func:`plot_fitness_history` (optional dependency ``tfswalk[plot]``).
 
 from __future__ import annotations
 
+import io
 import math
 import os
 import time
@@ -24,6 +25,7 @@ __all__ = [
     "PAPER_STEP_PERIOD_S",
     "GenerationSummary",
     "ProgressBar",
+    "ProgressGroup",
     "ReportError",
     "format_generation_line",
     "plot_fitness_history",
@@ -87,13 +89,22 @@ class ProgressBar:
         frac = min(max(frac, 0.0), 1.0)
         filled = int(round(frac * self.width))
         bar = "#" * filled + "-" * (self.width - filled)
-        elapsed = self.clock() - self._t0
-        rate = (self.done - self._done0) / elapsed if elapsed > 0 else 0.0
-        eta = (self.total - self.done) / rate if rate > 0 else math.inf
+        rate = self.rate_per_s()
+        eta = self.eta_s()
         prefix = f"{self.label} " if self.label else ""
         eta_text = f"{eta:.0f}s" if math.isfinite(eta) else "?"
         return (f"{prefix}[{bar}] {self.done}/{self.total} {frac * 100:5.1f}% best {_fmt(self.best)} "
                 f"{rate:.2f}/s eta {eta_text}")
+
+    def rate_per_s(self) -> float:
+        """Evaluations per second since the bar started (those of :meth:`resume_at` not counted)."""
+        elapsed = self.clock() - self._t0
+        return (self.done - self._done0) / elapsed if elapsed > 0 else 0.0
+
+    def eta_s(self) -> float:
+        """Seconds left at :meth:`rate_per_s` (inf before the first evaluation)."""
+        rate = self.rate_per_s()
+        return (self.total - self.done) / rate if rate > 0 else math.inf
 
     def resume_at(self, done: int) -> None:
         """Start from ``done`` evaluations already made (a resumed run); the rate counts only new ones."""
@@ -118,6 +129,64 @@ class ProgressBar:
 
     def finish(self) -> None:
         """End the bar (newline on a TTY); idempotent."""
+        if self._finished:
+            return
+        self._finished = True
+        if self.is_tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+class ProgressGroup:
+    """Several jobs that run at once on one progress line: ``label [bar] done/total eta`` each,
+    joined by `` | `` (the sides of ``tfswalk compare``). Drawn like :class:`ProgressBar`: in place
+    on a TTY, otherwise a line every ``line_every_s`` seconds and when all are done."""
+
+    def __init__(self, jobs: Sequence[tuple[str, int]], stream: IO[str], *, width: int = 10,
+                 line_every_s: float = 30.0, is_tty: bool | None = None,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self.stream = stream
+        self.width = width
+        self.line_every_s = line_every_s
+        self.clock = clock
+        if is_tty is None:
+            isatty = getattr(stream, "isatty", None)
+            is_tty = bool(isatty()) if callable(isatty) else False
+        self.is_tty = is_tty
+        # the counting of each job; drawn here, so their own output goes nowhere
+        self.bars = [ProgressBar(total, io.StringIO(), width=width, label=label, line_every_s=math.inf,
+                                 is_tty=False, clock=clock) for label, total in jobs]
+        self._last_line_t: float | None = None
+        self._finished = False
+
+    def render(self) -> str:
+        """The progress line (no line ending)."""
+        parts = []
+        for b in self.bars:
+            frac = min(max(b.done / b.total if b.total else 1.0, 0.0), 1.0)
+            filled = int(round(frac * self.width))
+            eta = b.eta_s()
+            eta_text = "done" if b.done >= b.total else (f"eta {eta:.0f}s" if math.isfinite(eta) else "eta ?")
+            parts.append(f"{b.label} [{'#' * filled}{'-' * (self.width - filled)}] {b.done}/{b.total} {eta_text}")
+        return " | ".join(parts)
+
+    def update(self, index: int, advance: int = 1) -> None:
+        """Job ``index`` made ``advance`` more evaluations."""
+        self.bars[index].update(advance=advance)
+        all_done = all(b.done >= b.total for b in self.bars)
+        now = self.clock()
+        if self.is_tty:
+            self.stream.write("\r" + self.render())
+            self.stream.flush()
+        elif self._last_line_t is None or now - self._last_line_t >= self.line_every_s or all_done:
+            self._last_line_t = now
+            self.stream.write(self.render() + "\n")
+            self.stream.flush()
+        if all_done:
+            self.finish()
+
+    def finish(self) -> None:
+        """End the line (newline on a TTY); idempotent."""
         if self._finished:
             return
         self._finished = True

@@ -517,7 +517,7 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
             stream.flush()
             log.info("generation %d: best %.3f", gen + 1, stats.best_fitness)
         train_wall_s = wall_before_s + time.perf_counter() - t_start
-        choice = final_evaluation(pool, opt, cfg, template, out, results.evaluations())
+        choice = final_evaluation(pool, opt, cfg, template, out, results.evaluations(), stream=stream)
     return write_reports(opt, cfg, template, out, choice, train_wall_s, total)
 
 
@@ -589,19 +589,25 @@ class FinalChoice:
 
 
 def final_evaluation(pool: WorkerPool, opt: Optimizer, cfg: TrainConfig, template: Gait,
-                     out: Path, records: Sequence[EvaluationRecord] = ()) -> FinalChoice:
+                     out: Path, records: Sequence[EvaluationRecord] = (), stream: IO[str] | None = None
+                     ) -> FinalChoice:
     """Re-walk the final candidates (:func:`final_candidates`, ``cfg.final_candidates`` of them)
     each from the same ``final_repeats`` jittered starts and keep the best mean fitness
     (:func:`pick_final`): a lucky single trial does not become the result. Writes ``best.yaml``
     (named ``ga-best-...`` / ``cmaes-best-...`` after the optimiser, and the generation it was
-    walked in) and ``final_candidates.json``."""
+    walked in) and ``final_candidates.json``. ``stream``: where its progress bar goes (none if None)."""
     assert opt.best_genes is not None
     candidates = final_candidates(opt.best_genes, records, cfg.final_candidates)
     jitters = [jitter_for(cfg.seed, 10_000, 0, i, cfg.jitter_xy_mm, cfg.jitter_heading_deg)
                for i in range(cfg.final_repeats)]
     tasks = [EvalTask(k * cfg.final_repeats + i, -1, k, i, genes, jitters[i])
              for k, genes in enumerate(candidates) for i in range(cfg.final_repeats)]
-    by_id = {task.task_id: payload for task, payload in pool.evaluate(tasks)}  # in completion order
+    progress = ProgressBar(len(tasks), stream, label="final re-evaluation") if stream is not None else None
+    by_id = {}
+    for task, payload in pool.evaluate(tasks):  # in completion order
+        by_id[task.task_id] = payload
+        if progress is not None:
+            progress.update(best=payload.get("fitness"))
     walks = [[by_id[k * cfg.final_repeats + i] for i in range(cfg.final_repeats)] for k in range(len(candidates))]
     choice = FinalChoice(candidates, walks, pick_final(walks))
     generation = opt.best_generation + 1 if choice.kept == 0 else len(opt.history)

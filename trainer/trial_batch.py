@@ -20,7 +20,12 @@ from typing import Any
 
 from trainer.worker import EvalTask, WorkerSpec, evaluate_task, make_session
 
-__all__ = ["batch_workers", "walk_batch"]
+__all__ = ["TrialFailed", "batch_workers", "walk_batch"]
+
+
+class TrialFailed(RuntimeError):
+    """A trial of a batch failed after the worker's retries (the message names it and why)."""
+
 
 #: called with (index of the task in the batch, its result) as each trial ends
 OnResult = Callable[[int, dict[str, Any]], None]
