@@ -12,6 +12,7 @@ from trainer.checkpoint import EvaluationRecord
 from trainer.ga import GenerationStats
 from trainer.report import (
     ProgressBar,
+    ProgressGroup,
     format_generation_line,
     plot_fitness_history,
     step_period_s,
@@ -113,3 +114,19 @@ def test_the_speed_of_a_gait_that_falls_comes_with_the_distance_and_time_it_walk
     assert "fell: yes (10 of 10 trials)" in text
     text = text_report(genes, distance_m=34.5, speed_m_s=0.448, fell=False, walked_s=77.0, falls=0, final_trials=10)
     assert "mean speed: 0.448 m/s over 34.50 m in 77.00 s walked (paper: 0.45 m/s)" in text
+
+
+def test_a_progress_group_draws_every_job_on_one_line_until_all_are_done() -> None:
+    out = io.StringIO()
+    clock = _Clock()
+    group = ProgressGroup([("set: real", 2), ("stub", 2)], out, width=4, is_tty=True, clock=clock)
+    clock.t = 1.0
+    group.update(1)
+    group.update(1)
+    assert out.getvalue().count("\r") == 2 and "\n" not in out.getvalue()
+    line = out.getvalue().rsplit("\r", 1)[1]
+    assert line == "set: real [----] 0/2 eta ? | stub [####] 2/2 done"
+    clock.t = 2.0
+    group.update(0)
+    group.update(0)
+    assert out.getvalue().endswith("set: real [####] 2/2 done | stub [####] 2/2 done\n")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import sys
+from collections.abc import Callable
 
 import click
 
@@ -46,17 +47,41 @@ def render(gait_path: str, out_path: str, trial: str, duration_s: float, fps: in
     except (ValueError, GaitFileError, OSError) as exc:
         raise click.UsageError(str(exc)) from None
     check_output_file(out_path, "--out")  # before the clip is rendered
+    progress, end_progress = _progress_bar()
     try:
         choose_gl_backend()  # before the world imports mujoco's renderer: sets MUJOCO_GL
         summary = render_trial(gait, out_path, trial_by_name(trial), duration_s=duration_s, fps=fps, width=width,
-                               height=height, robot_type=robot_type)
+                               height=height, robot_type=robot_type, progress=progress)
     except (RenderUnavailable, RenderDependencyError) as exc:
         raise click.ClickException(str(exc)) from None
     except ValueError as exc:
         raise click.UsageError(str(exc)) from None
     except OSError as exc:
         raise click.ClickException(f"cannot write {out_path}: {exc}") from None
+    finally:
+        end_progress()
     fall = ", fell" if summary.fell else ""
     click.echo(f"wrote {summary.path} ({summary.bytes_written / 1e6:.2f} MB, {summary.frames} frames "
                f"{summary.width}x{summary.height} at {summary.fps:.4g} fps, {summary.backend}): distance "
                f"{summary.distance_m:+.2f} m, deviation {summary.deviation_m:+.2f} m{fall}")
+
+
+def _progress_bar() -> tuple[Callable[[int, int], None], Callable[[], None]]:
+    """``render_trial``'s progress callback (cycles done, cycles in all) drawing a bar on stderr, and
+    what ends the bar."""
+    from trainer.report import ProgressBar
+
+    bar: list[ProgressBar] = []
+
+    def update(done: int, total: int) -> None:
+        if not bar:  # the rate counts from the first frame on (the stand before it runs unfilmed, fast)
+            bar.append(ProgressBar(total, sys.stderr, label="cycles filmed"))
+            bar[0].resume_at(done)
+            return
+        bar[0].update(done=done)
+
+    def end() -> None:
+        if bar:
+            bar[0].finish()
+
+    return update, end
