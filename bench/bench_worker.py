@@ -33,20 +33,23 @@ from trainer.trial_spec import PAPER_TRIAL
 from trainer.worker import WorkerSpec, make_session
 
 
-def physics_rate(seconds: float) -> float:
-    """bench_physics's stepping figure: simulated s per wall s of one NAO stepping (substep 0.02 s)."""
+def physics_rate(seconds: float) -> tuple[float, float]:
+    """bench_physics's stepping figure: simulated s per wall s (and per CPU s of this process) of
+    one NAO stepping (substep 0.02 s)."""
     world = NaoWorld(substep_s=0.02)
     rid = world.add_robot(0, (-5.0, 0.0, 0.385), yaw_deg=-90.0)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     run_gait(world, rid, seconds)
-    return world.cycle * world.cycle_s / (time.perf_counter() - t0)
+    sim = world.cycle * world.cycle_s
+    return sim / (time.perf_counter() - t0), sim / (time.process_time() - c0)
 
 
-def worker_rate(session: object, genes: tuple[float, ...], jitters: list[tuple[float, float, float]]) -> float:
-    """Walked simulated s per wall s of ``session.evaluate`` over ``jitters`` (one trial each)."""
-    t0 = time.perf_counter()
+def worker_rate(session: object, genes: tuple[float, ...], jitters: list[tuple[float, float, float]]
+                ) -> tuple[float, float]:
+    """Walked simulated s per wall s (and per CPU s) of ``session.evaluate`` over ``jitters`` (one trial each)."""
+    t0, c0 = time.perf_counter(), time.process_time()
     walked = sum(session.evaluate(genes, j).sim_time_s for j in jitters)  # type: ignore[attr-defined]
-    return walked / (time.perf_counter() - t0)
+    return walked / (time.perf_counter() - t0), walked / (time.process_time() - c0)
 
 
 def main() -> None:
@@ -73,15 +76,17 @@ def main() -> None:
         return
     print(f"load average {os.getloadavg()[0]:.2f}; {args.trials} trials of {args.gait} per worker block, "
           f"{args.duration:g} s trials; physics only: bench_physics stepping, {args.duration:g} s")
-    phys: list[float] = []
-    work: list[float] = []
+    phys: list[tuple[float, float]] = []
+    work: list[tuple[float, float]] = []
     for k in range(args.rounds):
         phys.append(physics_rate(args.duration))
         work.append(worker_rate(session, genes, jitters))
-        print(f"  round {k + 1}: physics only {phys[-1]:.1f} sim s/wall s, worker {work[-1]:.1f} "
-              f"({100 * work[-1] / phys[-1]:.0f} %)")
-    p, w = statistics.median(phys), statistics.median(work)
-    print(f"median: physics only {p:.1f} sim s/wall s, worker {w:.1f} sim s/wall s, ratio {100 * w / p:.0f} %")
+        print(f"  round {k + 1}: physics only {phys[-1][0]:.1f} sim s/wall s ({phys[-1][1]:.1f} per CPU s), "
+              f"worker {work[-1][0]:.1f} ({work[-1][1]:.1f}): {100 * work[-1][0] / phys[-1][0]:.0f} % "
+              f"({100 * work[-1][1] / phys[-1][1]:.0f} % of CPU rates)")
+    for i, what in ((0, "wall s"), (1, "CPU s")):
+        p, w = statistics.median(r[i] for r in phys), statistics.median(r[i] for r in work)
+        print(f"median per {what}: physics only {p:.1f} sim s, worker {w:.1f} sim s, ratio {100 * w / p:.0f} %")
 
 
 if __name__ == "__main__":

@@ -40,13 +40,13 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
-from itertools import repeat
 
 import numpy as np
 
 from agent.behaviours.walk import WalkBehaviour
 from agent.field import heading_to_yaw_deg
 from agent.gait.gait_file import Gait
+from agent.protocol.decimals import round_decimals
 from agent.protocol.effectors import HINGE_DECIMALS
 from agent.protocol.perceptors import Acceleration, ForceResistance, GyroRate, PerceivedGameState, Perception
 from agent.protocol.scene_graph.writer import SLT_CHANGE_THRESHOLD
@@ -68,12 +68,9 @@ __all__ = ["PLAY_ON", "CycleState", "InProcessTrial", "perception_of", "wire_spe
 PLAY_ON = "PlayOn"
 
 
-_TWO = 2
-
-
 def _r2(v: np.ndarray | tuple[float, ...]) -> tuple[float, float, float]:
-    a, b, c = v.tolist() if isinstance(v, np.ndarray) else v
-    return (round(float(a), _TWO), round(float(b), _TWO), round(float(c), _TWO))
+    a, b, c = round_decimals(v.tolist() if isinstance(v, np.ndarray) else [float(x) for x in v], 2)
+    return (a, b, c)
 
 
 def perception_of(world: NaoWorld, rid: int, joint_names: tuple[str, ...], sim_time_s: float,
@@ -83,13 +80,14 @@ def perception_of(world: NaoWorld, rid: int, joint_names: tuple[str, ...], sim_t
     ``FRP`` at all when ``feet`` is False)."""
     angles = world.joint_angles_deg(rid)
     if tuple(angles) == joint_names:  # the world's order is the server's: no look-ups
-        hj = dict(zip(joint_names, map(round, angles.values(), repeat(_TWO)), strict=True))
+        hj = dict(zip(joint_names, round_decimals(angles.values(), 2), strict=True))
     else:
-        hj = {n: round(float(angles[n]), _TWO) for n in joint_names}
+        hj = dict(zip(joint_names, round_decimals([float(angles[n]) for n in joint_names], 2), strict=True))
     frp = {k: ForceResistance(k, _r2(c), _r2(f)) for k, (c, f) in world.foot_forces(rid).items()} if feet else {}
+    sim_r, game_r = round_decimals((sim_time_s, game_time_s), 2)
     return Perception(
-        sim_time_s=round(sim_time_s, _TWO),
-        game_state=PerceivedGameState(game_time_s=round(game_time_s, _TWO), play_mode=play_mode),
+        sim_time_s=sim_r,
+        game_state=PerceivedGameState(game_time_s=game_r, play_mode=play_mode),
         gyro=GyroRate("torso", _r2(world.gyro_deg_s(rid))),
         accel=Acceleration("torso", _r2(world.accel_m_s2(rid))),
         joint_angles_deg=hj,
@@ -102,12 +100,12 @@ def wire_speeds(max_speed_rad_s: Mapping[str, float], speeds_rad_s: Mapping[str,
     joint's maximum and rounded to the effector's :data:`~agent.protocol.effectors.HINGE_DECIMALS`
     (``round`` gives the float the server parses from ``%.4f``; -0 is written 0; NaN reads as
     the lower bound, as ``min(vmax, max(-vmax, nan))`` gives)."""
-    out: dict[str, float] = {}
+    clamped: list[float] = []
     for name, v in speeds_rad_s.items():
         vmax = max_speed_rad_s[name]
         v = float(v)
-        out[name] = round(v if -vmax <= v <= vmax else (vmax if v > vmax else -vmax), HINGE_DECIMALS) + 0.0
-    return out
+        clamped.append(v if -vmax <= v <= vmax else (vmax if v > vmax else -vmax))
+    return {name: v + 0.0 for name, v in zip(speeds_rad_s, round_decimals(clamped, HINGE_DECIMALS), strict=True)}
 
 
 class MonitorTorsoView:
