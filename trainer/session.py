@@ -66,6 +66,11 @@ PLACE_TOL_DEG = 5.0
 STEP_TIMEOUT_S = 10.0
 #: Torso height a move places the robot at (the server's AgentRadius), m.
 PLACE_Z_M = 0.4
+#: Cycles one placement attempt waits for the moved pose on the monitor stream before the move is
+#: sent again. The real server (sync mode, real time off) shows the move 19-29 cycles after it was
+#: sent (``bench/bench_real_path.py``: its monitor frames arrive in bursts); the 40 cycles waited
+#: before made a loaded machine re-send moves that were on their way.
+PLACE_WAIT_CYCLES = 150
 #: Name of the saved start state on a stub.
 START_STATE = "tfswalk_trial_start"
 
@@ -226,7 +231,8 @@ class TrialSession:
                        agent_move_command(self._unum, self._team, x_m, y_m, PLACE_Z_M, rot))
 
             try:
-                self._run_until(lambda: self._pose_near(x_m, y_m, heading_deg), max_cycles=40, what="the placement")
+                self._run_until(lambda: self._pose_near(x_m, y_m, heading_deg), max_cycles=PLACE_WAIT_CYCLES,
+                                what="the placement")
                 return
             except TimeoutError:
                 log.warning("placement at (%.3f, %.3f, %.1f deg) not confirmed (attempt %d)", x_m, y_m,
