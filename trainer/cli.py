@@ -223,7 +223,7 @@ def _check_template(cfg: Any) -> None:
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object per trial.")
 @click.option("--record", "record_path", type=click.Path(dir_okay=False),
               help="Record the first trial's target and measured leg angles (CSV) for tfswalk plot-trajectory "
-                   "(the trials then walk one after the other on a stub process).")
+                   "(the trials then walk one after the other over sockets).")
 @click.option("--workers", type=click.IntRange(1), help="Processes walking the own stub's trials.  "
               "[default: one per core; a server takes one trial at a time]")
 @click.option("--engine", type=click.Choice(["inprocess", "socket"]), default="inprocess", show_default=True,
@@ -270,7 +270,7 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
     spec = WorkerSpec(trial=spec_trial, gait_template=gait_to_dict(gait),
                       server=ServerAddress.parse(address) if address else None,
                       stub_args=stub_args(stub_timestep_s), engine=engine)
-    if record_path is None:
+    if record_path is None and spec.server is None:  # the own stub: on all cores; a server walks them below
         try:
             rows = _evaluate_batch(spec, gait.genes, [jitter_for(seed, 0, 0, r, 5.0, 0.5) for r in range(repeats)],
                                    workers, as_json)

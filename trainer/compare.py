@@ -227,9 +227,10 @@ def side_worker_spec(spec: SideSpec, gait_set: GaitSet, address: Any = None) -> 
 def run_side(spec: SideSpec, gait_set: GaitSet, on_trial: Callable[[], None] | None = None) -> list[GaitOutcome]:
     """Walk every gait of the set ``spec.repeats`` times on ``spec.server``; results in set order.
 
-    The trials go through :func:`trainer.trial_batch.walk_batch` (the own stub's on ``spec.workers``
-    processes); ``on_trial`` runs after each. A trial that fails after the worker's retries raises
-    :class:`trainer.trial_batch.TrialFailed`."""
+    A stub side's trials go through :func:`trainer.trial_batch.walk_batch` (on ``spec.workers``
+    processes; a trial that fails after the worker's retries raises
+    :class:`trainer.trial_batch.TrialFailed`); a server's walk one after the other on one session
+    (its errors raised at once, as before). ``on_trial`` runs after each trial."""
     from trainer.fitness import TrialResult
     from trainer.rcssserver3d import RealServer, find_rcssserver3d
     from trainer.training import jitter_for
@@ -246,7 +247,10 @@ def run_side(spec: SideSpec, gait_set: GaitSet, on_trial: Callable[[], None] | N
              for gi, g in enumerate(gait_set.gaits) for r in range(spec.repeats)]
     try:
         wspec = side_worker_spec(spec, gait_set, address)
-        payloads = walk_batch(wspec, tasks, spec.workers, None if on_trial is None else lambda i, p: on_trial())
+        if kind == "stub":
+            payloads = walk_batch(wspec, tasks, spec.workers, None if on_trial is None else lambda i, p: on_trial())
+        else:  # a server: one trial after the other, a failure raised at once
+            payloads = _walk_on_server(wspec, tasks, on_trial)
     finally:
         if real is not None:
             real.stop()
@@ -262,6 +266,22 @@ def run_side(spec: SideSpec, gait_set: GaitSet, on_trial: Callable[[], None] | N
                                tuple(x.sim_time_s for x in res), tuple(x.deviation_m for x in res)))
         log.info("%s %s: fitness %.2f, %d/%d fell", spec.label, g.name, out[-1].mean_fitness, sum(out[-1].fell),
                  spec.repeats)
+    return out
+
+
+def _walk_on_server(wspec: Any, tasks: Sequence[Any], on_trial: Callable[[], None] | None) -> list[dict[str, Any]]:
+    """The tasks on one session of a server, in order (its errors propagate)."""
+    from trainer.session import TrialSession
+
+    session = TrialSession(wspec)
+    out = []
+    try:
+        for task in tasks:
+            out.append(session.evaluate(task.genes, task.jitter).as_dict())
+            if on_trial is not None:
+                on_trial()
+    finally:
+        session.close()
     return out
 
 
