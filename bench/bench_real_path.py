@@ -10,9 +10,10 @@ On one local rcssserver3d (sync mode, real time off; ``$RCSSSERVER3D`` or ``--rc
   walk, the return to BeforeKickOff): walked simulated s (the results' ``sim_time_s``) per wall s,
   and per trial the cycles and wall time of each phase and the placement attempts.
 
-The two are measured on the same server one after the other; the ratio trainer / raw is the figure.
+The two alternate on the same server, ``--rounds`` times; the median of the rounds' ratios trainer / raw is
+the figure.
 
-    RCSSSERVER3D=/path/to/rcssserver3d python bench/bench_real_path.py [--trials 6] [--duration 20]
+    RCSSSERVER3D=/path/to/rcssserver3d python bench/bench_real_path.py [--rounds 4] [--trials 2] [--duration 20]
 """
 
 from __future__ import annotations
@@ -107,7 +108,8 @@ def raw_rate(session: TrialSession, cycles: int, genes: tuple[float, ...]) -> fl
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--trials", type=int, default=6)
+    ap.add_argument("--rounds", type=int, default=4, help="raw and trainer blocks, alternating")
+    ap.add_argument("--trials", type=int, default=2, help="trials per trainer block")
     ap.add_argument("--duration", type=float, default=20.0, help="trial length (s)")
     ap.add_argument("--gait", default="gaits/paper-ga.yaml")
     ap.add_argument("--rcssserver3d", default=None)
@@ -121,32 +123,42 @@ def main() -> None:
         session = TrialSession(spec)
         session.open()
         clock = PhaseClock(session)
-        print(f"load average {os.getloadavg()[0]:.2f}; rcssserver3d at {server.address}; {args.trials} trials of "
-              f"{args.gait}, {args.duration:g} s, settle {spec.trial.settle_s:g} s")
+        print(f"load average {os.getloadavg()[0]:.2f}; rcssserver3d at {server.address}; "
+              f"{args.rounds} x {args.trials} trials of {args.gait}, {args.duration:g} s, "
+              f"settle {spec.trial.settle_s:g} s")
         session.evaluate(gait.genes, jitter_for(1, 0, 0, 0, 5.0, 0.5))  # the first trial on a new server: warm
-        raw_before = raw_rate(session, 750, tuple(gait.genes))
         clock.reset()
-        walked, wall, per_trial = 0.0, 0.0, []
-        for i in range(args.trials):
-            moves0 = clock.moves
-            t0 = time.perf_counter()
-            res = session.evaluate(gait.genes, jitter_for(1, 0, 0, i + 1, 5.0, 0.5))
-            dt = time.perf_counter() - t0
-            walked += res.sim_time_s
-            wall += dt
-            per_trial.append((dt, clock.moves - moves0, res))
+        walked, wall, per_trial, raws, ratios = 0.0, 0.0, [], [], []
+        for k in range(args.rounds):  # raw and trainer blocks alternate: a shared machine drifts
+            cycles, wall_s = dict(clock.cycles), dict(clock.wall_s)
+            raws.append(raw_rate(session, 500, tuple(gait.genes)))
+            clock.cycles.clear()
+            clock.cycles.update(cycles)
+            clock.wall_s.clear()
+            clock.wall_s.update(wall_s)
+            block_sim, block_wall = 0.0, 0.0
+            for i in range(args.trials):
+                moves0 = clock.moves
+                t0 = time.perf_counter()
+                res = session.evaluate(gait.genes, jitter_for(1, 0, 0, 1 + k * args.trials + i, 5.0, 0.5))
+                dt = time.perf_counter() - t0
+                block_sim += res.sim_time_s
+                block_wall += dt
+                per_trial.append((dt, clock.moves - moves0, res))
+            walked += block_sim
+            wall += block_wall
+            ratios.append(block_sim / block_wall / raws[-1])
+            print(f"  round {k + 1}: raw {raws[-1]:.1f}, trainer {block_sim / block_wall:.1f} sim s/wall s "
+                  f"({100 * ratios[-1]:.0f} %)")
         cycles, wall_s = dict(clock.cycles), dict(clock.wall_s)
-        raw_after = raw_rate(session, 750, tuple(gait.genes))
         session.close()
     finally:
         server.stop()
-    raw = statistics.mean((raw_before, raw_after))
     rate = walked / wall
-    n = args.trials
-    print(f"raw: one agent walking, monitor read: {raw_before:.1f} / {raw_after:.1f} sim s/wall s (before / after "
-          f"the trials)")
-    print(f"trainer: {walked:.1f} sim s walked in {wall:.1f} s wall: {rate:.1f} sim s/wall s, "
-          f"{100 * rate / raw:.0f} % of raw")
+    n = len(per_trial)
+    print(f"raw (one agent walking, monitor read): median {statistics.median(raws):.1f} sim s/wall s")
+    print(f"trainer: {walked:.1f} sim s walked in {wall:.1f} s wall: {rate:.1f} sim s/wall s; median of the rounds' "
+          f"ratios {100 * statistics.median(ratios):.0f} % of raw")
     total_cycles = sum(cycles.values())
     for phase in ("place", "settle", "walk", "other"):
         c, w = cycles.get(phase, 0), wall_s.get(phase, wall - sum(wall_s.values()))
