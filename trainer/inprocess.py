@@ -46,6 +46,7 @@ import numpy as np
 from agent.behaviours.walk import WalkBehaviour
 from agent.field import heading_to_yaw_deg
 from agent.gait.gait_file import Gait
+from agent.protocol.decimals import round_decimals
 from agent.protocol.effectors import HINGE_DECIMALS
 from agent.protocol.perceptors import Acceleration, ForceResistance, GyroRate, PerceivedGameState, Perception
 from agent.protocol.scene_graph.writer import SLT_CHANGE_THRESHOLD
@@ -68,34 +69,43 @@ PLAY_ON = "PlayOn"
 
 
 def _r2(v: np.ndarray | tuple[float, ...]) -> tuple[float, float, float]:
-    return (round(float(v[0]), 2), round(float(v[1]), 2), round(float(v[2]), 2))
+    a, b, c = round_decimals(v.tolist() if isinstance(v, np.ndarray) else [float(x) for x in v], 2)
+    return (a, b, c)
 
 
 def perception_of(world: NaoWorld, rid: int, joint_names: tuple[str, ...], sim_time_s: float,
-                  game_time_s: float, play_mode: str) -> Perception:
+                  game_time_s: float, play_mode: str, feet: bool = True) -> Perception:
     """The perception robot ``rid`` gets of the world's current state, as the stub writes it
-    (2 decimals; ``joint_names`` in the server's ``HJ`` order; no ``See``, no ``hear``)."""
+    (2 decimals; ``joint_names`` in the server's ``HJ`` order; no ``See``, no ``hear``; no
+    ``FRP`` at all when ``feet`` is False)."""
     angles = world.joint_angles_deg(rid)
-    feet = world.foot_forces(rid)
+    if tuple(angles) == joint_names:  # the world's order is the server's: no look-ups
+        hj = dict(zip(joint_names, round_decimals(angles.values(), 2), strict=True))
+    else:
+        hj = dict(zip(joint_names, round_decimals([float(angles[n]) for n in joint_names], 2), strict=True))
+    frp = {k: ForceResistance(k, _r2(c), _r2(f)) for k, (c, f) in world.foot_forces(rid).items()} if feet else {}
+    sim_r, game_r = round_decimals((sim_time_s, game_time_s), 2)
     return Perception(
-        sim_time_s=round(sim_time_s, 2),
-        game_state=PerceivedGameState(game_time_s=round(game_time_s, 2), play_mode=play_mode),
+        sim_time_s=sim_r,
+        game_state=PerceivedGameState(game_time_s=game_r, play_mode=play_mode),
         gyro=GyroRate("torso", _r2(world.gyro_deg_s(rid))),
         accel=Acceleration("torso", _r2(world.accel_m_s2(rid))),
-        joint_angles_deg={n: round(float(angles[n]), 2) for n in joint_names},
-        foot_forces={k: ForceResistance(k, _r2(c), _r2(f)) for k, (c, f) in feet.items()},
+        joint_angles_deg=hj,
+        foot_forces=frp,
     )
 
 
 def wire_speeds(max_speed_rad_s: Mapping[str, float], speeds_rad_s: Mapping[str, float]) -> dict[str, float]:
     """Hinge speeds as the server reads them from the agent's ``he`` effectors: clamped to each
     joint's maximum and rounded to the effector's :data:`~agent.protocol.effectors.HINGE_DECIMALS`
-    (``round`` gives the float the server parses from ``%.4f``; -0 is written 0)."""
-    out: dict[str, float] = {}
+    (``round`` gives the float the server parses from ``%.4f``; -0 is written 0; NaN reads as
+    the lower bound, as ``min(vmax, max(-vmax, nan))`` gives)."""
+    clamped: list[float] = []
     for name, v in speeds_rad_s.items():
         vmax = max_speed_rad_s[name]
-        out[name] = round(min(vmax, max(-vmax, float(v))), HINGE_DECIMALS) + 0.0
-    return out
+        v = float(v)
+        clamped.append(v if -vmax <= v <= vmax else (vmax if v > vmax else -vmax))
+    return {name: v + 0.0 for name, v in zip(speeds_rad_s, round_decimals(clamped, HINGE_DECIMALS), strict=True)}
 
 
 class MonitorTorsoView:
@@ -106,7 +116,7 @@ class MonitorTorsoView:
 
     def __init__(self) -> None:
         self._sent: np.ndarray | None = None
-        self._seen: np.ndarray = np.eye(4)
+        self._seen: tuple[tuple[float, float, float], float] = ((0.0, 0.0, 0.0), 1.0)
 
     def full_state(self) -> None:
         """The next frame is a full state (the stub requests one after a stand reset)."""
@@ -117,9 +127,9 @@ class MonitorTorsoView:
         sent = self._sent
         if sent is None or bool(np.any(np.abs(torso_world_4x4 - sent) > SLT_CHANGE_THRESHOLD)):
             self._sent = torso_world_4x4.copy()
-            self._seen = np.array([[float(format_g(float(v))) for v in row] for row in torso_world_4x4])
-        m = self._seen
-        return (float(m[0, 3]), float(m[1, 3]), float(m[2, 3])), float(m[2, 2])
+            (_, _, _, x), (_, _, _, y), (_, _, up_z, z) = torso_world_4x4[:3].tolist()
+            self._seen = ((float(format_g(x)), float(format_g(y)), float(format_g(z))), float(format_g(up_z)))
+        return self._seen
 
 
 @dataclass(frozen=True, slots=True)
@@ -142,10 +152,16 @@ class InProcessTrial:
     :meth:`start`, then :meth:`step` with any command (the behaviour's, or a policy's) per
     cycle, reading :attr:`world_model` (what the agent knows) and :meth:`torso` (the truth).
     ``world`` and ``robot_id`` are public for renderers and benchmarks.
+
+    ``perceive_feet`` False: the perceptions carry ``FRP`` only while the trial's judge reads the
+    feet (:attr:`trainer.judges.Judge.reads_foot_forces`); the walk behaviour never reads them,
+    so the judged results are the same, without the contact decoding per cycle (training's
+    workers). True (the default): every perception has the stub's ``FRP``.
     """
 
     def __init__(self, template: Gait, trial: TrialSpec, robot_type: int = 0,
-                 substep_s: float = DEFAULT_TIMESTEP_S, physics: PhysicsParams = DEFAULT_PHYSICS) -> None:
+                 substep_s: float = DEFAULT_TIMESTEP_S, physics: PhysicsParams = DEFAULT_PHYSICS,
+                 perceive_feet: bool = True) -> None:
         self.template = template
         self.trial = trial
         self.robot_type = robot_type
@@ -173,6 +189,8 @@ class InProcessTrial:
         self.judged = False
         self._queued: dict[str, float] = {}
         self._fell = False
+        self.perceive_feet = perceive_feet
+        self._feet = perceive_feet
 
     # ------------------------------------------------------------------ the start
     def start(self, gait: Gait | None = None, jitter: tuple[float, float, float] = (0.0, 0.0, 0.0),
@@ -199,6 +217,7 @@ class InProcessTrial:
             if on_settle_cycle is not None:
                 on_settle_cycle()
         self.judge = make_judge(trial, self.start_xy, self.start_heading_deg)
+        self._feet = self.perceive_feet or self.judge.reads_foot_forces
         self.monitor.full_state()
         self.world_model = WorldModel(self.robot_type)
         self._queued = {}
@@ -224,7 +243,7 @@ class InProcessTrial:
         self.game_time_s += CYCLE_S  # the stub's game clock: + one cycle per step in PlayOn
         self.walk_cycles += 1
         p = perception_of(self.world, self.robot_id, self.joint_names, now_s, self.game_time_s,
-                          PLAY_ON)
+                          PLAY_ON, self._feet)
         self.world_model.update(p)
         pos, up_z = self.torso()
         if not self._fell and is_fallen(up_z, float(pos[2])):
@@ -233,7 +252,7 @@ class InProcessTrial:
         if judge is not None:
             judge.perceive(float(self.world_model.game_time_s or 0.0), self.world_model.foot_forces)
             if (self.walk_cycles - 1) % MONITOR_EVERY_CYCLES == 0 and not self.judged:
-                seen_pos, seen_up_z = self.monitor.frame(self.world.body_pose_array(self.robot_id)[self._torso_part])
+                seen_pos, seen_up_z = self.monitor.frame(self.world.body_part_pose(self.robot_id, self._torso_part))
                 self.judged = judge.update(float(format_g(self.game_time_s)), seen_pos, seen_up_z)
 
     def torso(self) -> tuple[np.ndarray, float]:

@@ -69,6 +69,11 @@ STEP_TIMEOUT_S = 10.0
 PLACE_Z_M = 0.4
 #: How long a closed connection waits for the own real server's process to end before it counts as alive, s.
 DEATH_WAIT_S = 2.0
+#: Cycles one placement attempt waits for the moved pose on the monitor stream before the move is
+#: sent again. The real server (sync mode, real time off) shows the move 19-29 cycles after it was
+#: sent (``bench/bench_real_path.py``: its monitor frames arrive in bursts); the 40 cycles waited
+#: before made a loaded machine re-send moves that were on their way.
+PLACE_WAIT_CYCLES = 150
 #: Name of the saved start state on a stub.
 START_STATE = "tfswalk_trial_start"
 
@@ -314,7 +319,8 @@ class TrialSession:
                        agent_move_command(self._unum, self._team, x_m, y_m, PLACE_Z_M, rot))
 
             try:
-                self._run_until(lambda: self._pose_near(x_m, y_m, heading_deg), max_cycles=40, what="the placement")
+                self._run_until(lambda: self._pose_near(x_m, y_m, heading_deg), max_cycles=PLACE_WAIT_CYCLES,
+                                what="the placement")
                 return
             except TimeoutError:  # a fallen robot on the real server often needs a second move: INFO for that one
                 log.log(logging.INFO if attempt == 1 else logging.WARNING,
