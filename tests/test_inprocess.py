@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import gzip
 import json
+import math
 import platform
 from pathlib import Path
 
@@ -14,13 +15,13 @@ import numpy as np
 import pytest
 
 from agent.field import heading_to_yaw_deg
-from agent.gait.gait_file import gait_to_dict, load_gait, starter_gait_path
-from agent.protocol.effectors import hinge_commands
+from agent.gait.gait_file import Gait, gait_to_dict, load_gait, starter_gait_path
+from agent.protocol.effectors import hinge_commands, written_speed_limits
 from agent.protocol.perception_text import format_gs, template_for_type
 from agent.protocol.perceptors import parse_perception
 from agent.protocol.sexp import parse
 from agent.protocol.timing import CYCLE_S
-from agent.robot_types import AGENT_RADIUS_M, joints_for_type
+from agent.robot_types import AGENT_RADIUS_M, ROBOT_TYPES, joint_by_perceptor, joints_for_type
 from server_stub.physics.world import NaoWorld
 from trainer.inprocess import InProcessTrial, MonitorTorsoView, perception_of, wire_speeds
 from trainer.training import stub_args
@@ -81,14 +82,22 @@ def test_the_perception_holds_the_numbers_of_the_stubs_perception_text(walk_cycl
         assert set(mine.foot_forces) == {"lf", "rf"}  # standing on both feet
 
 
-def test_commands_reach_the_physics_as_the_server_reads_the_agents_effectors() -> None:
-    vmax = {j.perceptor: j.max_speed_rad_s for j in joints_for_type(0)}
-    speeds = {"llj3": 0.123456789, "rlj4": -100.0, "hj1": -0.00001, "laj1": 1.23455}
-    text = hinge_commands(0, speeds)
+@pytest.mark.parametrize("robot_type", ROBOT_TYPES)
+def test_commands_reach_the_physics_as_the_server_reads_the_agents_effectors(robot_type: int) -> None:
+    limits = written_speed_limits(robot_type)
+    speeds = {"llj3": 0.123456789, "rlj4": -100.0, "hj1": -0.00001, "laj1": 1.23455,
+              "llj5": 1e9, "rlj5": -8.80669, "llj6": 3.47239, "rlj6": -math.inf}
+    if robot_type == 4:
+        speeds |= {"llj7": 6.13955, "rlj7": -7.0}
+    for name in speeds:  # every saturated speed lies past its joint's exact limit
+        exact = joint_by_perceptor(robot_type)[name].max_speed_rad_s
+        assert limits[name] <= exact < limits[name] + 1e-4
+    text = hinge_commands(robot_type, speeds)
     by_effector = {str(e[0]): float(e[1]) for e in parse(text)}
-    ours = wire_speeds(vmax, speeds)
+    ours = wire_speeds(limits, speeds)
     assert [ours[n] for n in speeds] == [by_effector[e] for e in by_effector]
     assert ours["hj1"] == 0.0 and str(ours["hj1"]) == "0.0"
+    assert ours["llj5"] == limits["llj5"] and ours["rlj6"] == -limits["rlj6"]
 
 
 def test_a_command_acts_in_the_step_after_the_next() -> None:
@@ -159,3 +168,39 @@ def test_the_in_process_loop_reproduces_the_committed_paper_run_bit_for_bit() ->
     picks = [r for r in walked if r["generation"] == 0][:3] + [r for r in walked if r["generation"] == 5][:1]
     trial = InProcessTrial(load_gait(PAPER_RUN.parent / "template.yaml"), PAPER_TRIAL)
     assert [trial.evaluate(r["genes"]).fitness for r in picks] == [r["fitness"] for r in picks]
+
+
+def _ankle_pitch_commands_rad_s(robot_type: int, genes: tuple[float, ...], duration_s: float) -> list[float]:
+    """The ankle pitch speeds (rad/s) the walk of ``genes`` asks for, cycle by cycle, in process."""
+    trial = InProcessTrial(STARTER, PAPER_TRIAL, robot_type=robot_type)
+    trial.start(Gait.from_genes(genes, STARTER))
+    out = []
+    for _ in range(round(duration_s / CYCLE_S)):
+        cmd = trial.act()
+        out += [abs(cmd[n]) for n in ("llj5", "rlj5") if n in cmd]
+        trial.step(cmd)
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot_type", ROBOT_TYPES)
+def test_in_process_and_socket_trials_are_the_same_for_every_robot_type(robot_type: int) -> None:
+    """Bit for bit, for every hetero type, with a walking and a falling gait; the falling gait asks
+    type 2's faster ankle pitch motors for more than they take, so saturated commands are compared too."""
+    from trainer.session import TrialSession
+    from trainer.worker import WorkerSpec
+
+    spec = PAPER_TRIAL.with_duration(3.0)
+    if robot_type == 2:
+        limit = written_speed_limits(2)["llj5"]
+        assert max(_ankle_pitch_commands_rad_s(2, WILD, 3.0)) > limit  # the walk asks past the limit
+    session = TrialSession(WorkerSpec(trial=spec, gait_template=gait_to_dict(STARTER), robot_type=robot_type,
+                                      stub_args=stub_args()))
+    in_process = InProcessTrial(STARTER, spec, robot_type=robot_type)
+    try:
+        for genes in (STARTER.genes, WILD):
+            sock = session.evaluate(genes, (0.002, -0.001, 0.3))
+            ours = in_process.evaluate(genes, (0.002, -0.001, 0.3))
+            assert ours == dataclasses.replace(sock, wall_time_s=0.0)
+    finally:
+        session.close()

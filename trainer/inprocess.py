@@ -46,7 +46,7 @@ import numpy as np
 from agent.behaviours.walk import WalkBehaviour
 from agent.field import heading_to_yaw_deg
 from agent.gait.gait_file import Gait
-from agent.protocol.effectors import HINGE_DECIMALS
+from agent.protocol.effectors import HINGE_DECIMALS, clamp_hinge_speed, written_speed_limits
 from agent.protocol.perceptors import Acceleration, ForceResistance, GyroRate, PerceivedGameState, Perception
 from agent.protocol.scene_graph.writer import SLT_CHANGE_THRESHOLD
 from agent.protocol.sexp import format_g
@@ -87,14 +87,15 @@ def perception_of(world: NaoWorld, rid: int, joint_names: tuple[str, ...], sim_t
     )
 
 
-def wire_speeds(max_speed_rad_s: Mapping[str, float], speeds_rad_s: Mapping[str, float]) -> dict[str, float]:
-    """Hinge speeds as the server reads them from the agent's ``he`` effectors: clamped to each
-    joint's maximum and rounded to the effector's :data:`~agent.protocol.effectors.HINGE_DECIMALS`
-    (``round`` gives the float the server parses from ``%.4f``; -0 is written 0)."""
+def wire_speeds(limit_rad_s: Mapping[str, float], speeds_rad_s: Mapping[str, float]) -> dict[str, float]:
+    """Hinge speeds as the server reads them from the agent's ``he`` effectors: clamped by
+    :func:`agent.protocol.effectors.clamp_hinge_speed` to each joint's written limit (``limit_rad_s``:
+    :func:`~agent.protocol.effectors.written_speed_limits`) and rounded to the effector's
+    :data:`~agent.protocol.effectors.HINGE_DECIMALS` (``round`` gives the float the server parses from
+    ``%.4f``; -0 is written 0)."""
     out: dict[str, float] = {}
     for name, v in speeds_rad_s.items():
-        vmax = max_speed_rad_s[name]
-        out[name] = round(min(vmax, max(-vmax, float(v))), HINGE_DECIMALS) + 0.0
+        out[name] = round(clamp_hinge_speed(float(v), limit_rad_s[name]), HINGE_DECIMALS) + 0.0
     return out
 
 
@@ -154,7 +155,7 @@ class InProcessTrial:
         sx, sy = trial.start_xy_m
         self.robot_id = self.world.add_robot(robot_type, (sx, sy, AGENT_RADIUS_M),
                                              yaw_deg=heading_to_yaw_deg(trial.heading_deg))
-        self._vmax = {j.perceptor: j.max_speed_rad_s for j in joints_for_type(robot_type)}
+        self._vmax = written_speed_limits(robot_type)
         self.behaviour = WalkBehaviour(template, robot_type)
         self.world_model = WorldModel(robot_type)
         #: server cycles run (the sim clock of the perceptions; the reset's settle is not counted)

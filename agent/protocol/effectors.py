@@ -29,6 +29,7 @@ __all__ = [
     "SAY_MAX_CHARS",
     "SYN",
     "beam_command",
+    "clamp_hinge_speed",
     "EffectorCommand",
     "atom_float",
     "compact_fixed",
@@ -37,6 +38,8 @@ __all__ = [
     "init_command",
     "is_valid_say_message",
     "joint_speed_limits",
+    "written_speed_limit",
+    "written_speed_limits",
     "parse_effector_frame",
     "say_command",
     "scene_command",
@@ -114,13 +117,33 @@ def say_command(message: str) -> str:
     return f"(say {message})"
 
 
+def written_speed_limit(max_speed_rad_s: float) -> float:
+    """The largest hinge speed (rad/s) an agent writes for a joint whose motor takes ``max_speed_rad_s``:
+    the limit rounded down to :data:`HINGE_DECIMALS` decimals, so the written text never exceeds it
+    (type 2's ankle pitch: 8.80667 -> 8.8066; the 6.13954 of the other joints -> 6.1395)."""
+    scale = 10**HINGE_DECIMALS
+    return math.floor(max_speed_rad_s * scale) / scale
+
+
+def clamp_hinge_speed(speed_rad_s: float, limit_rad_s: float) -> float:
+    """``speed_rad_s`` clamped to +-``limit_rad_s`` (a :func:`written_speed_limit`); +-inf clamps,
+    nan -> :class:`EffectorError`. The one clamp of a hinge command: :func:`hinge_commands` writes
+    it and the trainer's in-process engine (``trainer.inprocess.wire_speeds``) applies it."""
+    if speed_rad_s > limit_rad_s:
+        return limit_rad_s
+    if speed_rad_s < -limit_rad_s:
+        return -limit_rad_s
+    if speed_rad_s != speed_rad_s:
+        raise EffectorError("hinge speed is nan")
+    return speed_rad_s
+
+
 @cache
 def _hinge_table(robot_type: int) -> dict[str, tuple[str, float]]:
-    """name (perceptor or effector) -> (effector name, max speed rad/s rounded down to the written digits)."""
+    """name (perceptor or effector) -> (effector name, :func:`written_speed_limit` of the joint, rad/s)."""
     table: dict[str, tuple[str, float]] = {}
-    scale = 10**HINGE_DECIMALS
     for j in joints_for_type(robot_type):
-        vmax = math.floor(j.max_speed_rad_s * scale) / scale  # so the written text never exceeds the limit
+        vmax = written_speed_limit(j.max_speed_rad_s)
         table[j.perceptor] = (j.effector, vmax)
         table[j.effector] = (j.effector, vmax)
     return table
@@ -131,8 +154,14 @@ def joint_speed_limits(robot_type: int) -> dict[str, float]:
     return {j.perceptor: j.max_speed_rad_s for j in joints_for_type(robot_type)}
 
 
+def written_speed_limits(robot_type: int) -> dict[str, float]:
+    """Perceptor name -> :func:`written_speed_limit` (rad/s) of every hinge of ``robot_type``."""
+    return {j.perceptor: written_speed_limit(j.max_speed_rad_s) for j in joints_for_type(robot_type)}
+
+
 def hinge_commands(robot_type: int, speeds_rad_s: Mapping[str, float]) -> str:
-    """``(he1 V)(rle3 V)...`` for every entry, speeds clamped to each joint's maximum.
+    """``(he1 V)(rle3 V)...`` for every entry, speeds clamped by :func:`clamp_hinge_speed` to each
+    joint's :func:`written_speed_limit`.
 
     Keys: perceptor names (``rlj3``) or effector names (``rle3``). Unknown joint or a
     nan speed -> :class:`EffectorError` (+-inf is clamped). Order = the mapping's order.
@@ -147,13 +176,9 @@ def hinge_commands(robot_type: int, speeds_rad_s: Mapping[str, float]) -> str:
         if entry is None:
             raise EffectorError(f"robot type {robot_type} has no joint {name!r}")
         eff, vmax = entry
-        if speed > vmax:
-            speed = vmax
-        elif speed < -vmax:
-            speed = -vmax
-        elif speed != speed:
+        if speed != speed:
             raise EffectorError(f"speed for {name} is nan")
-        s = f"{speed:.4f}".rstrip("0")
+        s = f"{clamp_hinge_speed(speed, vmax):.4f}".rstrip("0")
         if s.endswith("."):
             s = s[:-1]
         if s == "-0":
