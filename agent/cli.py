@@ -112,6 +112,22 @@ def main() -> None:
     """tfswalk: TFS walking for the rcssserver3d NAO (agent, MuJoCo stand-in server, GA trainer)."""
 
 
+def check_gait_type(gait: Any, gait_path: str, robot_type: int | None, allow_other_type: bool) -> int:
+    """The robot type to walk ``gait`` as: ``robot_type``, or the gait's own when None; a type other
+    than the gait's is a one-line usage error unless ``allow_other_type`` (then a warning)."""
+    from agent.gait.gait_file import other_type_problem
+
+    if robot_type is None:
+        return int(gait.robot_type)
+    problem = other_type_problem(gait, robot_type, gait_path)
+    if problem is not None:
+        if not allow_other_type:
+            raise click.UsageError(f"{problem} (--allow-other-type walks it anyway)")
+        logging.getLogger(__name__).warning("%s: walked anyway (--allow-other-type)", problem)
+    return robot_type
+
+
+
 def _setup_logging(level: str) -> None:
     logging.basicConfig(level=getattr(logging, level.upper()), stream=sys.stderr,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
@@ -119,7 +135,7 @@ def _setup_logging(level: str) -> None:
 
 def _build_behaviour(
     behaviour: str, robot_type: int, gait: str | None, sweep_joint: str | None, sweep_amplitude: float,
-    sweep_period: float,
+    sweep_period: float, allow_other_type: bool = False,
 ) -> Any:
     if behaviour == "stand":
         from agent.behaviours.stand import StandBehaviour
@@ -135,17 +151,21 @@ def _build_behaviour(
         except ValueError as exc:
             raise click.UsageError(str(exc)) from None
     # walk
-    if not gait:
-        raise click.UsageError("--behaviour walk needs --gait FILE.yaml")
     try:
         from agent.behaviours.walk import WalkBehaviour
-        from agent.gait.gait_file import load_gait
+        from agent.gait.gait_file import load_gait, shipped_gait_path
     except ImportError as exc:
         raise click.ClickException(f"the walk behaviour is not available: {exc}") from None
+    if not gait:
+        gait = str(shipped_gait_path(robot_type))
+        if not Path(gait).is_file():
+            raise click.UsageError(f"no gait is shipped for robot type {robot_type}: give --gait FILE.yaml")
+        logging.getLogger(__name__).info("walking the shipped gait of type %d: %s", robot_type, gait)
     try:
         gait_file = load_gait(gait)
     except (OSError, ValueError) as exc:
         raise click.ClickException(f"cannot load gait {gait}: {exc}") from None
+    check_gait_type(gait_file, gait, robot_type, allow_other_type)
     return WalkBehaviour(gait_file, robot_type=robot_type)
 
 
@@ -164,7 +184,11 @@ def _build_behaviour(
               help="Beam to (X m, Y m) facing ROT deg in the team frame after init (BeforeKickOff only).")
 @click.option("--behaviour", type=click.Choice(["stand", "sweep", "walk"]), default="stand", show_default=True,
               help="What to do: hold a standing pose, sweep one joint, or walk with --gait.")
-@click.option("--gait", type=click.Path(dir_okay=False), default=None, help="Gait YAML for --behaviour walk.")
+@click.option("--gait", type=click.Path(dir_okay=False), default=None,
+              help="Gait YAML for --behaviour walk.  [default: the shipped gait of --type (gaits/paper-ga.yaml "
+                   "for type 0, gaits/typeN.yaml for type N)]")
+@click.option("--allow-other-type", is_flag=True, default=False,
+              help="Walk a --gait whose robot_type is not --type (refused otherwise).")
 @click.option("--sweep-joint", default=None, help="Joint (perceptor name, e.g. hj1, rlj3) for --behaviour sweep.")
 @click.option("--sweep-amplitude", type=float, default=30.0, show_default=True, help="Sweep amplitude, deg.")
 @click.option("--sweep-period", type=click.FloatRange(min=0.0, min_open=True), default=4.0, show_default=True,
@@ -179,8 +203,9 @@ def _build_behaviour(
 @click.option("--log-level", type=_LOG_LEVELS, default="INFO", show_default=True, help="Logging level (stderr).")
 def agent_command(
     host: str, port: int, team: str, unum: int, robot_type: int, sync: bool, beam: tuple[float, ...] | None,
-    behaviour: str, gait: str | None, sweep_joint: str | None, sweep_amplitude: float, sweep_period: float,
-    record: str | None, max_cycles: int | None, connect_timeout: float, log_every: int, log_level: str,
+    behaviour: str, gait: str | None, allow_other_type: bool, sweep_joint: str | None, sweep_amplitude: float,
+    sweep_period: float, record: str | None, max_cycles: int | None, connect_timeout: float, log_every: int,
+    log_level: str,
 ) -> None:
     """Run one NAO agent against an rcssserver3d (or the stub) until the server closes or Ctrl-C."""
     from agent.loop import AgentConfig, run_agent
@@ -196,7 +221,10 @@ def agent_command(
         raise click.UsageError("--record needs --behaviour walk")
     if gait and behaviour != "walk":
         raise click.UsageError(f"--gait needs --behaviour walk (with --behaviour {behaviour} the gait is not used)")
-    chosen = _build_behaviour(behaviour, robot_type, gait, sweep_joint, sweep_amplitude, sweep_period)
+    if allow_other_type and behaviour != "walk":
+        raise click.UsageError("--allow-other-type needs --behaviour walk")
+    chosen = _build_behaviour(behaviour, robot_type, gait, sweep_joint, sweep_amplitude, sweep_period,
+                              allow_other_type)
     config = AgentConfig(host=host, port=port, team=team, unum=unum, robot_type=robot_type, sync=sync,
                          beam=tuple(beam) if beam else None,  # type: ignore[arg-type]
                          connect_timeout_s=connect_timeout, log_every_cycles=log_every)

@@ -183,6 +183,17 @@ def joint_by_effector(robot_type: int) -> dict[str, JointSpec]:
     return {j.effector: j for j in joints_for_type(robot_type)}
 
 
+def place_height_m(robot_type: int) -> float:
+    """Torso height (m) a trainer ``move``s a standing robot of ``robot_type`` to: ``AGENT_RADIUS_M``
+    (0.4, the type-0 robot's) raised by the type's longer legs, so every type's soles start the
+    same few centimetres above the ground (types 1 and 3 would start in it at 0.4 m).
+    ``ValueError`` for a type outside 0-4."""
+    if robot_type not in TYPE_GEOMETRY:
+        raise ValueError(f"robot type must be one of {ROBOT_TYPES}, got {robot_type!r}")
+    t, t0 = TYPE_GEOMETRY[robot_type], TYPE_GEOMETRY[0]
+    return AGENT_RADIUS_M + (t.standing_torso_height_m - t0.standing_torso_height_m)
+
+
 def scene_path(robot_type: int) -> str:
     """The RSG file and argument the ``scene`` effector takes for ``robot_type``."""
     if robot_type not in TYPE_GEOMETRY:

@@ -1,5 +1,6 @@
 format: tfswalk-gait/1
 name: ga-best-paper-seed1-gen28
+robot_type: 0
 params:
   ch_deg: 9.064663473156585
   ck_deg: -30.375411199370877

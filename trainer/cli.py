@@ -60,6 +60,8 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
 @click.option("--rcssserver3d", "rcssserver3d", type=click.Path(exists=True, dir_okay=False), metavar="PATH",
               help="The rcssserver3d executable for --real-servers.  [default: $RCSSSERVER3D, else PATH]")
 @click.option("--seed", type=int, help="Seed of the optimiser and the start jitter.  [default: 1]")
+@click.option("--robot-type", "robot_type", type=click.IntRange(0, 4),
+              help="NAO hetero type 0-4 to train (robot_type in --config; best.yaml records it).  [default: 0]")
 @click.option("--optimizer", type=click.Choice(OPTIMIZER_NAMES),
               help="ga: the paper's genetic algorithm; cmaes: CMA-ES (the cma package) on the genes scaled to "
                    "[0, 1] over Table I, sigma0 0.3, population --population.  [default: ga]")
@@ -102,7 +104,7 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
               type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
 def train(config_path: str | None, generations: int | None, population: int | None, workers: int | None,
           servers: tuple[str, ...], real_servers: int | None, rcssserver3d: str | None, seed: int | None,
-          optimizer: str | None, repeats: int | None, trial: str | None,
+          robot_type: int | None, optimizer: str | None, repeats: int | None, trial: str | None,
           trial_duration_s: float | None, template: str | None, out_dir: str, resume_dir: str | None,
           final_repeats: int | None, final_candidates: int | None, stub_timestep_s: float | None,
           engine: str | None, physics_variants: tuple[str, ...],
@@ -125,7 +127,7 @@ def train(config_path: str | None, generations: int | None, population: int | No
     overrides = {"generations": generations, "population": population, "workers": workers, "seed": seed,
                  "optimizer": optimizer, "repeats": repeats, "trial": trial, "trial_duration_s": trial_duration_s,
                  "template": template, "final_repeats": final_repeats, "final_candidates": final_candidates,
-                 "stub_timestep_s": stub_timestep_s, "engine": engine}
+                 "stub_timestep_s": stub_timestep_s, "engine": engine, "robot_type": robot_type}
     settings.update({k: v for k, v in overrides.items() if v is not None})
     if physics_variants:
         settings["physics_variants"] = list(physics_variants)
@@ -220,6 +222,9 @@ def _check_template(cfg: Any) -> None:
 @click.option("--seed", type=int, default=1, show_default=True, help="Seed of the start jitter.")
 @click.option("--stub-timestep", "stub_timestep_s", type=float, metavar="S",
               help="MuJoCo step of the own stub, s.  [default: 0.02]")
+@click.option("--robot-type", "robot_type", type=click.IntRange(0, 4),
+              help="NAO hetero type to walk.  [default: the gait's robot_type; 0 for a file without one]")
+@click.option("--allow-other-type", is_flag=True, help="Walk a gait whose robot_type is not --robot-type.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object per trial.")
 @click.option("--record", "record_path", type=click.Path(dir_okay=False),
               help="Record the first trial's target and measured leg angles (CSV) for tfswalk plot-trajectory.")
@@ -227,10 +232,11 @@ def _check_template(cfg: Any) -> None:
               type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
 def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server: str | None, real_server: bool,
              rcssserver3d: str | None, repeats: int,
-             seed: int, stub_timestep_s: float | None, as_json: bool, record_path: str | None, log_level: str) -> None:
+             seed: int, stub_timestep_s: float | None, robot_type: int | None, allow_other_type: bool, as_json: bool,
+             record_path: str | None, log_level: str) -> None:
     """Walk one gait: prints distance, speed, deviation and fall time per trial."""
     logging.basicConfig(level=log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
-    from agent.cli import check_output_file
+    from agent.cli import check_gait_type, check_output_file
     from agent.gait.gait_file import GaitFileError, gait_to_dict, load_gait
     from server_stub.config import check_substep
     from trainer.session import ServerSettingsError, TrialSession
@@ -242,6 +248,7 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
         gait = load_gait(gait_path)
     except GaitFileError as exc:
         raise click.ClickException(str(exc)) from None
+    robot_type = check_gait_type(gait, gait_path, robot_type, allow_other_type)
     if record_path is not None:
         check_output_file(record_path, "--record")  # before any trial is walked
     spec_trial = trial_by_name(trial)
@@ -262,7 +269,7 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
         address = group.addresses[0]
     spec = WorkerSpec(trial=spec_trial, gait_template=gait_to_dict(gait),
                       server=ServerAddress.parse(address) if address else None,
-                      stub_args=stub_args(stub_timestep_s))
+                      stub_args=stub_args(stub_timestep_s), robot_type=robot_type)
     session = TrialSession(spec)
     if record_path is not None:
         from agent.recording import TrajectoryRecorder
@@ -303,7 +310,8 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
     if repeats > 1 and not as_json:
         import statistics
 
-        click.echo(f"mean over {repeats}: speed {statistics.mean(r.mean_speed_m_s for r in rows):.3f} m/s, "
+        click.echo(f"mean over {repeats} (robot type {robot_type}): "
+                   f"speed {statistics.mean(r.mean_speed_m_s for r in rows):.3f} m/s, "
                    f"distance {statistics.mean(r.distance_m for r in rows):.2f} m, "
                    f"|deviation| {statistics.mean(abs(r.deviation_m) for r in rows):.2f} m, "
                    f"falls {sum(r.fell for r in rows)}/{repeats}")

@@ -170,6 +170,7 @@ class SideSpec:
     seed: int = 1
     template: dict[str, Any] = field(default_factory=dict)
     rcssserver3d: str | None = None
+    robot_type: int = 0  # the NAO hetero type walked
 
     @property
     def label(self) -> str:
@@ -213,7 +214,7 @@ def run_side(spec: SideSpec, gait_set: GaitSet) -> list[GaitOutcome]:
         address = ServerAddress.parse(real.address)
     elif kind == "address":
         address = ServerAddress.parse(args[0])
-    wspec = WorkerSpec(trial=trial, gait_template=template, server=address,
+    wspec = WorkerSpec(trial=trial, gait_template=template, server=address, robot_type=spec.robot_type,
                        stub_args=(*stub_args(), *args) if kind == "stub" else ())
     session = TrialSession(wspec)
     out = []

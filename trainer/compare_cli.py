@@ -30,11 +30,14 @@ _SERVER_HELP = ("stub (the trainer's own stub; stub:--opt=value,... passes tfswa
               help="The rcssserver3d executable for 'real' (default: $RCSSSERVER3D, else PATH).")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default="runs/compare", show_default=True,
               help="Folder for the tables (.md), the data (.json) and the plots (.png).")
+@click.option("--robot-type", "robot_type", type=click.IntRange(0, 4), default=0, show_default=True,
+              help="NAO hetero type walked (gaits and probes) on both servers.")
 @click.option("--sequential", is_flag=True, help="Run the two servers one after the other (default: at once).")
 @click.option("--log-level", default="WARNING", show_default=True, help="Logging threshold.",
               type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
 def compare(gait_sets: tuple[str, ...], side_a: str, side_b: str, trial: str, trial_duration_s: float, repeats: int,
-            seed: int, probes: bool, rcssserver3d: str | None, out_dir: str, sequential: bool, log_level: str) -> None:
+            seed: int, probes: bool, rcssserver3d: str | None, out_dir: str, robot_type: int, sequential: bool,
+            log_level: str) -> None:
     """Walk gait sets (and probes) on two servers with the same agent and trial; print how they agree.
 
     Per gait set: a Markdown table (per gait: fitness, falls, speed on both) ending in the summary
@@ -60,25 +63,27 @@ def compare(gait_sets: tuple[str, ...], side_a: str, side_b: str, trial: str, tr
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     specs = [SideSpec(server=s, trial=trial, trial_duration_s=trial_duration_s, repeats=repeats, seed=seed,
-                      rcssserver3d=rcssserver3d) for s in (side_a, side_b)]
+                      rcssserver3d=rcssserver3d, robot_type=robot_type) for s in (side_a, side_b)]
     try:
         for gs in sets:
             ra, rb = run_both(specs[0], specs[1], gs, parallel=not sequential)
             stem = out / f"{gs.name}"
             text = table_text(side_a, side_b, ra, rb)
-            Path(f"{stem}.md").write_text(f"# {gs.name}: {side_a} vs {side_b}\n\n{text}\n", encoding="utf-8")
+            Path(f"{stem}.md").write_text(f"# {gs.name}: {side_a} vs {side_b}, robot type {robot_type}\n\n{text}\n",
+                                          encoding="utf-8")
             save_comparison(f"{stem}.json", specs[0], specs[1], gs, ra, rb)
             try:
                 plot_comparison(f"{stem}.png", side_a, side_b, ra, rb)
             except ImportError:
                 click.echo("(no plot: matplotlib is not installed; pip install 'tfswalk[plot]')", err=True)
-            click.echo(f"## {gs.name}\n{text}\n")
+            click.echo(f"## {gs.name} (robot type {robot_type})\n{text}\n")
         if probes:
             from trainer.probes import probe_table_text, run_probes_both
 
             pa, pb = run_probes_both(specs[0], specs[1], parallel=not sequential)
             text = probe_table_text(side_a, side_b, pa, pb)
-            (out / "probes.md").write_text(f"# probes: {side_a} vs {side_b}\n\n{text}\n", encoding="utf-8")
+            (out / "probes.md").write_text(f"# probes: {side_a} vs {side_b}, robot type {robot_type}\n\n{text}\n",
+                                           encoding="utf-8")
             (out / "probes.json").write_text(json.dumps({"a": pa, "b": pb}, indent=1), encoding="utf-8")
             click.echo(f"## probes\n{text}")
     except Rcssserver3dError as exc:

@@ -25,7 +25,8 @@ import click
 
 __all__ = ["PLACE_Z_M", "play"]
 
-#: Torso height of a placed robot, m (the trainer's value: a standing NAO drops a few cm and stands).
+#: Torso height of a placed type-0 robot, m (the trainer's value: a standing NAO drops a few cm and
+#: stands); ``--robot-type`` raises it by the type's longer legs (``agent.robot_types.place_height_m``).
 PLACE_Z_M = 0.4
 
 #: ``--mode`` value that leaves the play mode as it is.
@@ -45,12 +46,14 @@ KEEP = "keep"
                    "HEADING_DEG (0 = +x, towards the right goal); repeatable. Sets BeforeKickOff first.")
 @click.option("--settle", "settle_s", type=click.FloatRange(0.0, 60.0), default=1.0, show_default=True,
               help="With --place: seconds of sim time the placed robots stand before the play mode is set.")
+@click.option("--robot-type", "robot_type", type=click.IntRange(0, 4), default=0, show_default=True,
+              help="NAO hetero type of the --place robots: types 1 and 3 are placed higher (longer legs).")
 @click.option("--timeout", "timeout_s", type=click.FloatRange(0.1, 600.0), default=10.0, show_default=True,
               help="Seconds to wait for the connection and for each confirmation.")
 @click.option("--log-level", type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False),
               default="WARNING", show_default=True, help="Logging level (stderr).")
 def play(host: str, monitor_port: int, mode: str, places: tuple[tuple[int, str, float, float, float], ...],
-         settle_s: float, timeout_s: float, log_level: str) -> None:
+         settle_s: float, robot_type: int, timeout_s: float, log_level: str) -> None:
     """Start play (and place robots) on a running stub or rcssserver3d, over its monitor port."""
     logging.basicConfig(level=log_level.upper(), stream=sys.stderr,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
@@ -62,13 +65,16 @@ def play(host: str, monitor_port: int, mode: str, places: tuple[tuple[int, str, 
         normalize_team,
         play_mode_command,
     )
+    from agent.robot_types import place_height_m
     from trainer.monitor_client import MonitorClient, MonitorConnectError, WaitTimeout
+
+    place_z_m = place_height_m(robot_type)
 
     moves: list[tuple[int, str, float, float, float]] = []
     for unum, team, x, y, heading in places:
         try:
             side = normalize_team(team)
-            agent_move_command(unum, side, x, y, PLACE_Z_M, heading_to_move_rot(heading))
+            agent_move_command(unum, side, x, y, place_z_m, heading_to_move_rot(heading))
         except TrainerCommandError as exc:
             raise click.BadParameter(str(exc), param_hint="'--place'") from None
         moves.append((unum, side, x, y, heading))
@@ -105,7 +111,7 @@ def play(host: str, monitor_port: int, mode: str, places: tuple[tuple[int, str, 
             client.send_command(play_mode_command("BeforeKickOff", known))
             for unum, side, x, y, heading in moves:
                 try:
-                    client.place_agent(unum, side, x, y, PLACE_Z_M, heading, timeout_frames=min(frames, 50))
+                    client.place_agent(unum, side, x, y, place_z_m, heading, timeout_frames=min(frames, 50))
                 except WaitTimeout:
                     raise click.ClickException(f"{side} {unum}: the server did not confirm the move to "
                                                f"({x:g}, {y:g}) heading {heading:g} deg") from None

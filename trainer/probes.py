@@ -51,6 +51,7 @@ from agent.behaviours.stand import p_hold_speeds_rad_s, stand_pose_deg
 from agent.loop import AgentConfig, AgentSession
 from agent.protocol.timing import CYCLE_S
 from agent.protocol.trainer_commands import wrap_deg
+from agent.robot_types import place_height_m
 from agent.world_model import WorldModel
 
 PROBE_XY_M = (-8.0, 5.0)
@@ -84,6 +85,8 @@ class ProbeRig:
         self.agent.connect()
         self.world = self.agent.world
         self.stand = stand_pose_deg(robot_type)
+        self.robot_type = robot_type
+        self.place_z_m = place_height_m(robot_type)
         self.zero = {n: 0.0 for n in self.stand}
         self._outbox: list[str] = []
         self.run_until(lambda: self.world.unum is not None, 200)
@@ -140,8 +143,8 @@ class ProbeRig:
         from agent.protocol.trainer_commands import agent_move_command, play_mode_command
 
         self.behaviour.script = self.hold()
-        self.send(play_mode_command("BeforeKickOff"), agent_move_command(self.unum, self.team, x_m, y_m, PLACE_Z_M,
-                                                                           -90.0))
+        self.send(play_mode_command("BeforeKickOff"), agent_move_command(self.unum, self.team, x_m, y_m,
+                                                                           self.place_z_m, -90.0))
         self.run(2.5)
 
     def torso_z(self) -> float:
@@ -184,7 +187,7 @@ def probe_drop(rig: ProbeRig) -> dict[str, float]:
 
     rig.place_standing()
     rig.send(play_mode_command("BeforeKickOff"),
-             agent_move_command(rig.unum, rig.team, PROBE_XY_M[0], PROBE_XY_M[1], PLACE_Z_M, -90.0))
+             agent_move_command(rig.unum, rig.team, PROBE_XY_M[0], PROBE_XY_M[1], rig.place_z_m, -90.0))
     zs = []
     for _ in range(100):
         rig.cycle()
@@ -285,7 +288,7 @@ def _step_contact(rig: ProbeRig, genes: tuple[float, ...] | None) -> dict[str, f
     gait = load_gait(starter_gait_path())
     if genes is not None:
         gait = Gait.from_genes(genes, gait)
-    walk = WalkBehaviour(gait)
+    walk = WalkBehaviour(gait, rig.robot_type)
     rig.place_standing()
     rig.behaviour.script = lambda w: walk.act(w).joint_speeds_rad_s
     rig.send(play_mode_command("PlayOn"))
@@ -354,12 +357,12 @@ EXPECTED: dict[str, str] = {
 }
 
 
-def run_probes(host: str, agent_port: int, monitor_port: int, names: tuple[str, ...] | None = None
-               ) -> dict[str, dict[str, float]]:
-    """Every probe (or ``names``) on one server, each with a fresh robot connection."""
+def run_probes(host: str, agent_port: int, monitor_port: int, names: tuple[str, ...] | None = None,
+               robot_type: int = 0) -> dict[str, dict[str, float]]:
+    """Every probe (or ``names``) on one server, each with a fresh robot of ``robot_type``."""
     out: dict[str, dict[str, float]] = {}
     for name in names or tuple(PROBES):
-        rig = ProbeRig(host, agent_port, monitor_port)
+        rig = ProbeRig(host, agent_port, monitor_port, robot_type)
         try:
             out[name] = PROBES[name](rig)
         finally:
@@ -367,8 +370,9 @@ def run_probes(host: str, agent_port: int, monitor_port: int, names: tuple[str, 
     return out
 
 
-def run_probes_on(server: str, rcssserver3d: str | None = None) -> dict[str, dict[str, float]]:
-    """:func:`run_probes` on a server named as in ``trainer.compare.parse_side``."""
+def run_probes_on(server: str, rcssserver3d: str | None = None, robot_type: int = 0,
+                  names: tuple[str, ...] | None = None) -> dict[str, dict[str, float]]:
+    """:func:`run_probes` (every probe, or ``names``) on a server named as in ``trainer.compare.parse_side``."""
     from server_stub.launcher import StubProcess
     from trainer.compare import parse_side
     from trainer.rcssserver3d import RealServer, find_rcssserver3d
@@ -378,19 +382,20 @@ def run_probes_on(server: str, rcssserver3d: str | None = None) -> dict[str, dic
     kind, args = parse_side(server)
     if kind == "stub":
         with StubProcess.start(extra_args=(*stub_args(), *args)) as stub:
-            return run_probes(stub.host, stub.agent_port, stub.monitor_port)
+            return run_probes(stub.host, stub.agent_port, stub.monitor_port, names, robot_type)
     if kind == "real":
         with RealServer.start(find_rcssserver3d(rcssserver3d)) as real:
-            return run_probes(real.host, real.agent_port, real.monitor_port)
+            return run_probes(real.host, real.agent_port, real.monitor_port, names, robot_type)
     addr = ServerAddress.parse(args[0])
-    return run_probes(addr.host, addr.agent_port, addr.monitor_port)
+    return run_probes(addr.host, addr.agent_port, addr.monitor_port, names, robot_type)
 
 
 def run_probes_both(a: Any, b: Any, parallel: bool = True) -> tuple[dict[str, Any], dict[str, Any]]:
     """The probes on both sides of a comparison (``trainer.compare.SideSpec``)."""
     from trainer.compare import run_pair
 
-    return run_pair(run_probes_on, (a.server, a.rcssserver3d), (b.server, b.rcssserver3d), parallel)
+    return run_pair(run_probes_on, (a.server, a.rcssserver3d, a.robot_type), (b.server, b.rcssserver3d, b.robot_type),
+                    parallel)
 
 
 def probe_table_text(a_label: str, b_label: str, pa: Mapping[str, Mapping[str, float]],

@@ -26,15 +26,17 @@ __all__ = ["render"]
               help="Frames per second of sim time [default: 17 for gif, 25 otherwise].")
 @click.option("--width", type=click.IntRange(16, 4096), default=None, help="[default: 320 gif, 640 otherwise]")
 @click.option("--height", type=click.IntRange(16, 4096), default=None, help="[default: 240 gif, 480 otherwise]")
-@click.option("--robot-type", type=click.IntRange(0, 4), default=0, show_default=True, help="NAO hetero type.")
+@click.option("--robot-type", type=click.IntRange(0, 4),
+              help="NAO hetero type.  [default: the gait's robot_type; 0 for a file without one]")
+@click.option("--allow-other-type", is_flag=True, help="Render a gait whose robot_type is not --robot-type.")
 @click.option("--log-level", type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False),
               default="WARNING", show_default=True, help="Logging level (stderr).")
 def render(gait_path: str, out_path: str, trial: str, duration_s: float, fps: int | None, width: int | None,
-           height: int | None, robot_type: int, log_level: str) -> None:
+           height: int | None, robot_type: int | None, allow_other_type: bool, log_level: str) -> None:
     """Render a trial of the gait in GAIT.yaml on the stub's MuJoCo world (headless, camera following the robot)."""
     logging.basicConfig(level=log_level.upper(), stream=sys.stderr,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
-    from agent.cli import check_output_file
+    from agent.cli import check_gait_type, check_output_file
     from agent.gait.gait_file import GaitFileError, load_gait
     from server_stub.render import RenderUnavailable, choose_gl_backend
     from trainer.render import RenderDependencyError, output_format, render_trial
@@ -45,6 +47,7 @@ def render(gait_path: str, out_path: str, trial: str, duration_s: float, fps: in
         gait = load_gait(gait_path)
     except (ValueError, GaitFileError, OSError) as exc:
         raise click.UsageError(str(exc)) from None
+    robot_type = check_gait_type(gait, gait_path, robot_type, allow_other_type)
     check_output_file(out_path, "--out")  # before the clip is rendered
     try:
         choose_gl_backend()  # before the world imports mujoco's renderer: sets MUJOCO_GL

@@ -194,14 +194,17 @@ def text_report(best_genes: Sequence[float], *, fitness: float | None = None, di
                 deviation_m: float | None = None, speed_m_s: float | None = None, fell: bool | None = None,
                 wall_time_s: float | None = None, trials: int | None = None, generations: int | None = None,
                 gene_names: Sequence[str] = GENE_NAMES, cycle_s: float = CYCLE_S, walked_s: float | None = None,
-                falls: int | None = None, final_trials: int | None = None) -> str:
+                falls: int | None = None, final_trials: int | None = None, robot_type: int | None = None) -> str:
     """Short text summary of a finished run (best genes, distance, speed, deviation, step period vs
     the paper's 0.41 s, wall time, trials/s).
 
-    ``walked_s``: mean time walked per trial (until the end or the fall); ``falls`` of
-    ``final_trials`` fell. The speed of a gait that falls is given with the distance and time it
-    walked, and not set against the paper's speed (that is over whole trials without a fall)."""
+    ``robot_type``: the NAO hetero type walked. ``walked_s``: mean time walked per trial (until the
+    end or the fall); ``falls`` of ``final_trials`` fell. The speed of a gait that falls is given
+    with the distance and time it walked, and not set against the paper's speed (that is over whole
+    trials without a fall)."""
     lines = ["tfswalk training report", "======================="]
+    if robot_type is not None:
+        lines.append(f"robot type: {robot_type}")
     if generations is not None:
         lines.append(f"generations: {generations}")
     lines.append("best genes:")

@@ -52,6 +52,7 @@ from agent.protocol.trainer_commands import (
     stand_reset_command,
     time_command,
 )
+from agent.robot_types import place_height_m
 from trainer.fitness import TrialResult
 from trainer.judges import MAX_EXTRA_PERCEPTIONS, make_judge
 from trainer.monitor_client import MonitorClient, pose_matches
@@ -64,7 +65,8 @@ PLACE_TOL_M = 0.05
 PLACE_TOL_DEG = 5.0
 #: Cycles without any perception after which the server counts as hung.
 STEP_TIMEOUT_S = 10.0
-#: Torso height a move places the robot at (the server's AgentRadius), m.
+#: Torso height a move places a type-0 robot at (the server's AgentRadius), m; other types:
+#: ``agent.robot_types.place_height_m``.
 PLACE_Z_M = 0.4
 #: Name of the saved start state on a stub.
 START_STATE = "tfswalk_trial_start"
@@ -223,7 +225,8 @@ class TrialSession:
         rot = heading_to_move_rot(heading_deg)
         for attempt in range(1, attempts + 1):
             self._send(play_mode_command("BeforeKickOff"),
-                       agent_move_command(self._unum, self._team, x_m, y_m, PLACE_Z_M, rot))
+                       agent_move_command(self._unum, self._team, x_m, y_m,
+                                          place_height_m(self.spec.robot_type), rot))
 
             try:
                 self._run_until(lambda: self._pose_near(x_m, y_m, heading_deg), max_cycles=40, what="the placement")

@@ -606,7 +606,8 @@ def final_evaluation(pool: WorkerPool, opt: Optimizer, cfg: TrainConfig, templat
     choice = FinalChoice(candidates, walks, pick_final(walks))
     generation = opt.best_generation + 1 if choice.kept == 0 else len(opt.history)
     gait = dataclasses.replace(Gait.from_genes(list(choice.genes), template),
-                               name=f"{opt.name}-best-{cfg.trial}-seed{cfg.seed}-gen{generation}")
+                               name=f"{opt.name}-best-{cfg.trial}-seed{cfg.seed}-gen{generation}",
+                               robot_type=cfg.robot_type)
     save_gait(gait, out / "best.yaml")
     (out / "final_candidates.json").write_text(json.dumps(choice.table(), indent=1), encoding="utf-8")
     return choice
@@ -619,6 +620,7 @@ def write_reports(opt: Optimizer, cfg: TrainConfig, template: Gait, out: Path, c
     final = choice.trials
     ok = [f for f in final if "error" not in f]
     summary = {
+        "robot_type": cfg.robot_type,
         "best_genes": [float(g) for g in choice.genes],
         "optimizer_best_genes": [float(g) for g in opt.best_genes] if opt.best_genes is not None else None,
         "final_trials": len(final), "final_falls": sum(1 for f in ok if f.get("fell")),
@@ -635,7 +637,7 @@ def write_reports(opt: Optimizer, cfg: TrainConfig, template: Gait, out: Path, c
                          deviation_m=summary["deviation_m"], speed_m_s=summary["speed_m_s"],
                          fell=summary["final_falls"] > 0, wall_time_s=train_wall_s, trials=trials,
                          generations=len(opt.history), walked_s=summary["walked_s"], falls=summary["final_falls"],
-                         final_trials=len(ok))
+                         final_trials=len(ok), robot_type=cfg.robot_type)
     report += (f"\nfinal re-evaluation: {len(ok)} trials from jittered starts, "
                f"{summary['final_falls']} fell\n")
     report += choice.report_line()

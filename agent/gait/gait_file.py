@@ -4,6 +4,7 @@ Format (every key documented in ``docs/tfs-gait.md``)::
 
     format: tfswalk-gait/1          # optional, checked when present
     name: starter                   # optional
+    robot_type: 0                   # the NAO hetero type (0-4) it was made for; absent: 0
     params:                         # the genes, paper order
       ch_deg: 12.0                  # hip offset, deg (+ = thigh forward)
       ck_deg: -30.0                 # knee offset, deg (flexion negative)
@@ -41,7 +42,7 @@ from typing import Any
 import yaml
 
 from agent.gait.tfs import TfsParams
-from agent.robot_types import joint_by_perceptor
+from agent.robot_types import ROBOT_TYPES, joint_by_perceptor
 
 FORMAT_TAG = "tfswalk-gait/1"
 GENE_NAMES = ("ch_deg", "ck_deg", "a_deg", "b_deg", "c_deg", "omega")
@@ -126,6 +127,8 @@ class Gait:
     extras: Extras = Extras()
     name: str = ""
     allow_out_of_bounds: bool = False
+    #: the NAO hetero type (0-4) the gait was made (trained) for; a file without the key is type 0
+    robot_type: int = 0
 
     @property
     def genes(self) -> tuple[float, float, float, float, float, float]:
@@ -184,6 +187,9 @@ class Gait:
 
 def validate(gait: Gait, where: str = "<gait>") -> None:
     """Check values and the paper's bounds; raise :class:`GaitFileError` naming ``where``."""
+    if isinstance(gait.robot_type, bool) or not isinstance(gait.robot_type, int) or gait.robot_type not in ROBOT_TYPES:
+        raise GaitFileError(f"{where}: robot_type must be one of {', '.join(map(str, ROBOT_TYPES))}, "
+                            f"got {gait.robot_type!r}")
     for name in GENE_NAMES:
         v = getattr(gait.params, name)
         if not math.isfinite(v):
@@ -212,7 +218,7 @@ def validate(gait: Gait, where: str = "<gait>") -> None:
 
 
 _TOP_KEYS = {
-    "format", "name", "params", "time_base", "posture", "stand_pose", "ramp_s", "pd", "extras",
+    "format", "name", "robot_type", "params", "time_base", "posture", "stand_pose", "ramp_s", "pd", "extras",
     "allow_out_of_bounds",
 }
 
@@ -257,6 +263,10 @@ def gait_from_dict(data: Any, where: str = "<dict>") -> Gait:
     name = d.get("name", "")
     if not isinstance(name, str):
         raise GaitFileError(f"{where}: name must be a string, got {type(name).__name__}")
+    robot_type = d.get("robot_type", 0)
+    if isinstance(robot_type, bool) or not isinstance(robot_type, int) or robot_type not in ROBOT_TYPES:
+        raise GaitFileError(f"{where}: robot_type must be one of {', '.join(map(str, ROBOT_TYPES))}, "
+                            f"got {robot_type!r}")
     if "params" not in d:
         raise GaitFileError(f"{where}: missing key params")
     pm = _mapping(d["params"], where, "params")
@@ -345,7 +355,7 @@ def gait_from_dict(data: Any, where: str = "<dict>") -> Gait:
     if not isinstance(allow, bool):
         raise GaitFileError(f"{where}: allow_out_of_bounds must be true or false, got {allow!r}")
 
-    gait = Gait(params, omega_unit, cycle_s, posture, stand, ramp_s, pd, extras, name, allow)
+    gait = Gait(params, omega_unit, cycle_s, posture, stand, ramp_s, pd, extras, name, allow, int(robot_type))
     validate(gait, where)
     return gait
 
@@ -356,6 +366,7 @@ def gait_to_dict(gait: Gait) -> dict[str, Any]:
     out: dict[str, Any] = {"format": FORMAT_TAG}
     if gait.name:
         out["name"] = gait.name
+    out["robot_type"] = int(gait.robot_type)
     out["params"] = {g: float(getattr(p, g)) for g in GENE_NAMES}
     out["time_base"] = {"omega_unit": gait.omega_unit, "cycle_s": float(gait.cycle_s)}
     out["posture"] = {k: float(v) for k, v in gait.posture_deg.items()}
@@ -438,3 +449,22 @@ def train_template_path() -> Path:
     """Path of the packaged training template (``agent/gait/train-template.yaml``): the starter gait
     with the gyro heading hold on, the template ``tfswalk train`` fills with the GA's genes by default."""
     return Path(__file__).resolve().parent / "train-template.yaml"
+
+
+def shipped_gait_path(robot_type: int) -> Path:
+    """Path of the packaged gait of ``robot_type`` (``agent/gait/shipped/typeN.yaml``, installed with the
+    package): the walk ``tfswalk agent --type N --behaviour walk`` takes without ``--gait``. The
+    repository's ``gaits/paper-ga.yaml`` (type 0) and ``gaits/typeN.yaml`` (types 1-4) are the same
+    files for users, kept equal by a test. ``ValueError`` for a type outside 0-4."""
+    if isinstance(robot_type, bool) or not isinstance(robot_type, int) or robot_type not in ROBOT_TYPES:
+        raise ValueError(f"robot type must be one of {', '.join(map(str, ROBOT_TYPES))}, got {robot_type!r}")
+    return Path(__file__).resolve().parent / "shipped" / f"type{robot_type}.yaml"
+
+
+def other_type_problem(gait: Gait, robot_type: int, where: str) -> str | None:
+    """None when ``gait`` was made for ``robot_type``; else the one-line problem, naming ``where``
+    (the gait's source) and both types."""
+    if gait.robot_type == robot_type:
+        return None
+    return (f"{where} is a gait for robot type {gait.robot_type} (its robot_type), not type {robot_type}; "
+            "the other type's legs and motors walk it differently")
