@@ -205,3 +205,25 @@ def test_evaluate_walks_every_type_on_a_real_server(tmp_path: Path, robot_type: 
     assert res.exit_code == 0, res.output
     row = json.loads(res.output.strip().splitlines()[-1])
     assert math.isfinite(row["distance_m"]) and row["sim_time_s"] > 0
+
+
+# --------------------------------------------------------------------------- Dask
+@pytest.mark.slow
+def test_training_on_dask_walks_the_configured_type_as_the_local_pool_does(tmp_path: Path) -> None:
+    pytest.importorskip("distributed")
+    import io
+
+    from trainer.training import TrainConfig, run_training
+
+    def evaluations(robot_type: int, backend: str) -> list[tuple[list[float], float]]:
+        out = tmp_path / f"{backend}{robot_type}"
+        cfg = TrainConfig(generations=1, population=3, seed=5, trial_duration_s=1.0, workers=1, final_repeats=1,
+                          final_candidates=1, robot_type=robot_type)
+        run_training(cfg, out, stream=io.StringIO(), backend=backend)
+        rows = [json.loads(line) for line in (out / "evaluations.jsonl").read_text().splitlines() if line.strip()]
+        assert load_gait(out / "best.yaml").robot_type == robot_type
+        return sorted((r["genes"], r["fitness"]) for r in rows)
+
+    dask = evaluations(3, "dask")
+    assert dask == evaluations(3, "local")
+    assert dask != evaluations(0, "local")  # the longer legs walk the same genes differently
