@@ -2,7 +2,8 @@
 
     python bench/readme_results.py [--quick]
 
-Walks, each on the trainer's own stub and on a local real rcssserver3d 0.7.3 (``$RCSSSERVER3D``
+Walks (robot type 0; every type's shipped gait: ``bench/robot_types.py``), each on the trainer's
+own stub and on a local real rcssserver3d 0.7.3 (``$RCSSSERVER3D``
 or PATH; the real column is left out without one), with the same agent and jittered starts
 (seed 2, as ``tfswalk evaluate --repeats 10 --seed 2``):
 
@@ -99,8 +100,8 @@ def results_block(out: dict[str, dict[str, Any]]) -> list[str]:
     lines = ["| figure | " + " | ".join("stub" if s == "stub" else "real rcssserver3d 0.7.3" for s in servers) + " |",
              "|---" * (len(servers) + 1) + "|"]
     rows = [
-        ("`gaits/paper-ga.yaml`, 77 s, 10 jittered starts", lambda r: _fmt_walks(r["paper"])),
-        ("`gaits/starter.yaml`, 20 s, 5 starts", lambda r: _fmt_walks(r["starter"])),
+        ("`gaits/paper-ga.yaml` (type 0), 77 s, 10 jittered starts", lambda r: _fmt_walks(r["paper"])),
+        ("`gaits/starter.yaml` (type 0), 20 s, 5 starts", lambda r: _fmt_walks(r["starter"])),
         ("run challenge (`--trial run`), paper-run gait", lambda r: f"{r['run'].distance_m[0]:.2f} m in "
          f"{r['run'].sim_time_s[0]:.1f} s, score {r['run'].fitness[0]:.2f}"),
         ("random Table I gaits that fall within 20 s", lambda r: f"{r['random'][0]} of {r['random'][1]}"),

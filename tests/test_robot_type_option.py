@@ -129,6 +129,20 @@ def test_evaluate_and_render_refuse_a_gait_of_another_type_in_one_line(tmp_path:
     _error_line(res, 2, "robot type 0", "not type 2", "--allow-other-type")
 
 
+def test_render_walks_the_gaits_own_type(tmp_path: Path) -> None:
+    from server_stub.render import RenderUnavailable, choose_gl_backend
+
+    try:
+        choose_gl_backend()
+    except RenderUnavailable as exc:
+        pytest.skip(f"no offscreen OpenGL backend: {exc}")
+    gait = _gait_of_type(tmp_path, 4)
+    res = CliRunner().invoke(main, ["render", str(gait), "--out", str(tmp_path / "t.png"), "--duration", "0.2",
+                                    "--width", "32", "--height", "24"])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "t.png").stat().st_size > 0
+
+
 @pytest.mark.parametrize("engine", ["inprocess", "socket"])
 def test_train_for_a_type_records_it_in_best_yaml_the_report_and_the_summary(tmp_path: Path, engine: str) -> None:
     out = tmp_path / "run"
