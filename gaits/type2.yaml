@@ -2,7 +2,7 @@
 #   tfswalk train --robot-type 2 --out runs/type2
 # (population 100, 28 generations, 77 s trials, seed 1; the final re-evaluation's pick of 10 candidates
 # x 10 jittered starts). Genes (ch, ck, A, B, C, omega) = (9.06, -30.38, 21.74, -7.14, -24.40, 0.474);
-# on the stub 0.574 m/s, 0/10 falls. Summary: docs/robot-types.md
+# on the stub 0.574 m/s, 0/10 falls. Summary: docs/robot-types/README.md
 format: tfswalk-gait/1
 name: ga-best-paper-seed1-gen28
 robot_type: 2

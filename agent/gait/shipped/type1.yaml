@@ -2,7 +2,7 @@
 #   tfswalk train --robot-type 1 --out runs/type1
 # (population 100, 28 generations, 77 s trials, seed 1; the final re-evaluation's pick of 10 candidates
 # x 10 jittered starts). Genes (ch, ck, A, B, C, omega) = (17.26, -30.38, 10.44, -7.14, -27.67, 0.761);
-# on the stub 0.564 m/s, 0/10 falls. Summary: docs/robot-types.md
+# on the stub 0.564 m/s, 0/10 falls. Summary: docs/robot-types/README.md
 format: tfswalk-gait/1
 name: ga-best-paper-seed1-gen22
 robot_type: 1
