@@ -56,7 +56,7 @@ def test_ctrl_c_of_evaluate_prints_the_mean_of_the_trials_it_finished(tmp_path: 
     assert res.returncode == 130
     assert "Traceback" not in res.stderr and "Aborted!" not in res.stderr + res.stdout
     done = len(re.findall(r"^trial \d+:", res.stdout, flags=re.MULTILINE))
-    assert done >= 2 and f"mean over {done} of 50: speed" in res.stdout
+    assert done >= 2 and f"mean over {done} of 50 (robot type 0): speed" in res.stdout
     assert res.stderr.strip() == f"interrupted after {done} of 50 trials"
 
 

@@ -415,7 +415,7 @@ def test_ctrl_c_of_evaluate_on_a_real_server_prints_the_finished_trials_mean(tmp
     res = interrupt_when(["evaluate", gait, "--real-server", "--repeats", "30", "--trial-duration", "2"],
                          lambda: "trial 1:" in (tmp_path / "stdout.txt").read_text(), tmp_path, limit_s=300)
     assert res.returncode == 130 and "Traceback" not in res.stderr and "Aborted!" not in res.stderr
-    assert "mean over " in res.stdout and " of 30: speed" in res.stdout
+    assert "mean over " in res.stdout and " of 30 (robot type 0): speed" in res.stdout
     assert res.stderr.strip().startswith("interrupted after ")
 
 

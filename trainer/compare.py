@@ -176,6 +176,7 @@ class SideSpec:
     engine: str = "inprocess"
     #: processes walking the own stub's trials (None: one per core); a server walks one at a time
     workers: int | None = None
+    robot_type: int = 0  # the NAO hetero type walked
 
     @property
     def label(self) -> str:
@@ -221,7 +222,8 @@ def side_worker_spec(spec: SideSpec, gait_set: GaitSet, address: Any = None) -> 
         except ValueError:
             engine = "socket"  # a stub option only a stub process follows
     return WorkerSpec(trial=trial, gait_template=template, server=address if kind != "stub" else None,
-                      stub_args=(*stub_args(), *args) if kind == "stub" else (), engine=engine)
+                      stub_args=(*stub_args(), *args) if kind == "stub" else (), engine=engine,
+                      robot_type=spec.robot_type)
 
 
 def run_side(spec: SideSpec, gait_set: GaitSet, on_trial: Callable[[], None] | None = None) -> list[GaitOutcome]:
