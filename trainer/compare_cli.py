@@ -40,8 +40,8 @@ _SERVER_HELP = ("stub (the trainer's own stub; stub:--opt=value,... passes tfswa
 @click.option("--log-level", default="WARNING", show_default=True, help="Logging threshold.",
               type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
 def compare(gait_sets: tuple[str, ...], side_a: str, side_b: str, trial: str, trial_duration_s: float, repeats: int,
-            seed: int, probes: bool, rcssserver3d: str | None, out_dir: str, robot_type: int, sequential: bool, engine: str,
-            log_level: str) -> None:
+            seed: int, probes: bool, rcssserver3d: str | None, out_dir: str, robot_type: int, sequential: bool,
+            engine: str, log_level: str) -> None:
     """Walk gait sets (and probes) on two servers with the same agent and trial; print how they agree.
 
     Per gait set: a Markdown table (per gait: fitness, falls, speed on both) ending in the summary
