@@ -57,7 +57,7 @@ def test_ctrl_c_of_evaluate_prints_the_mean_of_the_trials_it_finished(tmp_path: 
     assert "Traceback" not in res.stderr and "Aborted!" not in res.stderr + res.stdout
     done = len(re.findall(r"^trial \d+:", res.stdout, flags=re.MULTILINE))
     assert done >= 2 and f"mean over {done} of 50: speed" in res.stdout
-    assert res.stderr.strip() == f"interrupted after {done} of 50 trials"
+    assert res.stderr.strip().splitlines()[-1] == f"interrupted after {done} of 50 trials"  # after the progress bar
 
 
 # ------------------------------------------------------------------------ given servers that go away
