@@ -46,6 +46,8 @@ class BallPhysics:
         self._m = m
         self._dofs = slice(ball_dadr, ball_dadr + 6)
         self._lin = slice(ball_dadr, ball_dadr + 3)
+        self._ang = slice(ball_dadr + 3, ball_dadr + 6)
+        self._quat = slice(ball_qadr + 3, ball_qadr + 7)
         self._xy = slice(ball_qadr, ball_qadr + 2)
         self._geom = ball_geom
         self._is_robot_geom = np.zeros(m.ngeom, dtype=bool)
@@ -124,4 +126,16 @@ class BallPhysics:
         wanted = float(v_part @ normal) + KICK_RESTITUTION * approach
         now = float(ball_v @ normal)
         if wanted > now:
-            d.qvel[self._lin] = ball_v + (wanted - now) * normal
+            ball_v = ball_v + (wanted - now) * normal
+            d.qvel[self._lin] = ball_v
+            self._roll(d, ball_v)
+
+    def _roll(self, d: mujoco.MjData, ball_v: np.ndarray) -> None:
+        """Spin the kicked ball as if it rolled along its horizontal velocity: ODE's foot contact
+        (mu = inf) lets the ball leave the foot turning forward, so it does not lose the 2/7 of its
+        speed that a ball without spin loses to the ground's friction (real kicks: 0.92 m of travel
+        per m/s of launch speed; without spin the stub's went 0.81)."""
+        spin_world = np.array([-ball_v[1], ball_v[0], 0.0]) / float(self._m.geom_size[self._geom][0])
+        rot = np.empty(9)
+        mujoco.mju_quat2Mat(rot, d.qpos[self._quat])
+        d.qvel[self._ang] = rot.reshape(3, 3).T @ spin_world  # a free joint's spin is in the ball's frame
