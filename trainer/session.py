@@ -69,6 +69,11 @@ STEP_TIMEOUT_S = 10.0
 PLACE_Z_M = 0.4
 #: How long a closed connection waits for the own real server's process to end before it counts as alive, s.
 DEATH_WAIT_S = 2.0
+#: How long the reconnect to a given server that closed the connection keeps trying (a server being
+#: restarted on its ports takes a moment: until then it refuses, or accepts and closes at once), s.
+RECONNECT_WINDOW_S = 10.0
+#: Pause between two connection attempts within that window, s.
+RECONNECT_RETRY_S = 0.25
 #: Cycles one placement attempt waits for the moved pose on the monitor stream before the move is
 #: sent again. The real server (sync mode, real time off) shows the move 19-29 cycles after it was
 #: sent (``bench/bench_real_path.py``: its monitor frames arrive in bursts); the 40 cycles waited
@@ -251,12 +256,22 @@ class TrialSession:
         cause = self.failure_cause(exc)
         self.restart()
         if self.spec.server is not None:
-            try:
-                self.open()
-            except Exception as again:
-                self.close()
-                raise ServerLost(f"server {self.spec.server} dropped after a failed reconnect: {cause} "
-                                 f"(the reconnect: {self.failure_cause(again)})") from again
+            deadline = time.monotonic() + RECONNECT_WINDOW_S
+            while True:
+                try:
+                    self.open()
+                    break
+                except (ConnectionError, OSError, TimeoutError) as again:
+                    self.close()
+                    if time.monotonic() + RECONNECT_RETRY_S >= deadline:
+                        raise ServerLost(f"server {self.spec.server} dropped after a failed reconnect: {cause} "
+                                         f"(the reconnect, for {RECONNECT_WINDOW_S:g} s: "
+                                         f"{self.failure_cause(again)})") from again
+                    time.sleep(RECONNECT_RETRY_S)  # the server is not back on its ports yet
+                except Exception as again:
+                    self.close()
+                    raise ServerLost(f"server {self.spec.server} dropped after a failed reconnect: {cause} "
+                                     f"(the reconnect: {self.failure_cause(again)})") from again
             return f"{cause}; reconnected to {self.spec.server}, repeating the trial"
         if self.owns_real_server:
             from trainer.rcssserver3d import Rcssserver3dError
