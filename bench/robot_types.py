@@ -128,7 +128,7 @@ def main() -> int:
             sides = pool.starmap(_side, [(s, t, a.repeats_instrument) for s in servers])
         data = dict(zip(servers, sides, strict=True))
         data["repeats_instrument"] = a.repeats_instrument
-        (STORE / f"type{t}.json").write_text(json.dumps(data, indent=1), encoding="utf-8")
+        (STORE / f"type{t}.json").write_text(json.dumps(data) + "\n", encoding="utf-8")
         print("\n".join(table({t: data})[:3]), flush=True)
     stored = {int(p.stem[4:]): json.loads(p.read_text()) for p in sorted(STORE.glob("type[0-9].json"))}
     block = table(stored)
