@@ -127,7 +127,6 @@ def check_gait_type(gait: Any, gait_path: str, robot_type: int | None, allow_oth
     return robot_type
 
 
-
 def _setup_logging(level: str) -> None:
     logging.basicConfig(level=getattr(logging, level.upper()), stream=sys.stderr,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")

@@ -185,11 +185,15 @@ class Gait:
         return dataclasses.replace(self, params=params)
 
 
+def _check_robot_type(value: Any, where: str) -> None:
+    """:class:`GaitFileError` unless ``value`` is an int robot type 0-4 (not a bool, a float or text)."""
+    if isinstance(value, bool) or not isinstance(value, int) or value not in ROBOT_TYPES:
+        raise GaitFileError(f"{where}: robot_type must be one of {', '.join(map(str, ROBOT_TYPES))}, got {value!r}")
+
+
 def validate(gait: Gait, where: str = "<gait>") -> None:
     """Check values and the paper's bounds; raise :class:`GaitFileError` naming ``where``."""
-    if isinstance(gait.robot_type, bool) or not isinstance(gait.robot_type, int) or gait.robot_type not in ROBOT_TYPES:
-        raise GaitFileError(f"{where}: robot_type must be one of {', '.join(map(str, ROBOT_TYPES))}, "
-                            f"got {gait.robot_type!r}")
+    _check_robot_type(gait.robot_type, where)
     for name in GENE_NAMES:
         v = getattr(gait.params, name)
         if not math.isfinite(v):
@@ -264,9 +268,7 @@ def gait_from_dict(data: Any, where: str = "<dict>") -> Gait:
     if not isinstance(name, str):
         raise GaitFileError(f"{where}: name must be a string, got {type(name).__name__}")
     robot_type = d.get("robot_type", 0)
-    if isinstance(robot_type, bool) or not isinstance(robot_type, int) or robot_type not in ROBOT_TYPES:
-        raise GaitFileError(f"{where}: robot_type must be one of {', '.join(map(str, ROBOT_TYPES))}, "
-                            f"got {robot_type!r}")
+    _check_robot_type(robot_type, where)
     if "params" not in d:
         raise GaitFileError(f"{where}: missing key params")
     pm = _mapping(d["params"], where, "params")
@@ -355,7 +357,7 @@ def gait_from_dict(data: Any, where: str = "<dict>") -> Gait:
     if not isinstance(allow, bool):
         raise GaitFileError(f"{where}: allow_out_of_bounds must be true or false, got {allow!r}")
 
-    gait = Gait(params, omega_unit, cycle_s, posture, stand, ramp_s, pd, extras, name, allow, int(robot_type))
+    gait = Gait(params, omega_unit, cycle_s, posture, stand, ramp_s, pd, extras, name, allow, robot_type)
     validate(gait, where)
     return gait
 
