@@ -1,7 +1,7 @@
 """The shipped gait of every NAO type on the stub and on a real rcssserver3d, and the sim-vs-real
 instrument per type: the README's "Every robot type" table.
 
-    python bench/robot_types.py [--types 0 1 2 3 4] [--repeats-instrument 1] [--write README.md]
+    python bench/robot_types.py [--types 0 1 2 3 4] [--repeats-instrument 3] [--write README.md]
 
 For each type N (each on the trainer's own stub and on a local real rcssserver3d 0.7.3 at once,
 ``$RCSSSERVER3D`` or PATH; the real half is left out without one):
@@ -111,7 +111,7 @@ def write_block(readme: Path, block: list[str]) -> None:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--types", type=int, nargs="*", default=[0, 1, 2, 3, 4], help="types to rerun (none: only write)")
-    ap.add_argument("--repeats-instrument", type=int, default=1, help="starts per instrument gait")
+    ap.add_argument("--repeats-instrument", type=int, default=3, help="starts per instrument gait")
     ap.add_argument("--write", metavar="README", help="also write the table into this README")
     a = ap.parse_args()
     servers = ["stub"]
