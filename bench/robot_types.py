@@ -93,7 +93,7 @@ def table(stored: dict[int, dict[str, Any]]) -> list[str]:
                      f"{_fmt_walk(real['walk'][0]) if real else '—'} | {inst} |")
     lines += ["", "Each row: `tfswalk evaluate GAIT --robot-type N --repeats 10 --seed 2` (stub) and the same with "
               "`--real-server`; `tfswalk compare gaits/sets/random40.yaml gaits/sets/typeN-stub-ga-history.yaml "
-              "--robot-type N` (type 0: `stub-ga-history.yaml`). "
+              "--robot-type N --repeats R` (type 0: `stub-ga-history.yaml`; R in the column). "
               "Rerun: `python bench/robot_types.py --write README.md`."]
     return lines
 
