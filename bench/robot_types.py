@@ -1,7 +1,7 @@
 """The shipped gait of every NAO type on the stub and on a real rcssserver3d, and the sim-vs-real
 instrument per type: the README's "Every robot type" table.
 
-    python bench/robot_types.py [--types 0 1 2 3 4] [--repeats-instrument 1] [--write README.md]
+    python bench/robot_types.py [--types 0 1 2 3 4] [--repeats-instrument 3] [--write README.md]
 
 For each type N (each on the trainer's own stub and on a local real rcssserver3d 0.7.3 at once,
 ``$RCSSSERVER3D`` or PATH; the real half is left out without one):
@@ -93,7 +93,7 @@ def table(stored: dict[int, dict[str, Any]]) -> list[str]:
                      f"{_fmt_walk(real['walk'][0]) if real else '—'} | {inst} |")
     lines += ["", "Each row: `tfswalk evaluate GAIT --robot-type N --repeats 10 --seed 2` (stub) and the same with "
               "`--real-server`; `tfswalk compare gaits/sets/random40.yaml gaits/sets/typeN-stub-ga-history.yaml "
-              "--robot-type N` (type 0: `stub-ga-history.yaml`). "
+              "--robot-type N --repeats R` (type 0: `stub-ga-history.yaml`; R in the column). "
               "Rerun: `python bench/robot_types.py --write README.md`."]
     return lines
 
@@ -111,7 +111,7 @@ def write_block(readme: Path, block: list[str]) -> None:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--types", type=int, nargs="*", default=[0, 1, 2, 3, 4], help="types to rerun (none: only write)")
-    ap.add_argument("--repeats-instrument", type=int, default=1, help="starts per instrument gait")
+    ap.add_argument("--repeats-instrument", type=int, default=3, help="starts per instrument gait")
     ap.add_argument("--write", metavar="README", help="also write the table into this README")
     a = ap.parse_args()
     servers = ["stub"]
@@ -128,7 +128,7 @@ def main() -> int:
             sides = pool.starmap(_side, [(s, t, a.repeats_instrument) for s in servers])
         data = dict(zip(servers, sides, strict=True))
         data["repeats_instrument"] = a.repeats_instrument
-        (STORE / f"type{t}.json").write_text(json.dumps(data, indent=1), encoding="utf-8")
+        (STORE / f"type{t}.json").write_text(json.dumps(data) + "\n", encoding="utf-8")
         print("\n".join(table({t: data})[:3]), flush=True)
     stored = {int(p.stem[4:]): json.loads(p.read_text()) for p in sorted(STORE.glob("type[0-9].json"))}
     block = table(stored)
