@@ -69,9 +69,11 @@ class Harness:
     perception is computed one cycle after that and sent in the cycle after it. An agent counts as
     synced in its first 4 perceptor cycles (counted from the accept), so it gets two perceptions
     without ``(syn)``, and every sync-mode cycle waits up to 1 s for data from some agent. A lone
-    first client therefore sends ``(syn)`` every few ms until its first perception (as tfswalk's
-    agent does); a later one stays silent while the clients already in the game keep answering,
-    which paces the server. The reply to the first perception carries the init (+ syn).
+    first client stays silent until its first perception (about 2 s; a ``(syn)`` sent every few ms
+    would be quicker, but one still in flight when the perception goes out lets the server run a
+    cycle ahead and leaves the client a perception behind, as on the real server); a later one stays
+    silent while the clients already in the game keep answering, which paces the server. The reply
+    to the first perception carries the init (+ syn).
     """
 
     def __init__(self, port: int) -> None:
@@ -85,10 +87,7 @@ class Harness:
         if not self.clients:
             c = Client(self.port)
             c.send(scene_cmd(robot_type))
-            while not c.has_data():
-                c.send("(syn)")
-                select.select([c.sock], [], [], 0.005)
-            frames = [c.recv()]
+            frames = [c.recv()]  # after two silent cycles of up to 1 s each
             c.send(init + "(syn)")
         else:
             for o in self.clients:
@@ -111,9 +110,18 @@ class Harness:
         return c, frames
 
     def tick(self, replies: dict[Client, str] | None = None) -> list[str]:
-        """Every client receives one perception, then every client answers (reply + syn)."""
+        """Every client receives its newest perception, then every client answers (reply + syn).
+
+        A client that finds two perceptions waiting is a perception behind (a reply of its that came
+        a cycle late let the server go on without it, as rcssserver3d does): it takes the newer one,
+        as tfswalk's agent and FC Portugal's do; both stay in its history."""
         replies = replies or {}
-        frames = [c.recv() for c in self.clients]
+        frames = []
+        for c in self.clients:
+            frame = c.recv()
+            while c.has_data():
+                frame = c.recv()
+            frames.append(frame)
         for c in self.clients:
             c.send(replies.get(c, "") + "(syn)")
         return frames

@@ -33,8 +33,10 @@ def test_stub_process_starts_serves_an_agent_and_stops_cleanly() -> None:
             conn = FramedConnection(sock)
             conn.send("(scene rsg/agent/nao/nao.rsg)(syn)")
             first = conn.recv_frame(20).decode()
-        # accepted in cycle 1, built in cycle 2, first perception computed in cycle 3 (as rcssserver3d)
-        assert first.startswith("(time (now 0.06))(GS ")
+        # accepted in a cycle, built in the next, first perception computed in the one after (as
+        # rcssserver3d); the launcher's own check of the ports may have run cycles before
+        assert first.startswith("(time (now ") and "(GS " in first
+        assert float(first[len("(time (now "):].split(")")[0]) >= 0.06
         code = stub.stop()
     assert code == 0 and not stub.alive()
 

@@ -64,18 +64,25 @@ def test_parse_agent_frame_nested_init() -> None:
 def test_nothing_is_sent_before_the_scene_command_and_a_silent_connection_stalls_sync_mode() -> None:
     # rcssserver3d 0.7.3 measured: a connection that never sends its scene gets nothing, counts as
     # synced for its first 4 cycles only, and then holds the whole simulation until it disconnects
-    with fake_stub(sync_read_timeout_s=0.2) as stub:
+    with fake_stub() as stub:
         h = Harness(stub.agent_port)
         h.join()
         h.tick()  # the joined agent's reply is in before the silent one connects
         silent = Client(stub.agent_port)
-        for _ in range(5):
-            h.tick()
-        with pytest.raises(TimeoutError):
-            h.clients[0].conn.recv_frame(1.0)
+        agent = h.clients[0]
+        got = 0
+        while True:  # answer every perception until none comes
+            try:
+                agent.conn.recv_frame(1.5)
+            except TimeoutError:
+                break
+            agent.send("(syn)")
+            got += 1
+            assert got < 20, "the silent connection did not hold the simulation"
+        assert got in (5, 6)  # rcssserver3d 0.7.3: 5 (the one already on its way may come too)
         assert not silent.has_data()
         silent.close()
-        h.tick()
+        agent.conn.recv_frame(5.0)  # going on once it left
         h.close()
 
 
