@@ -55,7 +55,49 @@ def _fmt(value: float | None, spec: str = ".3f") -> str:
     return format(value, spec)
 
 
-class ProgressBar:
+class _ProgressLine:
+    """How a progress line is drawn: in place on a TTY (``\\r``); otherwise a full line every
+    ``line_every_s`` seconds and when the work is complete, so that logs stay readable."""
+
+    def __init__(self, stream: IO[str], line_every_s: float, is_tty: bool | None,
+                 clock: Callable[[], float]) -> None:
+        self.stream = stream
+        self.line_every_s = line_every_s
+        self.clock = clock
+        if is_tty is None:
+            isatty = getattr(stream, "isatty", None)
+            is_tty = bool(isatty()) if callable(isatty) else False
+        self.is_tty = is_tty
+        self._last_line_t: float | None = None
+        self._finished = False
+
+    def render(self) -> str:
+        raise NotImplementedError
+
+    def _draw(self, complete: bool) -> None:
+        """Draw the line now (a TTY) or when it is due; ``complete``: the work is done (then finish)."""
+        now = self.clock()
+        if self.is_tty:
+            self.stream.write("\r" + self.render())
+            self.stream.flush()
+        elif self._last_line_t is None or now - self._last_line_t >= self.line_every_s or complete:
+            self._last_line_t = now
+            self.stream.write(self.render() + "\n")
+            self.stream.flush()
+        if complete:
+            self.finish()
+
+    def finish(self) -> None:
+        """End the line (newline on a TTY); idempotent."""
+        if self._finished:
+            return
+        self._finished = True
+        if self.is_tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+class ProgressBar(_ProgressLine):
     """Text progress over a known number of evaluations, with the running best fitness.
 
     On a TTY the line is redrawn in place (``\\r``); otherwise a full line is written every
@@ -66,22 +108,14 @@ class ProgressBar:
     def __init__(self, total: int, stream: IO[str], *, width: int = 30, label: str = "",
                  line_every_s: float = 30.0, is_tty: bool | None = None,
                  clock: Callable[[], float] = time.monotonic) -> None:
+        super().__init__(stream, line_every_s, is_tty, clock)
         self.total = max(0, int(total))
-        self.stream = stream
         self.width = width
         self.label = label
-        self.line_every_s = line_every_s
-        self.clock = clock
-        if is_tty is None:
-            isatty = getattr(stream, "isatty", None)
-            is_tty = bool(isatty()) if callable(isatty) else False
-        self.is_tty = is_tty
         self.done = 0
         self._done0 = 0  # evaluations done before this bar started (a resumed run): not in the rate
         self.best: float | None = None
         self._t0 = clock()
-        self._last_line_t: float | None = None
-        self._finished = False
 
     def render(self) -> str:
         """The progress line (no line ending)."""
@@ -116,28 +150,10 @@ class ProgressBar:
         self.done = self.done + advance if done is None else int(done)
         if best is not None and math.isfinite(best) and (self.best is None or best > self.best):
             self.best = best
-        now = self.clock()
-        if self.is_tty:
-            self.stream.write("\r" + self.render())
-            self.stream.flush()
-        elif self._last_line_t is None or now - self._last_line_t >= self.line_every_s or self.done >= self.total:
-            self._last_line_t = now
-            self.stream.write(self.render() + "\n")
-            self.stream.flush()
-        if self.done >= self.total:
-            self.finish()
-
-    def finish(self) -> None:
-        """End the bar (newline on a TTY); idempotent."""
-        if self._finished:
-            return
-        self._finished = True
-        if self.is_tty:
-            self.stream.write("\n")
-            self.stream.flush()
+        self._draw(self.done >= self.total)
 
 
-class ProgressGroup:
+class ProgressGroup(_ProgressLine):
     """Several jobs that run at once on one progress line: ``label [bar] done/total eta`` each,
     joined by `` | `` (the sides of ``tfswalk compare``). Drawn like :class:`ProgressBar`: in place
     on a TTY, otherwise a line every ``line_every_s`` seconds and when all are done."""
@@ -145,19 +161,11 @@ class ProgressGroup:
     def __init__(self, jobs: Sequence[tuple[str, int]], stream: IO[str], *, width: int = 10,
                  line_every_s: float = 30.0, is_tty: bool | None = None,
                  clock: Callable[[], float] = time.monotonic) -> None:
-        self.stream = stream
+        super().__init__(stream, line_every_s, is_tty, clock)
         self.width = width
-        self.line_every_s = line_every_s
-        self.clock = clock
-        if is_tty is None:
-            isatty = getattr(stream, "isatty", None)
-            is_tty = bool(isatty()) if callable(isatty) else False
-        self.is_tty = is_tty
         # the counting of each job; drawn here, so their own output goes nowhere
         self.bars = [ProgressBar(total, io.StringIO(), width=width, label=label, line_every_s=math.inf,
                                  is_tty=False, clock=clock) for label, total in jobs]
-        self._last_line_t: float | None = None
-        self._finished = False
 
     def render(self) -> str:
         """The progress line (no line ending)."""
@@ -173,26 +181,7 @@ class ProgressGroup:
     def update(self, index: int, advance: int = 1) -> None:
         """Job ``index`` made ``advance`` more evaluations."""
         self.bars[index].update(advance=advance)
-        all_done = all(b.done >= b.total for b in self.bars)
-        now = self.clock()
-        if self.is_tty:
-            self.stream.write("\r" + self.render())
-            self.stream.flush()
-        elif self._last_line_t is None or now - self._last_line_t >= self.line_every_s or all_done:
-            self._last_line_t = now
-            self.stream.write(self.render() + "\n")
-            self.stream.flush()
-        if all_done:
-            self.finish()
-
-    def finish(self) -> None:
-        """End the line (newline on a TTY); idempotent."""
-        if self._finished:
-            return
-        self._finished = True
-        if self.is_tty:
-            self.stream.write("\n")
-            self.stream.flush()
+        self._draw(all(b.done >= b.total for b in self.bars))
 
 
 @dataclass(frozen=True, slots=True)
