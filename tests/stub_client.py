@@ -38,6 +38,11 @@ class Client:
         self.history.append(frame)
         return frame
 
+    def recv_within(self, timeout_s: float) -> str:
+        frame = self.conn.recv_frame(timeout_s).decode("ascii")
+        self.history.append(frame)
+        return frame
+
     def has_data(self) -> bool:
         """Something is waiting on the socket right now (no waiting)."""
         if self.conn.queued_frames():
@@ -122,6 +127,13 @@ class Harness:
             while c.has_data():
                 frame = c.recv()
             frames.append(frame)
+        newest = max((now_of(f) for f in frames), default=0.0)
+        for k, c in enumerate(self.clients):  # one whose newer perception was still on its way
+            while now_of(frames[k]) < newest - 1e-9 and c.conn.socket.fileno() >= 0:
+                try:
+                    frames[k] = c.recv_within(0.5)
+                except TimeoutError:
+                    break  # a killed agent: its stale frame is all it gets
         for c in self.clients:
             c.send(replies.get(c, "") + "(syn)")
         return frames
