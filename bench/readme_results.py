@@ -121,10 +121,11 @@ def results_block(out: dict[str, dict[str, Any]]) -> list[str]:
     return lines
 
 
-def write_block(readme: Path, block: list[str]) -> None:
-    """Replace the lines between the README's results markers with ``block``."""
+def write_block(readme: Path, block: list[str], marker: str = "results") -> None:
+    """Replace the lines between the README's ``<!-- MARKER:begin -->`` / ``<!-- MARKER:end -->``
+    lines with ``block`` (also ``bench/robot_types.py``'s ``types`` block)."""
     text = readme.read_text(encoding="utf-8")
-    begin, end = "<!-- results:begin -->", "<!-- results:end -->"
+    begin, end = f"<!-- {marker}:begin -->", f"<!-- {marker}:end -->"
     if begin not in text or end not in text:
         raise SystemExit(f"{readme}: no {begin} ... {end} lines to write between")
     head, rest = text.split(begin, 1)

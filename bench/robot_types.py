@@ -33,6 +33,8 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from readme_results import write_block  # noqa: E402  (bench/ is on the path: the script's folder)
+
 from trainer.compare import (  # noqa: E402
     GaitOutcome,
     SideSpec,
@@ -98,16 +100,6 @@ def table(stored: dict[int, dict[str, Any]]) -> list[str]:
     return lines
 
 
-def write_block(readme: Path, block: list[str]) -> None:
-    text = readme.read_text(encoding="utf-8")
-    begin, end = "<!-- types:begin -->", "<!-- types:end -->"
-    if begin not in text or end not in text:
-        raise SystemExit(f"{readme}: no {begin} ... {end} lines to write between")
-    head, rest = text.split(begin, 1)
-    _, tail = rest.split(end, 1)
-    readme.write_text(head + begin + "\n" + "\n".join(block) + "\n" + end + tail, encoding="utf-8")
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--types", type=int, nargs="*", default=[0, 1, 2, 3, 4], help="types to rerun (none: only write)")
@@ -134,7 +126,7 @@ def main() -> int:
     block = table(stored)
     print("\n".join(block))
     if a.write:
-        write_block(Path(a.write), block)
+        write_block(Path(a.write), block, marker="types")
         print(f"(written into {a.write})")
     return 0
 

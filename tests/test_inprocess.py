@@ -141,19 +141,8 @@ def test_leaving_the_feet_out_of_perceptions_no_judge_reads_changes_no_result(tr
 def test_in_process_and_socket_trials_are_the_same_on_the_trainers_own_stub(trial_spec) -> None:  # type: ignore[no-untyped-def]
     """Bit for bit (measured: 20 of 20 trials, 10 random Table I gaits and the starter, paper-ga and a
     falling gait, 8 s paper and 6 s run trials, random start jitter)."""
-    from trainer.session import TrialSession
-    from trainer.worker import WorkerSpec
 
-    session = TrialSession(WorkerSpec(trial=trial_spec, gait_template=gait_to_dict(STARTER),
-                                      stub_args=stub_args()))
-    in_process = InProcessTrial(STARTER, trial_spec)
-    try:
-        for genes in (STARTER.genes, WILD):
-            sock = session.evaluate(genes, (0.002, -0.001, 0.3))
-            ours = in_process.evaluate(genes, (0.002, -0.001, 0.3))
-            assert ours == dataclasses.replace(sock, wall_time_s=0.0)
-    finally:
-        session.close()
+    _assert_in_process_equals_socket(trial_spec, 0)
 
 
 def test_the_monitor_view_resends_the_torso_only_when_it_moved_and_with_six_digits() -> None:
@@ -199,16 +188,23 @@ def _ankle_pitch_commands_rad_s(robot_type: int, genes: tuple[float, ...], durat
 def test_in_process_and_socket_trials_are_the_same_for_every_robot_type(robot_type: int) -> None:
     """Bit for bit, for every hetero type, with a walking and a falling gait; the falling gait asks
     type 2's faster ankle pitch motors for more than they take, so saturated commands are compared too."""
-    from trainer.session import TrialSession
-    from trainer.worker import WorkerSpec
 
     spec = PAPER_TRIAL.with_duration(3.0)
     if robot_type == 2:
         limit = written_speed_limits(2)["llj5"]
         assert max(_ankle_pitch_commands_rad_s(2, WILD, 3.0)) > limit  # the walk asks past the limit
-    session = TrialSession(WorkerSpec(trial=spec, gait_template=gait_to_dict(STARTER), robot_type=robot_type,
+    _assert_in_process_equals_socket(spec, robot_type)
+
+
+def _assert_in_process_equals_socket(trial_spec, robot_type: int) -> None:  # type: ignore[no-untyped-def]
+    """The starter and the falling WILD gait, from one jittered start: the in-process trial equals
+    the socket trial on a stub process bit for bit (but the wall time)."""
+    from trainer.session import TrialSession
+    from trainer.worker import WorkerSpec
+
+    session = TrialSession(WorkerSpec(trial=trial_spec, gait_template=gait_to_dict(STARTER), robot_type=robot_type,
                                       stub_args=stub_args()))
-    in_process = InProcessTrial(STARTER, spec, robot_type=robot_type)
+    in_process = InProcessTrial(STARTER, trial_spec, robot_type=robot_type)
     try:
         for genes in (STARTER.genes, WILD):
             sock = session.evaluate(genes, (0.002, -0.001, 0.3))

@@ -48,12 +48,11 @@ class BallPhysics:
         self._lin = slice(ball_dadr, ball_dadr + 3)
         self._ang = slice(ball_dadr + 3, ball_dadr + 6)
         self._quat = slice(ball_qadr + 3, ball_qadr + 7)
-        self._xy = slice(ball_qadr, ball_qadr + 2)
         self._geom = ball_geom
         self._is_robot_geom = np.zeros(m.ngeom, dtype=bool)
         self._is_robot_geom[robot_geoms] = True
-        self._root_xy = np.stack([robot_root_qadrs, robot_root_qadrs + 1], axis=1) if len(robot_root_qadrs) \
-            else np.zeros((0, 2), dtype=np.intp)
+        self._root_x = [int(a) for a in robot_root_qadrs]  # each robot's root x; y follows it
+        self._ball_x = ball_qadr
         self._physics = physics
         self._touching: frozenset[int] = frozenset()
         self._v_before = np.zeros(3)
@@ -76,10 +75,15 @@ class BallPhysics:
         self.in_play = on
 
     def _within_reach(self, d: mujoco.MjData) -> bool:
-        if not len(self._root_xy):
-            return False
-        dxy = d.qpos[self._root_xy] - d.qpos[self._xy]
-        return bool((np.einsum("ij,ij->i", dxy, dxy) < _REACH_M * _REACH_M).any())
+        """Some robot's root is within ``_REACH_M`` of the ball in the ground plane (plain floats:
+        this runs every cycle)."""
+        q = d.qpos
+        bx, by = float(q[self._ball_x]), float(q[self._ball_x + 1])
+        for a in self._root_x:
+            dx, dy = float(q[a]) - bx, float(q[a + 1]) - by
+            if dx * dx + dy * dy < _REACH_M * _REACH_M:
+                return True
+        return False
 
     def before_step(self, d: mujoco.MjData) -> None:
         """Remember the ball's velocity before the cycle's physics (for the kick restitution)."""
@@ -88,7 +92,7 @@ class BallPhysics:
     def after_step(self, d: mujoco.MjData) -> None:
         """After the cycle's physics: a robot part touching the ball puts it in play, and a part
         that newly hits it gives it ODE's bounce (see the module docstring)."""
-        if (not self._touching and not self._within_reach(d)) or d.ncon == 0:
+        if d.ncon == 0 or (not self._touching and not self._within_reach(d)):
             self._touching = frozenset()
             return
         n = d.ncon
