@@ -57,6 +57,17 @@ class PoolStats:
     per_worker: dict[int, int] = field(default_factory=dict)
 
 
+def _pending(conn: Any) -> list[tuple[str, Any]]:
+    """The messages a (dead) worker left in its pipe, without waiting."""
+    out = []
+    try:
+        while conn.poll():
+            out.append(conn.recv())
+    except (EOFError, OSError):
+        pass
+    return out
+
+
 class NoServerLeft(RuntimeError):
     """Every worker's given server is gone: the run cannot go on."""
 
@@ -164,23 +175,42 @@ class WorkerPool:
                         msg = w.conn.recv()
                     except (EOFError, OSError):
                         continue  # the sentinel reports the death
-                    kind, payload = msg
-                    if kind == "result" and w.task is not None:
-                        task, w.task = w.task, None
+                    done = self._handle(w, msg, queue)
+                    if done is not None:
                         outstanding -= 1
-                        self.stats.evaluations += 1
-                        self.stats.per_worker[w.index] = self.stats.per_worker.get(w.index, 0) + 1
                         if on_result is not None:
-                            on_result(task, payload)
-                        yield task, payload
-                    elif kind == "lost":
-                        self._retire(w, queue, str(payload))
-                    elif kind == "log":
-                        log.info("worker %d: %s", w.index, payload)
+                            on_result(*done)
+                        yield done
             for w in list(self._workers):
+                dead = not w.process.is_alive()
+                if dead:  # what it said before it ended comes first: a result, or that its server is lost
+                    for msg in _pending(w.conn):
+                        done = self._handle(w, msg, queue)
+                        if done is not None:
+                            outstanding -= 1
+                            if on_result is not None:
+                                on_result(*done)
+                            yield done
+                    if w not in self._workers:
+                        continue  # retired: its server is lost, not its process
                 hung = w.task is not None and time.monotonic() - w.started_at > self._task_timeout_s
-                if not w.process.is_alive() or hung:
+                if dead or hung:
                     self._replace(w, queue, reason="hung" if hung else f"exit code {w.process.exitcode}")
+
+    def _handle(self, w: _Worker, msg: tuple[str, Any], queue: deque[EvalTask]
+                ) -> tuple[EvalTask, dict[str, Any]] | None:
+        """One message of worker ``w``: a finished task (returned), its server lost (retired), a log line."""
+        kind, payload = msg
+        if kind == "result" and w.task is not None:
+            task, w.task = w.task, None
+            self.stats.evaluations += 1
+            self.stats.per_worker[w.index] = self.stats.per_worker.get(w.index, 0) + 1
+            return task, payload
+        if kind == "lost":
+            self._retire(w, queue, str(payload))
+        elif kind == "log":
+            log.info("worker %d: %s", w.index, payload)
+        return None
 
     def _retire(self, w: _Worker, queue: deque[EvalTask], reason: str) -> None:
         """Give up a worker whose given server is gone; its task goes back to the queue."""
