@@ -6,8 +6,11 @@
 Each gait set is walked once on a real rcssserver3d 0.7.3 (started here: ``--rcssserver3d``,
 ``$RCSSSERVER3D`` or PATH; cached in ``--cache`` so reruns of the stub side reuse it) and once on
 a stub per variant (``KEY=VALUE;KEY=VALUE`` of ``server_stub.physics.params.PhysicsParams``; ""
-is the default model), two at a time (one per core). Prints, per variant, the instrument's
-figures over all sets pooled and per set: Spearman of fitness, fall agreement, speed difference.
+is the default model; the stub sides on one worker process per core, the real sides on
+``--real-servers`` servers at once). ``--controller`` walks the sets with named agent settings
+(``trainer/controllers.py``), each reported apart; ``--validation SET_NAME`` keeps a set out of the
+calibration pool and reports it apart. Prints, per controller and variant, the instrument's figures
+per set and pooled: Spearman of fitness, fall agreement, speed difference.
 Without an rcssserver3d the real half is skipped and only cached results are used.
 """
 
@@ -16,9 +19,10 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import multiprocessing as mp
 import sys
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
@@ -31,6 +35,7 @@ from trainer.compare import (  # noqa: E402
     outcomes_to_json,
     run_side,
 )
+from trainer.controllers import CONTROLLERS, controller_template  # noqa: E402
 from trainer.gait_set import GaitSet, load_gait_set  # noqa: E402
 
 
@@ -41,30 +46,40 @@ def _stub_side(variant: str) -> str:
     return "stub" + (":" + ",".join(args) if args else "")
 
 
-def _run(args: tuple[str, dict, GaitSet]) -> tuple[str, str, list[dict], float]:
-    server, spec_kw, gs = args
+def _run(server: str, spec_kw: dict, gs: GaitSet, workers: int | None = None) -> tuple[list[dict], float]:
     t0 = time.perf_counter()
-    res = run_side(SideSpec(server=server, **spec_kw), gs)
-    return server, gs.name, outcomes_to_json(res), time.perf_counter() - t0
+    res = run_side(SideSpec(server=server, workers=workers, **spec_kw), gs)
+    return outcomes_to_json(res), time.perf_counter() - t0
+
+
+def _cache_key(gs: GaitSet, controller: str | None, key: str) -> str:
+    return f"{gs.name}|{key}" if controller is None else f"{gs.name}|{controller}|{key}"
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("sets", nargs="+")
     ap.add_argument("--variant", action="append", default=None, help='physics overrides "K=V;K=V" ("" = default)')
+    ap.add_argument("--controller", action="append", default=None, choices=sorted(CONTROLLERS),
+                    help="walk the sets with this controller (repeatable; default: each set's own template, "
+                         "the open-loop starter unless it names one); each is reported apart")
     ap.add_argument("--trial-duration", type=float, default=20.0)
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--rcssserver3d", default=None)
     ap.add_argument("--cache", default="runs/calibration-real-cache.json")
     ap.add_argument("--out", default=None, help="write all results (JSON) here")
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--workers", type=int, default=None, help="processes walking a stub side (default: one per core)")
+    ap.add_argument("--real-servers", type=int, default=2, help="real servers walking the real sides at once")
     ap.add_argument("--doc", default=None,
                     help="write the first variant's per-gait table (Markdown) here, its scatter plot (.png) beside it")
+    ap.add_argument("--validation", action="append", default=[], metavar="SET_NAME",
+                    help="a set kept out of calibration: pooled apart as the validation figure (repeatable)")
     a = ap.parse_args()
     variants = a.variant if a.variant is not None else [""]
+    controllers: list[str | None] = list(a.controller) if a.controller else [None]
     sets = [load_gait_set(p) for p in a.sets]
-    spec_kw = {"trial_duration_s": a.trial_duration, "repeats": a.repeats, "seed": a.seed,
+    base_kw = {"trial_duration_s": a.trial_duration, "repeats": a.repeats, "seed": a.seed,
                "rcssserver3d": a.rcssserver3d}
     key = f"{a.trial_duration}:{a.repeats}:{a.seed}"
     cache_path = Path(a.cache)
@@ -77,48 +92,68 @@ def main() -> int:
     except Exception as exc:  # noqa: BLE001 - any reason means: no real half
         real_have_server = False
         print(f"(no rcssserver3d: {exc}; using cached real results only)")
-    jobs = []
-    for gs in sets:
-        if f"{gs.name}|{key}" not in cache and real_have_server:
-            jobs.append(("real", spec_kw, gs))
-        for v in variants:
-            jobs.append((_stub_side(v), spec_kw, gs))
-    results: dict[tuple[str, str], list[GaitOutcome]] = {}
+
+    def kw(controller: str | None) -> dict:
+        return base_kw if controller is None else {**base_kw, "template": controller_template(controller)}
+
+    results: dict[tuple[str | None, str, str], list[GaitOutcome]] = {}
     wall: dict[str, float] = {}
-    with mp.get_context("spawn").Pool(a.workers) as pool:
-        for server, name, rows, dt in pool.imap_unordered(_run, jobs):
-            if server == "real":
-                cache[f"{name}|{key}"] = rows
-                cache_path.parent.mkdir(parents=True, exist_ok=True)
-                cache_path.write_text(json.dumps(cache))
-            results[(server, name)] = outcomes_from_json(rows)
-            wall[server] = wall.get(server, 0.0) + dt
-            print(f"  done {server} {name} in {dt:.1f} s", flush=True)
-    for gs in sets:
-        if f"{gs.name}|{key}" in cache:
-            results[("real", gs.name)] = outcomes_from_json(cache[f"{gs.name}|{key}"])
-    print("\n| variant | set | n | Spearman | falls agree | falls real / stub | walk on both | "
-          "speed stub-real mean | mean abs |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    docs_written = False
-    for v in variants:
-        side = _stub_side(v)
-        pooled_r: list[GaitOutcome] = []
-        pooled_s: list[GaitOutcome] = []
+    lock = threading.Lock()
+
+    def real_job(controller: str | None, gs: GaitSet) -> None:
+        rows, dt = _run("real", kw(controller), gs)
+        with lock:
+            cache[_cache_key(gs, controller, key)] = rows
+            cache_path.parent.mkdir(parents=True, exist_ok=True)
+            cache_path.write_text(json.dumps(cache))
+            wall["real"] = wall.get("real", 0.0) + dt
+        print(f"  done real {controller or 'set template'} {gs.name} in {dt:.1f} s", flush=True)
+
+    # the real sides walk on their own servers in threads while this thread walks the stub sides
+    # on worker processes (one per core)
+    real_jobs = [(c, gs) for c in controllers for gs in sets
+                 if _cache_key(gs, c, key) not in cache and real_have_server]
+    with ThreadPoolExecutor(max_workers=max(1, a.real_servers)) as ex:
+        futures = [ex.submit(real_job, c, gs) for c, gs in real_jobs]
+        for c in controllers:
+            for gs in sets:
+                for v in variants:
+                    side = _stub_side(v)
+                    rows, dt = _run(side, kw(c), gs, a.workers)
+                    results[(c, side, gs.name)] = outcomes_from_json(rows)
+                    wall[side] = wall.get(side, 0.0) + dt
+                    print(f"  done {side} {c or 'set template'} {gs.name} in {dt:.1f} s", flush=True)
+        for f in futures:
+            f.result()
+    for c in controllers:
         for gs in sets:
-            if ("real", gs.name) not in results:
-                continue
-            r, s = results[("real", gs.name)], results[(side, gs.name)]
-            pooled_r += [dataclasses.replace(o, name=f"{gs.name}/{o.name}") for o in r]
-            pooled_s += [dataclasses.replace(o, name=f"{gs.name}/{o.name}") for o in s]
-            _row(v, gs.name, agreement(s, r))
-        if pooled_r:
-            _row(v, "**all**", agreement(pooled_s, pooled_r))
-            if a.doc and not docs_written:
-                _write_doc(Path(a.doc), v, pooled_s, pooled_r, a)
-                docs_written = True
+            if _cache_key(gs, c, key) in cache:
+                results[(c, "real", gs.name)] = outcomes_from_json(cache[_cache_key(gs, c, key)])
+    print("\n| controller | variant | set | n | Spearman | falls agree | falls real / stub | walk on both | "
+          "speed stub-real mean | mean abs |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    docs_written = False
+    for c in controllers:
+        for v in variants:
+            side = _stub_side(v)
+            pools: dict[str, tuple[list[GaitOutcome], list[GaitOutcome]]] = {}
+            for gs in sets:
+                if (c, "real", gs.name) not in results:
+                    continue
+                r, s = results[(c, "real", gs.name)], results[(c, side, gs.name)]
+                pool = "validation" if gs.name in a.validation else "calibration"
+                pr, ps = pools.setdefault(pool, ([], []))
+                pr += [dataclasses.replace(o, name=f"{gs.name}/{o.name}") for o in r]
+                ps += [dataclasses.replace(o, name=f"{gs.name}/{o.name}") for o in s]
+                _row(c, v, gs.name, agreement(s, r))
+            for pool, (pr, ps) in pools.items():
+                _row(c, v, f"**all {pool}**", agreement(ps, pr))
+                if a.doc and not docs_written and pool == "calibration":
+                    _write_doc(Path(a.doc), v, ps, pr, a)
+                    docs_written = True
     if a.out:
-        Path(a.out).write_text(json.dumps({f"{k[0]}|{k[1]}": outcomes_to_json(x) for k, x in results.items()}))
+        Path(a.out).write_text(json.dumps({f"{k[0] or ''}|{k[1]}|{k[2]}": outcomes_to_json(x)
+                                           for k, x in results.items()}))
     print("\nwall s per server:", {k: round(x, 1) for k, x in wall.items()})
     return 0
 
@@ -140,8 +175,9 @@ def _write_doc(path: Path, variant: str, stub: list[GaitOutcome], real: list[Gai
     print(f"wrote {path} and {png}")
 
 
-def _row(variant: str, name: str, ag) -> None:  # noqa: ANN001
-    print(f"| {variant or 'default'} | {name} | {ag.n} | {ag.spearman:.3f} | {ag.fall_agreement * 100:.0f} % | "
+def _row(controller: str | None, variant: str, name: str, ag) -> None:  # noqa: ANN001
+    print(f"| {controller or 'set template'} | {variant or 'default'} | {name} | {ag.n} |"
+          f" {ag.spearman:.3f} | {ag.fall_agreement * 100:.0f} % | "
           f"{ag.falls_b} / {ag.falls_a} | {ag.both_walk} | {ag.speed_diff_mean_m_s:+.3f} | "
           f"{ag.speed_diff_abs_m_s:.3f} |",
           flush=True)

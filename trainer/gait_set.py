@@ -170,3 +170,23 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 if __name__ == "__main__":
     raise SystemExit(main())
+
+
+def latin_hypercube_set(name: str, n: int, bounds: Sequence[tuple[float, float]], seed: int,
+                        prefix: str = "s") -> GaitSet:
+    """``n`` gaits spread over the box ``bounds`` (one (low, high) per gene, paper order) by a Latin
+    hypercube: each gene's range cut into ``n`` equal strata, one gait per stratum and gene, the
+    strata paired at random (``numpy`` generator seeded with ``seed``), each point uniform in its cell.
+    Gait names are ``prefix`` plus a three-digit index."""
+    if n < 1:
+        raise ValueError(f"a gait set needs at least one gait, got n={n}")
+    rng = np.random.default_rng(seed)
+    lo = np.array([b[0] for b in bounds], dtype=float)
+    hi = np.array([b[1] for b in bounds], dtype=float)
+    if np.any(hi < lo):
+        raise ValueError(f"every bound must be (low, high) with low <= high, got {list(bounds)}")
+    strata = np.stack([rng.permutation(n) for _ in bounds], axis=1)
+    unit = (strata + rng.uniform(size=strata.shape)) / n
+    points = lo + unit * (hi - lo)
+    return GaitSet(name=name, gaits=tuple(NamedGenes(f"{prefix}{i:03d}", tuple(float(x) for x in p))
+                                          for i, p in enumerate(points)))

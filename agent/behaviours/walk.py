@@ -72,14 +72,14 @@ def smoothstep(u: float) -> tuple[float, float]:
 
 
 def pd_for_gait(gait: Gait, robot_type: int) -> PdController:
-    """The PD controller a gait file asks for (gains per group, target margin, the one-cycle delay)."""
+    """The PD controller a gait file asks for (gains per group, target margin, the delay it predicts)."""
     return PdController(
         robot_type=robot_type,
         default_gains=(gait.pd.default.kp_per_s, gait.pd.default.kd),
         gains={g: (v.kp_per_s, v.kd) for g, v in gait.pd.groups.items()},
         margin_deg=gait.pd.target_margin_deg,
         cycle_s=gait.cycle_s,
-        delay_s=gait.cycle_s,
+        delay_s=gait.pd.predict_cycles * gait.cycle_s,
     )
 
 

@@ -23,6 +23,7 @@ Format (every key documented in ``docs/tfs-gait.md``)::
       kd: 0.0
       groups: {knee: {kp_per_s: 20.0, kd: 0.0}}
       lead_cycles: 2                # see agent/control/pd.py
+      predict_cycles: 1             # optional; 0 = no delay compensation
       target_margin_deg: 1.0
     extras: {arm_swing_gain: 0.0, torso_lean_deg: 0.0, heading_gain_per_deg: 0.0}   # optional, off
     allow_out_of_bounds: false
@@ -75,12 +76,18 @@ class PdGains:
 
 @dataclass(frozen=True, slots=True)
 class PdConfig:
-    """PD settings: default gains, per-group overrides, delay handling, target margin."""
+    """PD settings: default gains, per-group overrides, delay handling, target margin.
+
+    ``lead_cycles``: the target is evaluated this many cycles after the perception's time;
+    ``predict_cycles``: the angle is predicted this many cycles ahead of the perception (1: the
+    server's one-cycle pipeline delay compensated; 0: plain P(D) on the perceived angle).
+    """
 
     default: PdGains = PdGains()
     groups: Mapping[str, PdGains] = field(default_factory=dict)
     lead_cycles: float = 2.0
     target_margin_deg: float = 1.0
+    predict_cycles: float = 1.0
 
     def gains_for(self, group: str) -> PdGains:
         return self.groups.get(group, self.default)
@@ -331,7 +338,8 @@ def gait_from_dict(data: Any, where: str = "<dict>") -> Gait:
     pd = PdConfig()
     if "pd" in d:
         pm2 = _mapping(d["pd"], where, "pd")
-        _check_keys(pm2, {"kp_per_s", "kd", "groups", "lead_cycles", "target_margin_deg"}, where, "pd.")
+        _check_keys(pm2, {"kp_per_s", "kd", "groups", "lead_cycles", "target_margin_deg", "predict_cycles"},
+                    where, "pd.")
         default = _gains({k: pm2[k] for k in ("kp_per_s", "kd") if k in pm2}, where, "pd", PdGains())
         groups: dict[str, PdGains] = {}
         if "groups" in pm2 and pm2["groups"] is not None:
@@ -343,9 +351,11 @@ def gait_from_dict(data: Any, where: str = "<dict>") -> Gait:
         lead = _number(pm2["lead_cycles"], where, "pd.lead_cycles") if "lead_cycles" in pm2 else 2.0
         margin = (_number(pm2["target_margin_deg"], where, "pd.target_margin_deg")
                   if "target_margin_deg" in pm2 else 1.0)
-        if lead < 0 or margin < 0:
-            raise GaitFileError(f"{where}: pd.lead_cycles and pd.target_margin_deg must be >= 0")
-        pd = PdConfig(default, groups, lead, margin)
+        predict = (_number(pm2["predict_cycles"], where, "pd.predict_cycles")
+                   if "predict_cycles" in pm2 else 1.0)
+        if lead < 0 or margin < 0 or predict < 0:
+            raise GaitFileError(f"{where}: pd.lead_cycles, pd.target_margin_deg and pd.predict_cycles must be >= 0")
+        pd = PdConfig(default, groups, lead, margin, predict)
 
     extras = Extras()
     if "extras" in d and d["extras"] is not None:
@@ -388,6 +398,8 @@ def gait_to_dict(gait: Gait) -> dict[str, Any]:
         "lead_cycles": float(gait.pd.lead_cycles),
         "target_margin_deg": float(gait.pd.target_margin_deg),
     }
+    if gait.pd.predict_cycles != 1.0:  # written only where it differs: older files stay as they were
+        out["pd"]["predict_cycles"] = float(gait.pd.predict_cycles)
     out["extras"] = {f.name: float(getattr(gait.extras, f.name)) for f in dataclasses.fields(Extras)}
     out["allow_out_of_bounds"] = bool(gait.allow_out_of_bounds)
     return out

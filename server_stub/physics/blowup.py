@@ -14,6 +14,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
+from server_stub.physics.ode_contacts import Stepper
 from server_stub.physics.robot import RobotRecord
 
 __all__ = ["MAX_SANE_ROBOT_SPEED", "BlowUpGuard"]
@@ -50,7 +51,8 @@ class BlowUpGuard:
 
     def recover(self, m: mujoco.MjModel, d: mujoco.MjData, robots: Sequence[RobotRecord], nsub: int,
                 cycle_s: float, start: tuple[np.ndarray, np.ndarray, np.ndarray, float],
-                ball_dadr: int, clock_dadr: np.ndarray, robot_dofs: np.ndarray, sim_time_s: float) -> None:
+                ball_dadr: int, clock_dadr: np.ndarray, robot_dofs: np.ndarray, sim_time_s: float,
+                step: Stepper = mujoco.mj_step) -> None:
         """Undo a cycle that blew up: restore its ``start`` state (qpos, qvel, qacc_warmstart, time),
         zero the offending robots' velocities, rerun its ``nsub`` substeps.
 
@@ -84,7 +86,7 @@ class BlowUpGuard:
             if attempt == 1:
                 d.qvel[ball_dadr : ball_dadr + 6] = 0.0
             d.qvel[clock_dadr] = 1.0
-            mujoco.mj_step(m, d, nsub)
+            step(m, d, nsub)
             if not self.unstable(d, robot_dofs):
                 return
         log.error("physics blow-up persists at t=%.3f s: skipping this cycle's physics", sim_time_s)

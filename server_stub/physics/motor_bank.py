@@ -20,6 +20,7 @@ import numpy as np
 from agent.robot_types import MOTOR_MAX_TORQUE_NM
 from server_stub.physics.compile import CompiledWorld
 from server_stub.physics.motor import resolve_commands
+from server_stub.physics.ode_contacts import Stepper
 from server_stub.physics.params import PhysicsParams
 from server_stub.physics.robot import RobotRecord
 
@@ -133,7 +134,7 @@ class MotorBank:
 
     # --- stepping ----------------------------------------------------------------------------
     def step_after_command_change(self, m: mujoco.MjModel, d: mujoco.MjData, nsub: int,
-                                  steady_qacc: np.ndarray) -> None:
+                                  steady_qacc: np.ndarray, step: Stepper = mujoco.mj_step) -> None:
         """Run the cycle's ``nsub`` substeps after new motor velocities, warm-starting the solver where it helps.
 
         MuJoCo starts Newton from the last substep's accelerations. After a command change that start
@@ -150,10 +151,10 @@ class MotorBank:
         reach = (self.cmd - d.qvel[dadr]) / m.opt.timestep
         limit = MOTOR_MAX_TORQUE_NM / d.M[self.hinge_mdiag]
         d.qacc_warmstart[dadr] = np.minimum(np.maximum(reach, -limit), limit)  # np.clip, cheaper
-        mujoco.mj_step(m, d, 1)
+        step(m, d, 1)
         if nsub > 1:
             d.qacc_warmstart[:] = steady_qacc
-            mujoco.mj_step(m, d, nsub - 1)
+            step(m, d, nsub - 1)
 
     # --- readings ----------------------------------------------------------------------------
     def commands(self, r: RobotRecord) -> dict[str, float]:

@@ -14,7 +14,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["DEFAULT_PHYSICS", "RESTING_BALL_SOLREF", "PhysicsParams", "parse_physics_overrides",
+__all__ = ["CONTACT_LAWS", "DEFAULT_PHYSICS", "RESTING_BALL_SOLREF", "PhysicsParams", "parse_physics_overrides",
            "physics_variant_items"]
 
 
@@ -63,10 +63,24 @@ class PhysicsParams:
     ball_linear_drag_n_s_m: float = 0.01
     ball_angular_drag_n_m_s: float = 0.00006
     ball_contact_solref: tuple[float, float] = (-1900.0, -14.0)
+    contact_law: str = "mujoco"
+    ode_field_erp: float = 0.4
+    ode_field_cfm: float = 1e-4
+    ode_slip: float = 5e-3
+    ode_surface_layer_m: float = 0.001
+    ode_robot_erp: float = 0.6
 
     def __post_init__(self) -> None:
         if self.contact_cone not in ("elliptic", "pyramidal"):
             raise ValueError(f"contact_cone must be 'elliptic' or 'pyramidal', got {self.contact_cone!r}")
+        if self.contact_law not in CONTACT_LAWS:
+            raise ValueError(f"contact_law must be one of {', '.join(CONTACT_LAWS)}, got {self.contact_law!r}")
+        if self.contact_law == "ode" and self.contact_cone != "elliptic":
+            raise ValueError("contact_law=ode needs contact_cone=elliptic")
+        if not (0 <= self.ode_field_erp <= 1 and 0 <= self.ode_robot_erp <= 1):
+            raise ValueError("ode_field_erp and ode_robot_erp must lie in [0, 1]")
+        if not (self.ode_field_cfm > 0 and self.ode_slip > 0 and self.ode_surface_layer_m >= 0):
+            raise ValueError("ode_field_cfm and ode_slip must be positive, ode_surface_layer_m >= 0")
         for name in ("contact_friction", "impratio", "motor_timeconst_substeps", "limit_timeconst_s",
                      "limit_dampratio", "tolerance"):
             if not getattr(self, name) > 0:
@@ -82,6 +96,8 @@ class PhysicsParams:
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
                 if getattr(self, f.name) != getattr(DEFAULT_PHYSICS, f.name)}
 
+
+CONTACT_LAWS = ("mujoco", "ode")
 
 DEFAULT_PHYSICS = PhysicsParams()
 

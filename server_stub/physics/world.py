@@ -33,6 +33,7 @@ from server_stub.physics.compile import compile_world
 from server_stub.physics.contacts import ContactDecoder, FootForces, touched_robots
 from server_stub.physics.model import DEFAULT_TIMESTEP_S, MAX_ROBOT_SLOTS, robot_parts
 from server_stub.physics.motor_bank import MotorBank
+from server_stub.physics.ode_contacts import Stepper, stepper_for
 from server_stub.physics.params import DEFAULT_PHYSICS, PhysicsParams
 from server_stub.physics.robot import RobotRecord, yaw_quat_wxyz
 from server_stub.physics.sensors import all_body_poses, gyro_deg_s, sample_accelerometers
@@ -100,6 +101,7 @@ class NaoWorld:
                                  np.array([r.root_qadr for r in self._robots.values()], dtype=np.intp),
                                  self.physics, in_play)
         self._motors.configure(c)
+        self._step: Stepper = stepper_for(c.model, self.physics, c.geom_robot)
         self._kin_dirty = False
         self._drop_derived()
 
@@ -212,13 +214,13 @@ class NaoWorld:
             d.qvel[r.dof_adrs] = 0.0
         self._ball.before_step(d)
         if commands_changed and self.predict_warm_start:
-            self._motors.step_after_command_change(m, d, self._nsub, warm0)
+            self._motors.step_after_command_change(m, d, self._nsub, warm0, self._step)
         else:
-            mujoco.mj_step(m, d, self._nsub)
+            self._step(m, d, self._nsub)
         if self._guard.unstable(d, self._robot_dofs):
             self._guard.recover(m, d, list(self._robots.values()), self._nsub, self.cycle_s,
                                 (qpos0, qvel0, warm0, time0), self._ball_dadr, self._clock_dadr,
-                                self._robot_dofs, self.sim_time_s)
+                                self._robot_dofs, self.sim_time_s, self._step)
         if self.physics.auto_disable:
             apply_auto_disable(m, d, self._robots.values(), sleepers, qpos0, self.physics,
                                lambda: touched_robots(d, self._geom_robot, self._ball_geom),

@@ -1,0 +1,80 @@
+"""ODE's contact law on MuJoCo's rows (server_stub/physics/ode_contacts.py): a touching point slides
+at ``slip * force`` whatever its load, and rests ``ERP``-corrected with a ``CFM`` compliance, as
+rcssserver3d's dWorldStep gives a NAO's sole on the field."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from server_stub.physics.ode_contacts import OdeContactLaw, OdeSurface
+from server_stub.physics.params import PhysicsParams, parse_physics_overrides
+from server_stub.physics.world import NaoWorld
+
+BOX_XML = """
+<mujoco>
+  <option timestep="0.02" cone="elliptic" gravity="0 0 -9.81"/>
+  <worldbody>
+    <geom name="field" type="plane" size="5 5 0.1" friction="100 0 0"/>
+    <body name="box" pos="0 0 0.0095">
+      <freejoint/>
+      <geom name="box" type="box" size="0.04 0.08 0.01" mass="{mass}" friction="100 0 0"/>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def _box_world(mass_kg: float) -> tuple[mujoco.MjModel, mujoco.MjData, OdeContactLaw]:
+    m = mujoco.MjModel.from_xml_string(BOX_XML.format(mass=mass_kg))
+    d = mujoco.MjData(m)
+    owner = np.full(m.ngeom, -1, dtype=np.intp)
+    owner[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "box")] = 0
+    law = OdeContactLaw(owner, mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "field"), OdeSurface())
+    return m, d, law
+
+
+@pytest.mark.parametrize("mass_kg", [0.2, 2.0])
+def test_a_pushed_sole_slides_at_slip_times_force_whatever_its_load(mass_kg: float) -> None:
+    m, d, law = _box_world(mass_kg)
+    law.step(m, d, 25)  # settle on its four corners
+    push_n = 0.5  # low and flat: no tipping, each corner keeps touching
+    d.xfrc_applied[1, 0] = push_n
+    law.step(m, d, 50)
+    # four corner contacts share the push: each slides at slip * push / 4 (ODE's FDS, mu = inf)
+    assert d.qvel[0] == pytest.approx(OdeSurface().slip * push_n / 4, rel=5e-3)  # to the solver tolerance
+
+
+def test_a_resting_sole_sinks_the_surface_layer_plus_its_cfm_spring() -> None:
+    mass_kg = 2.0
+    m, d, law = _box_world(mass_kg)
+    law.step(m, d, 100)
+    s = OdeSurface()
+    per_point_n = mass_kg * 9.81 / 4
+    # at rest v' = 0: f = ERP * (depth - layer) / (h * CFM) per point
+    expected_depth = s.surface_layer_m + per_point_n * 0.02 * s.cfm / s.erp
+    assert -(d.qpos[2] - 0.01) == pytest.approx(expected_depth, rel=5e-3)  # to the solver tolerance
+
+
+def test_the_ode_law_is_a_physics_setting_and_checks_its_values() -> None:
+    p = parse_physics_overrides(["contact_law=ode"])
+    assert p.contact_law == "ode"
+    with pytest.raises(ValueError, match="contact_law"):
+        PhysicsParams(contact_law="bullet")
+    with pytest.raises(ValueError, match="elliptic"):
+        PhysicsParams(contact_law="ode", contact_cone="pyramidal")
+
+
+def test_a_nao_stands_and_walks_reproducibly_under_the_ode_law() -> None:
+    def torso_after(cycles: int) -> np.ndarray:
+        w = NaoWorld(physics=PhysicsParams(contact_law="ode"))
+        rid = w.add_robot(0, (-3.0, 2.0, 0.4))  # away from the ball at the centre
+        for c in range(cycles):
+            w.set_joint_velocity(rid, "llj3", 1.0 if (c // 10) % 2 else -1.0)
+            w.step_cycle()
+        return w.torso_pos_m(rid)
+
+    a, b = torso_after(80), torso_after(80)
+    assert 0.3 < a[2] < 0.4
+    assert np.array_equal(a, b)
