@@ -10,7 +10,8 @@ File format (YAML)::
         genes: [ch_deg, ck_deg, a_deg, b_deg, c_deg, omega]   # Table I order, omega rad per cycle
 
 Generators (pure, seeded): :func:`random_table1` (uniform in the paper's bounds, as generation 0
-of the GA) and :func:`omega_sweep` (one posture over the whole omega range). ``python -m
+of the GA), :func:`latin_hypercube_set` (space-filling over a box inside them) and
+:func:`omega_sweep` (one posture over the whole omega range). ``python -m
 trainer.gait_set`` writes the committed sets under ``gaits/sets/``.
 """
 
@@ -27,6 +28,9 @@ import yaml
 
 from agent.gait.gait_file import GaitFileError, load_gait
 from trainer.ga import TABLE_I_LOWER, TABLE_I_UPPER
+
+#: gene names on the command line (Table I order): degrees, omega in rad per 20 ms cycle
+SHORT_GENE_NAMES = ("ch", "ck", "a", "b", "c", "omega")
 
 FORMAT = "tfswalk-gait-set/1"
 #: Folder of the committed gait sets.
@@ -140,38 +144,6 @@ def from_evaluations(path: str | Path, n: int, seed: int, name: str) -> GaitSet:
     return GaitSet(name, tuple(NamedGenes(f"e{i:03d}", g) for i, g in enumerate(picks)))
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m trainer.gait_set", description="write a gait set")
-    sub = ap.add_subparsers(dest="kind", required=True)
-    r = sub.add_parser("random", help="uniform Table I gaits")
-    r.add_argument("--n", type=int, default=40)
-    r.add_argument("--seed", type=int, default=1)
-    w = sub.add_parser("omega", help="one posture over an omega range")
-    w.add_argument("--base", type=float, nargs=5, required=True, metavar=("CH", "CK", "A", "B", "C"))
-    w.add_argument("--omegas", type=float, nargs="+", required=True)
-    e = sub.add_parser("evaluations", help="genes sampled over a run's fitness range")
-    e.add_argument("path")
-    e.add_argument("--n", type=int, default=30)
-    e.add_argument("--seed", type=int, default=1)
-    for p in (r, w, e):
-        p.add_argument("--name")
-        p.add_argument("--out", required=True)
-    args = ap.parse_args(argv)
-    if args.kind == "random":
-        gs = random_table1(args.n, args.seed, args.name)
-    elif args.kind == "omega":
-        gs = omega_sweep(args.base, args.omegas, args.name or "omega-sweep")
-    else:
-        gs = from_evaluations(args.path, args.n, args.seed, args.name or Path(args.path).parent.name)
-    gs.save(args.out)
-    print(f"{args.out}: {len(gs.gaits)} gaits")  # noqa: T201 - CLI output
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
-
-
 def latin_hypercube_set(name: str, n: int, bounds: Sequence[tuple[float, float]], seed: int,
                         prefix: str = "s") -> GaitSet:
     """``n`` gaits spread over the box ``bounds`` (one (low, high) per gene, paper order) by a Latin
@@ -190,3 +162,53 @@ def latin_hypercube_set(name: str, n: int, bounds: Sequence[tuple[float, float]]
     points = lo + unit * (hi - lo)
     return GaitSet(name=name, gaits=tuple(NamedGenes(f"{prefix}{i:03d}", tuple(float(x) for x in p))
                                           for i, p in enumerate(points)))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m trainer.gait_set", description="write a gait set")
+    sub = ap.add_subparsers(dest="kind", required=True)
+    r = sub.add_parser("random", help="uniform Table I gaits")
+    r.add_argument("--n", type=int, default=40)
+    r.add_argument("--seed", type=int, default=1)
+    w = sub.add_parser("omega", help="one posture over an omega range")
+    w.add_argument("--base", type=float, nargs=5, required=True, metavar=("CH", "CK", "A", "B", "C"))
+    w.add_argument("--omegas", type=float, nargs="+", required=True)
+    h = sub.add_parser("lhs", help="a Latin hypercube over Table I, narrowed by --GENE-min/--GENE-max")
+    h.add_argument("--n", type=int, default=30)
+    h.add_argument("--seed", type=int, default=1)
+    h.add_argument("--prefix", default="s", help="gait name prefix")
+    for gene in SHORT_GENE_NAMES:
+        h.add_argument(f"--{gene}-min", type=float, default=None, help=f"lower bound of {gene} inside Table I")
+        h.add_argument(f"--{gene}-max", type=float, default=None, help=f"upper bound of {gene} inside Table I")
+    e = sub.add_parser("evaluations", help="genes sampled over a run's fitness range")
+    e.add_argument("path")
+    e.add_argument("--n", type=int, default=30)
+    e.add_argument("--seed", type=int, default=1)
+    for p in (r, w, h, e):
+        p.add_argument("--name")
+        p.add_argument("--out", required=True)
+    args = ap.parse_args(argv)
+    if args.kind == "random":
+        gs = random_table1(args.n, args.seed, args.name)
+    elif args.kind == "lhs":
+        bounds = []
+        for gene, lo, hi in zip(SHORT_GENE_NAMES, TABLE_I_LOWER, TABLE_I_UPPER, strict=True):
+            low, high = getattr(args, f"{gene}_min"), getattr(args, f"{gene}_max")
+            lo = lo if low is None else max(lo, low)
+            hi = hi if high is None else min(hi, high)
+            if hi < lo:
+                ap.error(f"--{gene}-min/--{gene}-max leave an empty range inside Table I")
+            bounds.append((lo, hi))
+        gs = latin_hypercube_set(args.name or f"lhs{args.n}-seed{args.seed}", args.n, bounds, args.seed, args.prefix)
+    elif args.kind == "omega":
+        gs = omega_sweep(args.base, args.omegas, args.name or "omega-sweep")
+    else:
+        gs = from_evaluations(args.path, args.n, args.seed, args.name or Path(args.path).parent.name)
+    gs.save(args.out)
+    print(f"{args.out}: {len(gs.gaits)} gaits")  # noqa: T201 - CLI output
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
+
