@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import sys
@@ -9,6 +10,7 @@ from pathlib import Path
 
 import click
 
+from trainer.controllers import CONTROLLERS
 from trainer.trial_spec import TRIALS
 
 _SERVER_HELP = ("stub (the trainer's own stub; stub:--opt=value,... passes tfswalk stub options), real (a local "
@@ -33,6 +35,9 @@ _SERVER_HELP = ("stub (the trainer's own stub; stub:--opt=value,... passes tfswa
               help="Folder for the tables (.md), the data (.json) and the plots (.png).")
 @click.option("--robot-type", "robot_type", type=click.IntRange(0, 4), default=0, show_default=True,
               help="NAO hetero type walked (gaits and probes) on both servers.")
+@click.option("--controller", "controllers", multiple=True, type=click.Choice(list(CONTROLLERS)),
+              help="Walk the gaits with this agent controller (repeatable, each reported apart; default: the "
+                   "set's own template, the open-loop starter unless it names one): " + ", ".join(CONTROLLERS) + ".")
 @click.option("--sequential", is_flag=True, help="Run the two servers one after the other (default: at once).")
 @click.option("--engine", type=click.Choice(["inprocess", "socket"]), default="inprocess", show_default=True,
               help="How a stub side's trials run: in worker processes on all cores (the same results bit for bit) "
@@ -40,8 +45,8 @@ _SERVER_HELP = ("stub (the trainer's own stub; stub:--opt=value,... passes tfswa
 @click.option("--log-level", default="WARNING", show_default=True, help="Logging threshold.",
               type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
 def compare(gait_sets: tuple[str, ...], side_a: str, side_b: str, trial: str, trial_duration_s: float, repeats: int,
-            seed: int, probes: bool, rcssserver3d: str | None, out_dir: str, robot_type: int, sequential: bool,
-            engine: str, log_level: str) -> None:
+            seed: int, probes: bool, rcssserver3d: str | None, out_dir: str, robot_type: int,
+            controllers: tuple[str, ...], sequential: bool, engine: str, log_level: str) -> None:
     """Walk gait sets (and probes) on two servers with the same agent and trial; print how they agree.
 
     Per gait set: a Markdown table (per gait: fitness, falls, speed on both) ending in the summary
@@ -50,6 +55,7 @@ def compare(gait_sets: tuple[str, ...], side_a: str, side_b: str, trial: str, tr
     """
     logging.basicConfig(level=log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
     from trainer.compare import SideSpec, parse_side, plot_comparison, run_both, save_comparison, table_text
+    from trainer.controllers import controller_template
     from trainer.gait_set import GaitSetError, load_gait_set
     from trainer.rcssserver3d import Rcssserver3dError
     from trainer.report import ProgressGroup
@@ -71,21 +77,26 @@ def compare(gait_sets: tuple[str, ...], side_a: str, side_b: str, trial: str, tr
     specs = [SideSpec(server=s, trial=trial, trial_duration_s=trial_duration_s, repeats=repeats, seed=seed,
                       rcssserver3d=rcssserver3d, engine=engine, robot_type=robot_type) for s in (side_a, side_b)]
     try:
-        for gs in sets:
-            n = len(gs.gaits) * repeats
-            progress = ProgressGroup([(f"{gs.name}: {side_a}", n), (side_b, n)], sys.stderr)
-            ra, rb = run_both(specs[0], specs[1], gs, parallel=not sequential, on_trial=progress.update)
-            progress.finish()
-            stem = out / f"{gs.name}"
-            text = table_text(side_a, side_b, ra, rb)
-            Path(f"{stem}.md").write_text(f"# {gs.name}: {side_a} vs {side_b}, robot type {robot_type}\n\n{text}\n",
-                                          encoding="utf-8")
-            save_comparison(f"{stem}.json", specs[0], specs[1], gs, ra, rb)
-            try:
-                plot_comparison(f"{stem}.png", side_a, side_b, ra, rb)
-            except ImportError:
-                click.echo("(no plot: matplotlib is not installed; pip install 'tfswalk[plot]')", err=True)
-            click.echo(f"## {gs.name} (robot type {robot_type})\n{text}\n")
+        for controller in controllers or (None,):
+            template = {} if controller is None else controller_template(controller)
+            sa, sb = (dataclasses.replace(sp, template=template) for sp in specs)
+            tag = "" if controller is None else f"-{controller}"
+            what = f"robot type {robot_type}, controller {controller or 'set template'}"
+            for gs in sets:
+                n = len(gs.gaits) * repeats
+                progress = ProgressGroup([(f"{gs.name}{tag}: {side_a}", n), (side_b, n)], sys.stderr)
+                ra, rb = run_both(sa, sb, gs, parallel=not sequential, on_trial=progress.update)
+                progress.finish()
+                stem = out / f"{gs.name}{tag}"
+                text = table_text(side_a, side_b, ra, rb)
+                heading = f"# {gs.name}: {side_a} vs {side_b}, {what}"
+                Path(f"{stem}.md").write_text(f"{heading}\n\n{text}\n", encoding="utf-8")
+                save_comparison(f"{stem}.json", sa, sb, gs, ra, rb)
+                try:
+                    plot_comparison(f"{stem}.png", side_a, side_b, ra, rb)
+                except ImportError:
+                    click.echo("(no plot: matplotlib is not installed; pip install 'tfswalk[plot]')", err=True)
+                click.echo(f"## {gs.name} ({what})\n{text}\n")
         if probes:
             from trainer.probes import probe_table_text, run_probes_both
 
