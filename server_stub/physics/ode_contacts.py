@@ -71,11 +71,14 @@ class OdeContactLaw:
     """
 
     def __init__(self, geom_robot: np.ndarray, field_geom: int, field: OdeSurface,
-                 robots: OdeSurface | None = None) -> None:
+                 robots: OdeSurface | None = None, normal: bool = True) -> None:
         self.geom_robot = np.asarray(geom_robot, dtype=np.intp)
         self.field_geom = int(field_geom)
         self.field = field
         self.robots = robots
+        #: False: only the friction rows follow ODE (force-dependent slip); the normal rows, and the
+        #: cone, stay as compiled (``contact_law="fds"``)
+        self.normal = normal
 
     def step(self, m: mujoco.MjModel, d: mujoco.MjData, nstep: int = 1) -> None:
         for _ in range(nstep):
@@ -93,27 +96,29 @@ class OdeContactLaw:
         r1, r2 = self.geom_robot[g1], self.geom_robot[g2]
         usable = (con.efc_address[:ncon] >= 0) & (con.dim[:ncon] == 3)
         field = usable & (((g1 == self.field_geom) & (r2 >= 0)) | ((g2 == self.field_geom) & (r1 >= 0)))
-        self._write(m, d, np.flatnonzero(field), self.field)
+        self._write(m, d, np.flatnonzero(field), self.field, self.normal)
         if self.robots is not None:
             pair = usable & (r1 >= 0) & (r2 >= 0) & (r1 != r2)
-            self._write(m, d, np.flatnonzero(pair), self.robots)
+            self._write(m, d, np.flatnonzero(pair), self.robots, self.normal)
 
     @staticmethod
-    def _write(m: mujoco.MjModel, d: mujoco.MjData, cids: np.ndarray, s: OdeSurface) -> None:
+    def _write(m: mujoco.MjModel, d: mujoco.MjData, cids: np.ndarray, s: OdeSurface, normal: bool) -> None:
         if cids.size == 0:
             return
         adr = d.contact.efc_address[cids]
         if d.efc_type[adr[0]] != _ELLIPTIC:
             raise RuntimeError("ODE's contact law needs MuJoCo's elliptic cone (contact_cone=elliptic)")
         h = m.opt.timestep
-        depth = np.maximum(-d.efc_pos[adr] - s.surface_layer_m, 0.0)
-        d.efc_D[adr] = h / s.cfm
-        d.efc_R[adr] = s.cfm / h
-        d.efc_aref[adr] = s.erp * depth / (h * h) - d.efc_vel[adr] / h
         fr = np.concatenate((adr + 1, adr + 2))
         d.efc_D[fr] = h / s.slip
         d.efc_R[fr] = s.slip / h
         d.efc_aref[fr] = -d.efc_vel[fr] / h
+        if not normal:
+            return
+        depth = np.maximum(-d.efc_pos[adr] - s.surface_layer_m, 0.0)
+        d.efc_D[adr] = h / s.cfm
+        d.efc_R[adr] = s.cfm / h
+        d.efc_aref[adr] = s.erp * depth / (h * h) - d.efc_vel[adr] / h
         # the cone's regularised mu that keeps MuJoCo's elliptic cost continuous between its zones
         # for these D (D_t = D_n * friction**2 / mu**2); the cone itself stays |f_t| <= friction * f_n
         d.contact.mu[cids] = d.contact.friction[cids, 0] * np.sqrt(s.slip / s.cfm)
@@ -122,7 +127,7 @@ class OdeContactLaw:
 def stepper_for(m: mujoco.MjModel, physics: PhysicsParams, geom_robot: Mapping[int, int]) -> Stepper:
     """How the world with ``physics`` steps: ``mujoco.mj_step`` itself, or ODE's contact law around it
     (``physics.contact_law == "ode"``). ``geom_robot``: robot part geom -> robot id."""
-    if physics.contact_law != "ode":
+    if physics.contact_law not in ("ode", "fds"):
         return mujoco.mj_step
     owner = np.full(m.ngeom, -1, dtype=np.intp)
     for g, rid in geom_robot.items():
@@ -132,5 +137,6 @@ def stepper_for(m: mujoco.MjModel, physics: PhysicsParams, geom_robot: Mapping[i
         owner, field,
         OdeSurface(physics.ode_field_erp, physics.ode_field_cfm, physics.ode_slip, physics.ode_surface_layer_m),
         OdeSurface(physics.ode_robot_erp, physics.ode_field_cfm, physics.ode_slip, physics.ode_surface_layer_m),
+        normal=physics.contact_law == "ode",
     )
     return law.step

@@ -75,8 +75,8 @@ class PhysicsParams:
             raise ValueError(f"contact_cone must be 'elliptic' or 'pyramidal', got {self.contact_cone!r}")
         if self.contact_law not in CONTACT_LAWS:
             raise ValueError(f"contact_law must be one of {', '.join(CONTACT_LAWS)}, got {self.contact_law!r}")
-        if self.contact_law == "ode" and self.contact_cone != "elliptic":
-            raise ValueError("contact_law=ode needs contact_cone=elliptic")
+        if self.contact_law != "mujoco" and self.contact_cone != "elliptic":
+            raise ValueError(f"contact_law={self.contact_law} needs contact_cone=elliptic")
         if not (0 <= self.ode_field_erp <= 1 and 0 <= self.ode_robot_erp <= 1):
             raise ValueError("ode_field_erp and ode_robot_erp must lie in [0, 1]")
         if not (self.ode_field_cfm > 0 and self.ode_slip > 0 and self.ode_surface_layer_m >= 0):
@@ -97,7 +97,7 @@ class PhysicsParams:
                 if getattr(self, f.name) != getattr(DEFAULT_PHYSICS, f.name)}
 
 
-CONTACT_LAWS = ("mujoco", "ode")
+CONTACT_LAWS = ("mujoco", "fds", "ode")
 
 DEFAULT_PHYSICS = PhysicsParams()
 
