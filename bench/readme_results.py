@@ -26,9 +26,9 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import multiprocessing as mp
 import statistics
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -154,8 +154,9 @@ def main() -> int:
     except Exception as exc:  # noqa: BLE001 - any reason: no real column
         print(f"(no rcssserver3d: {exc}; stub column only)")
     instrument = len(servers) == 2
-    with mp.get_context("spawn").Pool(len(servers)) as pool:
-        out = dict(zip(servers, pool.starmap(_side, [(s, a.quick, instrument) for s in servers]), strict=True))
+    # one thread per server: a stub side walks on its own worker processes, a real side on its server
+    with ThreadPoolExecutor(len(servers)) as ex:
+        out = dict(zip(servers, ex.map(lambda s: _side(s, a.quick, instrument), servers), strict=True))
     block = results_block(out)
     print("\n".join(block))
     if a.write:

@@ -25,9 +25,9 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import multiprocessing as mp
 import statistics
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -116,8 +116,9 @@ def main() -> int:
         print(f"(no rcssserver3d: {exc}; stub column only)")
     STORE.mkdir(parents=True, exist_ok=True)
     for t in a.types:
-        with mp.get_context("spawn").Pool(len(servers)) as pool:
-            sides = pool.starmap(_side, [(s, t, a.repeats_instrument) for s in servers])
+        # one thread per server: a stub side walks on its own worker processes, a real side on its server
+        with ThreadPoolExecutor(len(servers)) as ex:
+            sides = list(ex.map(lambda s, t=t: _side(s, t, a.repeats_instrument), servers))
         data = dict(zip(servers, sides, strict=True))
         data["repeats_instrument"] = a.repeats_instrument
         (STORE / f"type{t}.json").write_text(json.dumps(data) + "\n", encoding="utf-8")

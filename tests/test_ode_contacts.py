@@ -1,6 +1,7 @@
 """ODE's contact law on MuJoCo's rows (server_stub/physics/ode_contacts.py): a touching point slides
-at ``slip * force`` whatever its load, and rests ``ERP``-corrected with a ``CFM`` compliance, as
-rcssserver3d's dWorldStep gives a NAO's sole on the field."""
+at ``slip * force`` whatever its load (both laws), and rests ``ERP``-corrected with a ``CFM``
+compliance (``ode``; ``fds`` keeps MuJoCo's normal rows), as rcssserver3d's dWorldStep gives a
+NAO's sole on the field."""
 
 from __future__ import annotations
 
@@ -26,18 +27,19 @@ BOX_XML = """
 """
 
 
-def _box_world(mass_kg: float) -> tuple[mujoco.MjModel, mujoco.MjData, OdeContactLaw]:
+def _box_world(mass_kg: float, normal: bool = True) -> tuple[mujoco.MjModel, mujoco.MjData, OdeContactLaw]:
     m = mujoco.MjModel.from_xml_string(BOX_XML.format(mass=mass_kg))
     d = mujoco.MjData(m)
     owner = np.full(m.ngeom, -1, dtype=np.intp)
     owner[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "box")] = 0
-    law = OdeContactLaw(owner, mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "field"), OdeSurface())
+    law = OdeContactLaw(owner, mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "field"), OdeSurface(),
+                        normal=normal)
     return m, d, law
 
 
-@pytest.mark.parametrize("mass_kg", [0.2, 2.0])
-def test_a_pushed_sole_slides_at_slip_times_force_whatever_its_load(mass_kg: float) -> None:
-    m, d, law = _box_world(mass_kg)
+@pytest.mark.parametrize(("mass_kg", "normal"), [(0.2, True), (2.0, True), (0.2, False), (2.0, False)])
+def test_a_pushed_sole_slides_at_slip_times_force_whatever_its_load(mass_kg: float, normal: bool) -> None:
+    m, d, law = _box_world(mass_kg, normal)
     law.step(m, d, 25)  # settle on its four corners
     push_n = 0.5  # low and flat: no tipping, each corner keeps touching
     d.xfrc_applied[1, 0] = push_n
@@ -57,13 +59,24 @@ def test_a_resting_sole_sinks_the_surface_layer_plus_its_cfm_spring() -> None:
     assert -(d.qpos[2] - 0.01) == pytest.approx(expected_depth, rel=5e-3)  # to the solver tolerance
 
 
+def test_the_fds_law_leaves_the_normal_rows_as_compiled() -> None:
+    m, d, law = _box_world(2.0, normal=False)
+    law.step(m, d, 100)
+    m2 = mujoco.MjModel.from_xml_string(BOX_XML.format(mass=2.0))
+    d2 = mujoco.MjData(m2)
+    mujoco.mj_step(m2, d2, 100)
+    assert d.qpos[2] == pytest.approx(d2.qpos[2], abs=1e-9)  # at rest no friction acts: the same sinking
+
+
 def test_the_ode_law_is_a_physics_setting_and_checks_its_values() -> None:
     p = parse_physics_overrides(["contact_law=ode"])
     assert p.contact_law == "ode"
+    assert parse_physics_overrides(["contact_law=fds"]).contact_law == "fds"
     with pytest.raises(ValueError, match="contact_law"):
         PhysicsParams(contact_law="bullet")
-    with pytest.raises(ValueError, match="elliptic"):
-        PhysicsParams(contact_law="ode", contact_cone="pyramidal")
+    for law in ("ode", "fds"):
+        with pytest.raises(ValueError, match="elliptic"):
+            PhysicsParams(contact_law=law, contact_cone="pyramidal")
 
 
 def test_a_nao_stands_and_walks_reproducibly_under_the_ode_law() -> None:
