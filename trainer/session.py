@@ -64,6 +64,8 @@ log = logging.getLogger(__name__)
 #: Placement tolerance when the pose is read back (the league's UT check: 5 cm, 5 deg).
 PLACE_TOL_M = 0.05
 PLACE_TOL_DEG = 5.0
+#: a placed robot is upright (the move resets its orientation): a fallen one left at the spot is not placed
+PLACE_MIN_UP_Z = 0.9
 #: Cycles without any perception after which the server counts as hung.
 STEP_TIMEOUT_S = 10.0
 #: Torso height a move places a type-0 robot at (the server's AgentRadius), m; other types:
@@ -330,15 +332,21 @@ class TrialSession:
 
     # -- placing -----------------------------------------------------------------------
     def _place(self, x_m: float, y_m: float, heading_deg: float, attempts: int = 3) -> None:
+        """Move the robot to (x, y, heading) in BeforeKickOff and wait until a monitor frame shows it
+        there upright. Every frame since the move counts, not only the newest: the real server's
+        stream comes in bursts, and a robot whose stand pose cannot hold it (a deep crouch) may be
+        down again by the newest frame of the burst that showed it placed."""
         rot = heading_to_move_rot(heading_deg)
         for attempt in range(1, attempts + 1):
+            if self._monitor is not None:
+                self._monitor.pop_snapshots()  # frames from before this move prove nothing
             self._send(play_mode_command("BeforeKickOff"),
                        agent_move_command(self._unum, self._team, x_m, y_m,
                                           place_height_m(self.spec.robot_type), rot))
 
             try:
-                self._run_until(lambda: self._pose_near(x_m, y_m, heading_deg), max_cycles=PLACE_WAIT_CYCLES,
-                                what="the placement")
+                self._run_until(lambda: self._placed_since_move(x_m, y_m, heading_deg),
+                                max_cycles=PLACE_WAIT_CYCLES, what="the placement")
                 return
             except TimeoutError:  # a fallen robot on the real server often needs a second move: INFO for that one
                 log.log(logging.INFO if attempt == 1 else logging.WARNING,
@@ -377,10 +385,17 @@ class TrialSession:
                                     heading_to_move_rot(trial.heading_deg + dh), joints,
                                     round(trial.settle_s / CYCLE_S), trial.ball_park_m)]
 
-    def _pose_near(self, x_m: float, y_m: float, heading_deg: float) -> bool:
-        """The placement check of :meth:`MonitorClient.place_agent`, on the frames this session's cycles read."""
-        p = self._pose()
-        return p is not None and pose_matches(p, x_m, y_m, PLACE_TOL_M, heading_deg, PLACE_TOL_DEG)
+    def _placed_since_move(self, x_m: float, y_m: float, heading_deg: float) -> bool:
+        """A frame read since the last pop shows the torso upright at (x, y, heading) (the tolerances
+        of :meth:`MonitorClient.place_agent`)."""
+        if self._monitor is None:
+            return False
+        for snap in self._monitor.pop_snapshots():
+            p = snap.agents.get((self._team, self._unum))
+            if (p is not None and p.up_z >= PLACE_MIN_UP_Z
+                    and pose_matches(p, x_m, y_m, PLACE_TOL_M, heading_deg, PLACE_TOL_DEG)):
+                return True
+        return False
 
     # -- one trial -------------------------------------------------------------------------
     def use_physics(self, variant: str) -> None:
