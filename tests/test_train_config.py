@@ -49,6 +49,17 @@ def test_the_own_stubs_get_the_mujoco_step_asked_for() -> None:
     assert stub_args(0.005) == (*own, "--timestep", "0.005")
 
 
+def test_the_own_stubs_get_the_physics_settings_asked_for_and_a_bad_one_is_named() -> None:
+    template = load_template(TrainConfig())
+    own = ("--no-vision-noise", "--no-vision")
+    specs = worker_specs(TrainConfig(workers=1, stub_physics=["contact_law=fds", "impratio=0.2"]), template)
+    assert specs[0].stub_args == (*own, "--physics", "contact_law=fds", "--physics", "impratio=0.2")
+    with pytest.raises(ValueError, match="unknown physics setting 'frcition'"):
+        TrainConfig.from_dict({"stub_physics": ["frcition=1"]})
+    with pytest.raises(ValueError, match="stub_physics sets the trainer's own stubs"):
+        TrainConfig.from_dict({"stub_physics": ["contact_law=fds"], "servers": ["127.0.0.1:3100:3200"]})
+
+
 @pytest.mark.parametrize("step", [0.003, 0.0, -0.002, 0.04, float("nan")])
 def test_a_stub_step_that_does_not_divide_the_cycle_is_refused(step: float) -> None:
     with pytest.raises(ValueError, match="must divide the 0.02 s cycle"):

@@ -35,6 +35,17 @@ def _interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
+def _check_stub_physics(items: tuple[str, ...]) -> list[str]:
+    """``--stub-physics`` items checked (``click.BadParameter`` naming the bad one)."""
+    from server_stub.physics.params import parse_physics_overrides
+
+    try:
+        parse_physics_overrides(items)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="'--stub-physics'") from None
+    return [i.strip() for i in items]
+
+
 def _check_servers(servers: tuple[str, ...]) -> list[str]:
     from trainer.worker import ServerAddress
 
@@ -93,6 +104,9 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
 @click.option("--stub-timestep", "stub_timestep_s", type=float, metavar="S",
               help="MuJoCo step of the own stubs, s (finer steps walk gaits faster than the real server: models "
                    "README, Calibration).  [default: 0.02, one step per cycle as the real server]")
+@click.option("--stub-physics", "stub_physics", multiple=True, metavar="K=V",
+              help="A physics setting of the own stubs (PhysicsParams, as tfswalk stub --physics), e.g. "
+                   "contact_law=mujoco; repeatable.  [default: the calibrated model]")
 @click.option("--engine", type=click.Choice(["inprocess", "socket"]),
               help="How the own stubs' trials run: inprocess (in each worker process, the same results bit for "
                    "bit, faster) or socket (a stub server process per worker, over TCP).  [default: inprocess]")
@@ -112,7 +126,7 @@ def train(config_path: str | None, generations: int | None, population: int | No
           trial_duration_s: float | None, template: str | None, out_dir: str, resume_dir: str | None,
           override_backend: bool,
           final_repeats: int | None, final_candidates: int | None, stub_timestep_s: float | None,
-          engine: str | None, physics_variants: tuple[str, ...],
+          stub_physics: tuple[str, ...], engine: str | None, physics_variants: tuple[str, ...],
           backend: str | None, cluster_address: str | None, log_level: str) -> None:
     """Run the paper's GA: N generations of TFS gaits walked on stub servers (or given rcssserver3d servers).
 
@@ -140,6 +154,8 @@ def train(config_path: str | None, generations: int | None, population: int | No
     settings.update({k: v for k, v in overrides.items() if v is not None})
     if physics_variants:
         settings["physics_variants"] = list(physics_variants)
+    if stub_physics:
+        settings["stub_physics"] = _check_stub_physics(stub_physics)
     if servers:
         settings["servers"] = _check_servers(servers)
     if real_servers is not None and settings.get("physics_variants"):
@@ -148,6 +164,8 @@ def train(config_path: str | None, generations: int | None, population: int | No
         raise click.UsageError("--real-servers starts its own servers: it cannot go with --server")
     if real_servers is not None and settings.get("stub_timestep_s") is not None:
         raise click.UsageError("--stub-timestep sets the trainer's own stubs: it cannot go with --real-servers")
+    if real_servers is not None and settings.get("stub_physics"):
+        raise click.UsageError("--stub-physics sets the trainer's own stubs: it cannot go with --real-servers")
     if override_backend and resume_dir is None:
         raise click.UsageError("--override-backend changes the back end of a resumed run: it needs --resume")
     if real_servers is not None:
@@ -235,6 +253,8 @@ def _check_template(cfg: Any) -> None:
 @click.option("--seed", type=int, default=1, show_default=True, help="Seed of the start jitter.")
 @click.option("--stub-timestep", "stub_timestep_s", type=float, metavar="S",
               help="MuJoCo step of the own stub, s.  [default: 0.02]")
+@click.option("--stub-physics", "stub_physics", multiple=True, metavar="K=V",
+              help="A physics setting of the own stub (as tfswalk stub --physics); repeatable.")
 @click.option("--robot-type", "robot_type", type=click.IntRange(0, 4),
               help="NAO hetero type to walk.  [default: the gait's robot_type; 0 for a file without one]")
 @click.option("--allow-other-type", is_flag=True, help="Walk a gait whose robot_type is not --robot-type.")
@@ -251,8 +271,9 @@ def _check_template(cfg: Any) -> None:
               type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
 def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server: str | None, real_server: bool,
              rcssserver3d: str | None, repeats: int,
-             seed: int, stub_timestep_s: float | None, robot_type: int | None, allow_other_type: bool, as_json: bool,
-             record_path: str | None, workers: int | None, engine: str, log_level: str) -> None:
+             seed: int, stub_timestep_s: float | None, stub_physics: tuple[str, ...], robot_type: int | None,
+             allow_other_type: bool, as_json: bool, record_path: str | None, workers: int | None, engine: str,
+             log_level: str) -> None:
     """Walk one gait: prints distance, speed, deviation and fall time per trial."""
     from trainer.worker import LOG_FORMAT
 
@@ -286,10 +307,13 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
             check_substep(stub_timestep_s, "--stub-timestep")
         except ValueError as exc:
             raise click.UsageError(str(exc)) from exc
+    if stub_physics and (address or real_server):
+        raise click.UsageError("--stub-physics sets the trainer's own stub: it cannot go with servers")
+    physics = _check_stub_physics(stub_physics)
     executable = str(_find_install(rcssserver3d).executable) if real_server else None
     spec = WorkerSpec(trial=spec_trial, gait_template=gait_to_dict(gait),
                       server=ServerAddress.parse(address) if address else None,
-                      stub_args=stub_args(stub_timestep_s), rcssserver3d=executable, engine=engine,
+                      stub_args=stub_args(stub_timestep_s, physics), rcssserver3d=executable, engine=engine,
                       robot_type=robot_type)
     if record_path is None and spec.server is None and spec.rcssserver3d is None:  # the own stub: on all cores
         jitters = [jitter_for(seed, 0, 0, r, 5.0, 0.5) for r in range(repeats)]

@@ -89,6 +89,9 @@ class TrainConfig:
     scaling: str = "shift"
     robot_type: int = 0
     stub_timestep_s: float | None = None  # MuJoCo step of the own stubs; None = the stub's default (20 ms)
+    #: physics settings of the own stubs ("K=V" of server_stub.physics.params.PhysicsParams, as
+    #: ``tfswalk stub --physics``); empty = the calibrated model
+    stub_physics: list[str] = field(default_factory=list)
     #: robustness: each trial is walked under the calibrated model and again under each of these stub
     #: physics variants ("K=V;K=V" of server_stub.physics.params.PhysicsParams); the fitness is the mean
     physics_variants: list[str] = field(default_factory=list)
@@ -131,6 +134,12 @@ class TrainConfig:
             raise ValueError("real_servers needs the rcssserver3d executable (setting 'rcssserver3d')")
         if self.real_servers and self.stub_timestep_s is not None:
             raise ValueError("stub_timestep_s sets the trainer's own stubs: it cannot go with real_servers")
+        if self.stub_physics and (self.real_servers or self.servers):
+            raise ValueError("stub_physics sets the trainer's own stubs: it cannot go with servers")
+        if self.stub_physics:
+            from server_stub.physics.params import parse_physics_overrides
+
+            parse_physics_overrides(self.stub_physics)
         if self.real_servers and self.physics_variants:
             raise ValueError("physics_variants vary the trainer's own stubs: they cannot go with real_servers")
 
@@ -296,15 +305,18 @@ def worker_specs(cfg: TrainConfig, template: Gait, log_dir: str | None = None) -
                            log_dir=log_dir) for _ in range(cfg.real_servers)]
     n = cfg.workers or default_workers()
     return [WorkerSpec(trial=trial, gait_template=tdict, robot_type=cfg.robot_type, log_dir=log_dir,
-                       stub_args=stub_args(cfg.stub_timestep_s), engine=cfg.engine) for _ in range(n)]
+                       stub_args=stub_args(cfg.stub_timestep_s, cfg.stub_physics), engine=cfg.engine)
+            for _ in range(n)]
 
 
-def stub_args(timestep_s: float | None = None) -> tuple[str, ...]:
+def stub_args(timestep_s: float | None = None, physics: Sequence[str] = ()) -> tuple[str, ...]:
     """The ``tfswalk stub`` options of a trainer's own stubs: no See (the walk never looks; the same results,
-    less work per cycle), the MuJoCo step if given."""
+    less work per cycle), the MuJoCo step if given, each ``physics`` setting (``K=V``)."""
     args: tuple[str, ...] = ("--no-vision-noise", "--no-vision")
     if timestep_s is not None:
         args += ("--timestep", repr(float(timestep_s)))
+    for item in physics:
+        args += ("--physics", item)
     return args
 
 

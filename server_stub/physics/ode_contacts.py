@@ -24,7 +24,9 @@ the contact's regularised cone coefficient (``mjContact.mu``) is set to match th
 MuJoCo's cone cost stays continuous between its zones (else Newton fails to converge and the
 world blows up).
 
-Ball contacts (the ball's own law, ``ball.py``) and robot <-> robot contacts are left as compiled.
+``contact_law="fds"`` writes only the friction rows (force-dependent slip) and leaves the normal
+rows and the cone as compiled. Robot <-> robot contacts get the NAO <-> NAO surface (ERP 0.6);
+the ball's contacts (its own law, ``ball.py``) and the walls' are left as compiled.
 """
 
 from __future__ import annotations
