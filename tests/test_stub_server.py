@@ -73,7 +73,7 @@ def test_lle3_half_rad_s_moves_llj3_28_6_deg_per_s(harness: Harness) -> None:
     first = harness.tick()[0]
     frames = [harness.tick()[0] for _ in range(50)]
     rate = (hj(frames[-1], "llj3") - hj(first, "llj3")) / (now_of(frames[-1]) - now_of(first))
-    # the real server: 28.6 +- 3 deg/s; the calibrated stub's feet creep a little less (models README)
+    # the real server: 28.6 +- 3 deg/s; the calibrated stub's feet creep a little less (docs/calibration.md)
     assert rate == pytest.approx(math.degrees(0.5), abs=3.0)
     assert hj(first, "llj3") >= hj(start, "llj3")
 

@@ -91,8 +91,8 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
                    "best.yaml is the best mean over their --final-repeats starts (1: the optimiser's best).  "
                    "[default: 10]")
 @click.option("--stub-timestep", "stub_timestep_s", type=float, metavar="S",
-              help="MuJoCo step of the own stubs, s (finer steps walk gaits faster than the real server: models "
-                   "README, Calibration).  [default: 0.02, one step per cycle as the real server]")
+              help="MuJoCo step of the own stubs, s (finer steps walk gaits faster than the real server: docs/"
+                   "calibration.md).  [default: 0.02, one step per cycle as the real server]")
 @click.option("--engine", type=click.Choice(["inprocess", "socket"]),
               help="How the own stubs' trials run: inprocess (in each worker process, the same results bit for "
                    "bit, faster) or socket (a stub server process per worker, over TCP).  [default: inprocess]")

@@ -93,7 +93,7 @@ class TrainConfig:
     #: physics variants ("K=V;K=V" of server_stub.physics.params.PhysicsParams); the fitness is the mean
     physics_variants: list[str] = field(default_factory=list)
     #: how the own stubs' trials run: 'inprocess' (in each worker process, bit for bit the socket trial,
-    #: faster: README, Benchmarks) or 'socket' (a stub process per worker); servers are always socket
+    #: faster: docs/benchmarks.md) or 'socket' (a stub process per worker); servers are always socket
     engine: str = "inprocess"
 
     def to_dict(self) -> dict[str, Any]:

@@ -4,7 +4,7 @@ rcssserver3d 0.7.3 (``ball.rsg``) gives the ball a DragController (force ``-0.01
 ``-0.00005 w`` N*m) and a bouncy soft contact (bounce 0.8, ERP 0.35, CFM 0.05): a ball rolled at
 1 m/s stops after 0.68 m, dropped from 1 m it comes back up to 0.35 m. The stub sets the
 drag as the ball's dof damping and the contact as ``PhysicsParams.ball_contact_solref``
-(``server_stub/models/nao/README.md``, "The ball"; the ``ball_roll`` / ``ball_bounce`` probes).
+(``docs/nao-model.md``, "The ball"; the ``ball_roll`` / ``ball_bounce`` probes).
 
 A kick is ODE's bounce too: a robot part that hits the ball at more than 0.8 m/s (relative,
 along the contact normal) sends it off at 0.8 times that speed relative to the part (ODE applies

@@ -3,7 +3,8 @@
 Every number comes from the upstream 0.7.3 RSG files as summarised in
 ``docs/server-facts.md`` §5, §6 and §10 (``nao_hetero.rsg``, ``naoneckhead.rsg``,
 ``naoarm.rsg``, ``naoleg.rsg``, ``naolegtoe.rsg``, ``naorobottypes.rb``, ``soccer.rsg``,
-``goal.rsg``); ``server_stub/models/nao/README.md`` derives them one by one.
+``goal.rsg``); ``server_stub/models/nao/README.md`` (the model card) and ``docs/nao-model.md``
+derive them one by one.
 
 Frames: SimSpark's. World x towards the right goal, y to the top touch line, z up. NAO body
 (torso) frame x = robot's right, y = forward, z = up; at the zero pose every part frame is
@@ -60,7 +61,7 @@ LIMIT_SOLIMP = DEFAULT_PHYSICS.limit_solimp
 
 #: Contact settings robot <-> world (ODE: mu = inf with slip 5e-3, soft ERP 0.4, CFM 1e-4).
 #: mu = 100 on an elliptic cone stands in for mu = inf: a foot that barely touches the floor still
-#: grips, as in ODE (the models README: a pyramidal mu = 2 let the GA find only gaits half as fast
+#: grips, as in ODE (docs/calibration.md, Faithfulness: a pyramidal mu = 2 let the GA find only gaits half as fast
 #: as on the real server; a pyramidal cone with a large mu softens the normal direction).
 CONTACT_FRICTION = DEFAULT_PHYSICS.contact_friction
 CONTACT_CONE = DEFAULT_PHYSICS.contact_cone
@@ -75,7 +76,7 @@ MAX_ROBOT_SLOTS = 30
 
 #: Default physics step, s: one MuJoCo step per 0.02 s cycle, as rcssserver3d takes one ODE
 #: ``dWorldStep(0.02)``. Chosen against the real server with the sim-vs-real instrument
-#: (``bench/calibrate_stub.py``; models README, Calibration): 20 ms steps rank gaits like the real
+#: (``bench/calibrate_stub.py``; ``docs/calibration.md``): 20 ms steps rank gaits like the real
 #: server and walk them at its speed, where 2-10 ms steps walked them 0.02-0.09 m/s faster.
 DEFAULT_TIMESTEP_S = 0.02
 

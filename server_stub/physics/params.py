@@ -1,7 +1,7 @@
 """The stub's physics settings in one value (``PhysicsParams``): contact, motor row, joint stops,
 solver and the emulation of ODE's auto-disable.
 
-The defaults are the calibrated model (``server_stub/models/nao/README.md`` says how each was
+The defaults are the calibrated model (``docs/calibration.md`` says how each was
 chosen against the real rcssserver3d 0.7.3). Other values exist for the calibration itself: the
 stub takes ``--physics KEY=VALUE`` (repeatable), e.g. ``--physics impratio=0.5``, and the
 sim-vs-real instrument walks gait sets on such variants.
