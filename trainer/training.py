@@ -702,23 +702,29 @@ def final_evaluation(pool: WorkerPool, opt: Optimizer, cfg: TrainConfig, templat
                      out: Path, records: Sequence[EvaluationRecord] = (), stream: IO[str] | None = None
                      ) -> FinalChoice:
     """Re-walk the final candidates (:func:`final_candidates`, ``cfg.final_candidates`` of them)
-    each from the same ``final_repeats`` jittered starts and keep the best mean fitness
-    (:func:`pick_final`): a lucky single trial does not become the result. Writes ``best.yaml``
+    each from the same ``final_repeats`` jittered starts (each start also under every
+    ``cfg.physics_variants`` entry) and keep the one with the fewest falls, then the best mean
+    fitness (:func:`pick_final`): a lucky single trial does not become the result. Writes ``best.yaml``
     (named ``ga-best-...`` / ``cmaes-best-...`` after the optimiser, and the generation it was
     walked in) and ``final_candidates.json``. ``stream``: where its progress bar goes (none if None)."""
     assert opt.best_genes is not None
     candidates = final_candidates(opt.best_genes, records, cfg.final_candidates)
     jitters = [jitter_for(cfg.seed, 10_000, 0, i, cfg.jitter_xy_mm, cfg.jitter_heading_deg)
                for i in range(cfg.final_repeats)]
-    tasks = [EvalTask(k * cfg.final_repeats + i, -1, k, i, genes, jitters[i])
-             for k, genes in enumerate(candidates) for i in range(cfg.final_repeats)]
+    # each start under the calibrated model and, for a robust run, every physics variant: the pick
+    # must walk under all of them (fewest falls first, then the best mean over all its trials)
+    physics = ["", *cfg.physics_variants]
+    per = cfg.final_repeats * len(physics)
+    tasks = [EvalTask(k * per + i * len(physics) + v, -1, k, i, genes, jitters[i],
+                      {"physics": p} if p else {})
+             for k, genes in enumerate(candidates) for i in range(cfg.final_repeats) for v, p in enumerate(physics)]
     progress = ProgressBar(len(tasks), stream, label="final re-evaluation") if stream is not None else None
     by_id = {}
     for task, payload in pool.evaluate(tasks):  # in completion order
         by_id[task.task_id] = payload
         if progress is not None:
             progress.update(best=payload.get("fitness"))
-    walks = [[by_id[k * cfg.final_repeats + i] for i in range(cfg.final_repeats)] for k in range(len(candidates))]
+    walks = [[by_id[k * per + j] for j in range(per)] for k in range(len(candidates))]
     choice = FinalChoice(candidates, walks, pick_final(walks))
     generation = opt.best_generation + 1 if choice.kept == 0 else len(opt.history)
     gait = dataclasses.replace(Gait.from_genes(list(choice.genes), template),
