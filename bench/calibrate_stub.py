@@ -73,6 +73,9 @@ def main() -> int:
     ap.add_argument("--real-servers", type=int, default=2, help="real servers walking the real sides at once")
     ap.add_argument("--doc", default=None,
                     help="write the first variant's per-gait table (Markdown) here, its scatter plot (.png) beside it")
+    ap.add_argument("--write", metavar="README",
+                    help="also write the pooled table (per controller and variant) between the README's "
+                         "<!-- controllers:begin --> and <!-- controllers:end --> lines")
     ap.add_argument("--validation", action="append", default=[], metavar="SET_NAME",
                     help="a set kept out of calibration: pooled apart as the validation figure (repeatable)")
     a = ap.parse_args()
@@ -133,6 +136,7 @@ def main() -> int:
           "speed stub-real mean | mean abs |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     docs_written = False
+    pooled_rows: list[str] = []
     for c in controllers:
         for v in variants:
             side = _stub_side(v)
@@ -147,10 +151,18 @@ def main() -> int:
                 ps += [dataclasses.replace(o, name=f"{gs.name}/{o.name}") for o in s]
                 _row(c, v, gs.name, agreement(s, r))
             for pool, (pr, ps) in pools.items():
-                _row(c, v, f"**all {pool}**", agreement(ps, pr))
+                pooled_rows.append(_row(c, v, f"**all {pool}**", agreement(ps, pr)))
                 if a.doc and not docs_written and pool == "calibration":
                     _write_doc(Path(a.doc), v, ps, pr, a)
                     docs_written = True
+    if a.write and pooled_rows:
+        from readme_results import write_block
+
+        head = ("| controller | stub physics | pool | gaits | Spearman | falls agree | falls real / stub | "
+                "walk on both | speed stub − real mean | mean abs |")
+        write_block(Path(a.write), [head, "|---|---|---|---|---|---|---|---|---|---|", *pooled_rows],
+                    marker="controllers")
+        print(f"(written into {a.write})")
     if a.out:
         Path(a.out).write_text(json.dumps({f"{k[0] or ''}|{k[1]}|{k[2]}": outcomes_to_json(x)
                                            for k, x in results.items()}))
@@ -175,12 +187,14 @@ def _write_doc(path: Path, variant: str, stub: list[GaitOutcome], real: list[Gai
     print(f"wrote {path} and {png}")
 
 
-def _row(controller: str | None, variant: str, name: str, ag) -> None:  # noqa: ANN001
-    print(f"| {controller or 'set template'} | {variant or 'default'} | {name} | {ag.n} |"
-          f" {ag.spearman:.3f} | {ag.fall_agreement * 100:.0f} % | "
-          f"{ag.falls_b} / {ag.falls_a} | {ag.both_walk} | {ag.speed_diff_mean_m_s:+.3f} | "
-          f"{ag.speed_diff_abs_m_s:.3f} |",
-          flush=True)
+def _row(controller: str | None, variant: str, name: str, ag) -> str:  # noqa: ANN001
+    """Print and return one Markdown row of the table."""
+    row = (f"| {controller or 'set template'} | {variant or 'calibrated'} | {name} | {ag.n} |"
+           f" {ag.spearman:.3f} | {ag.fall_agreement * 100:.0f} % | "
+           f"{ag.falls_b} / {ag.falls_a} | {ag.both_walk} | {ag.speed_diff_mean_m_s:+.3f} | "
+           f"{ag.speed_diff_abs_m_s:.3f} |")
+    print(row, flush=True)
+    return row
 
 
 if __name__ == "__main__":
