@@ -163,6 +163,27 @@ def test_trial_on_a_real_server_that_free_ran_and_got_unknown_commands() -> None
 
 
 @needs_real
+def test_robots_whose_own_stand_pose_topples_them_are_placed_and_their_trials_judged() -> None:
+    """The real monitor stream comes in bursts: a robot that stands in a deep crouch (the gait's own
+    pose) and topples within the burst that showed it placed must count as placed, its trial a fall."""
+    from trainer.controllers import controller_template
+    from trainer.session import TrialSession
+    from trainer.trial_spec import PAPER_TRIAL
+    from trainer.worker import ServerAddress, WorkerSpec
+
+    genes = (30.0, -50.0, 10.0, -10.0, -20.0, 0.6)  # stands at hip 30, knee -50 deg: it sits down
+    with RealServer.start(REAL) as server:
+        spec = WorkerSpec(trial=PAPER_TRIAL.with_duration(3.0), gait_template=controller_template("own-pose"),
+                          server=ServerAddress.parse(server.address))
+        session = TrialSession(spec)
+        try:
+            results = [session.evaluate(genes, (0.001 * k, 0.0, 0.0)) for k in range(2)]
+        finally:
+            session.close()
+    assert all(r.sim_time_s <= 3.1 for r in results)
+
+
+@needs_real
 def test_a_robot_placed_by_the_trainer_hangs_until_a_joint_moves() -> None:
     from trainer.probes import run_probes
 

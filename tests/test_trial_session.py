@@ -152,3 +152,35 @@ def test_a_server_in_real_time_mode_is_refused_with_the_setting_to_change() -> N
                 s.evaluate(STARTER.genes)
         finally:
             s.close()
+
+
+def test_a_placement_counts_any_frame_since_the_move_that_shows_the_robot_upright_at_the_spot() -> None:
+    """The real monitor stream comes in bursts: the frame that showed the robot placed may be followed,
+    in the same burst, by one where its stand pose has already toppled it."""
+    import numpy as np
+
+    from agent.protocol.scene_graph.reader import AgentPose, MonitorSnapshot
+
+    def snap(i: int, xy: tuple[float, float], yaw: float, up_z: float) -> MonitorSnapshot:
+        pose = AgentPose("Left", 1, 0, (*xy, 0.35), yaw, (0.0, (1 - up_z ** 2) ** 0.5, up_z), np.eye(4))
+        return MonitorSnapshot(i, 0.0, "BeforeKickOff", None, {("Left", 1): pose})
+
+    class Burst:
+        def __init__(self, snaps: list[MonitorSnapshot]) -> None:
+            self.snaps = snaps
+
+        def pop_snapshots(self) -> list[MonitorSnapshot]:
+            out, self.snaps = self.snaps, []
+            return out
+
+    spec = WorkerSpec(trial=PAPER_TRIAL, gait_template=gait_to_dict(STARTER), server=None)
+    s = TrialSession(spec)
+    s._team, s._unum = "Left", 1
+    placed, toppled = snap(0, (-21.0, -21.0), 45.0, 1.0), snap(1, (-20.9, -21.05), 80.0, 0.2)
+    s._monitor = Burst([placed, toppled])  # type: ignore[assignment]
+    assert s._placed_since_move(-21.0, -21.0, 45.0)
+    s._monitor = Burst([toppled])  # type: ignore[assignment]
+    assert not s._placed_since_move(-21.0, -21.0, 45.0)
+    lying_at_spot = snap(2, (-21.0, -21.0), 45.0, 0.1)  # fallen where it was placed: not placed
+    s._monitor = Burst([lying_at_spot])  # type: ignore[assignment]
+    assert not s._placed_since_move(-21.0, -21.0, 45.0)
