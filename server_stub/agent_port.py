@@ -42,7 +42,7 @@ from agent.robot_types import ROBOT_TYPES, joint_by_effector
 from server_stub.listen import listen_socket
 
 if TYPE_CHECKING:
-    from server_stub.server import AgentRecord
+    from server_stub.agent_record import AgentRecord
 
 __all__ = [
     "AgentConnection",
@@ -84,7 +84,7 @@ class BeamRequest:
 class AgentConnection:
     """One client on the agent port and everything the server keeps for it between cycles.
 
-    ``record`` is the public :class:`~server_stub.server.AgentRecord`. Pending requests are
+    ``record`` is the public :class:`~server_stub.agent_record.AgentRecord`. Pending requests are
     filled by :meth:`handle_frames` and consumed by the server's pre-physics pass.
     """
 

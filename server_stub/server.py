@@ -27,7 +27,6 @@ import logging
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -35,6 +34,7 @@ import numpy as np
 from agent.field import BALL_RADIUS_M
 from agent.protocol.errors import FrameError
 from server_stub.agent_port import AgentConnection, AgentListener, BeamRequest, InitRequest
+from server_stub.agent_record import AgentRecord
 from server_stub.clock import ServerClock
 from server_stub.config import CYCLE_S, MONITOR_EVERY_CYCLES, StubConfig
 from server_stub.game_state import Referee, RobotView, StubGameState
@@ -61,24 +61,6 @@ _DEFAULT: Any = object()
 def _has_agent_data(ready: set[Any]) -> bool:
     """Some agent socket (keys that are agent ids) is among the readable keys of a poll."""
     return any(isinstance(key, int) for key in ready)
-
-
-@dataclass
-class AgentRecord:
-    """Public state of one agent-port client (connection order kept in :attr:`StubServer.agents`).
-
-    ``robot_id``: the NaoWorld robot, None before the scene command is realised and after a
-    kill. ``team_side``: 'left', 'right' or None (no init yet, or a failed init).
-    """
-
-    agent_id: int
-    robot_id: int | None
-    robot_type: int
-    unum: int | None
-    team_side: str | None
-    team_name: str | None
-    killed: bool
-    connected_order: int
 
 
 class StubServer:

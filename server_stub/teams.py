@@ -16,7 +16,7 @@ from agent.robot_types import AGENT_RADIUS_M
 from server_stub.game_state import StubGameState
 
 if TYPE_CHECKING:
-    from server_stub.server import AgentRecord
+    from server_stub.agent_record import AgentRecord
 
 __all__ = ["MAX_UNUM", "claim_unum", "init_position", "release_team"]
 

@@ -19,8 +19,8 @@ from agent.protocol.perception_text import template_for_type
 from agent.protocol.scene_graph.writer import AgentSceneInfo, SceneGraphWriter, _format_rows
 from agent.robot_types import joint_by_effector, joints_for_type
 from server_stub.agent_port import AgentConnection
+from server_stub.agent_record import AgentRecord
 from server_stub.physics.world import NaoWorld
-from server_stub.server import AgentRecord
 from server_stub.vision import (
     BALL_NAME,
     FIELD_LINES_M,

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from server_stub.agent_port import BeamRequest
+from server_stub.agent_record import AgentRecord
 from server_stub.config import StubConfig
 from server_stub.game_state import StubGameState
 from server_stub.hearing import HEAR_DISTANCE_M, hears_for
 from server_stub.placement import beam_pose, init_yaw_deg
-from server_stub.server import AgentRecord
 from server_stub.teams import MAX_UNUM, claim_unum, init_position, release_team
 
 

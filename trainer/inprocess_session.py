@@ -20,7 +20,7 @@ from server_stub.physics.model import DEFAULT_TIMESTEP_S
 from server_stub.physics.params import parse_physics_overrides, physics_variant_items
 from trainer.fitness import TrialResult
 from trainer.inprocess import InProcessTrial
-from trainer.worker import WorkerSpec
+from trainer.worker_spec import WorkerSpec
 
 __all__ = ["ENGINES", "InProcessSession", "world_settings"]
 

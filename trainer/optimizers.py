@@ -56,7 +56,23 @@ from trainer.ga import (
 )
 
 if TYPE_CHECKING:
-    from trainer.training import TrainConfig
+    from trainer.ga import GAConfig
+
+
+class OptimizerSettings(Protocol):
+    """The training settings an optimiser is built from (``trainer.training.TrainConfig`` has them;
+    named here so that this module need not import the training loop that imports it)."""
+
+    optimizer: str
+    population: int
+    generations: int
+    seed: int
+    elite_count: int
+    crossover_fraction: float
+    mutation_rate: float
+    scaling: str
+
+    def ga_config(self) -> GAConfig: ...
 
 __all__ = [
     "OPTIMIZER_NAMES",
@@ -308,7 +324,7 @@ class CMAESOptimizer:
 # ------------------------------------------------------------------------------------ by name
 
 
-def _build_ga(cfg: TrainConfig) -> Optimizer:
+def _build_ga(cfg: OptimizerSettings) -> Optimizer:
     return GAOptimizer(cfg.ga_config(), np.random.default_rng(cfg.seed))
 
 
@@ -316,8 +332,9 @@ def _build_ga(cfg: TrainConfig) -> Optimizer:
 _GA_ONLY_SETTINGS: tuple[str, ...] = ("elite_count", "crossover_fraction", "mutation_rate", "scaling")
 
 
-def _build_cmaes(cfg: TrainConfig) -> Optimizer:
-    changed = [k for k in _GA_ONLY_SETTINGS if getattr(cfg, k) != type(cfg).__dataclass_fields__[k].default]
+def _build_cmaes(cfg: OptimizerSettings) -> Optimizer:
+    defaults = {f.name: f.default for f in fields(type(cfg))}  # type: ignore[arg-type]  # a dataclass
+    changed = [k for k in _GA_ONLY_SETTINGS if getattr(cfg, k) != defaults[k]]
     if changed:
         log.warning("CMA-ES ignores the GA's settings %s", ", ".join(changed))
     return CMAESOptimizer(CMAESConfig(population_size=cfg.population, generations=cfg.generations, seed=cfg.seed))
@@ -338,7 +355,7 @@ def optimizer_class(name: str) -> type[Optimizer]:
         raise OptimizerStateError(f"unknown optimizer {name!r} (known: {', '.join(OPTIMIZER_NAMES)})") from None
 
 
-def make_optimizer(cfg: TrainConfig) -> Optimizer:
+def make_optimizer(cfg: OptimizerSettings) -> Optimizer:
     """A fresh optimiser for a training run: the one ``cfg.optimizer`` names, sized and seeded by ``cfg``."""
     optimizer_class(cfg.optimizer)  # the error for an unknown name
     return _BUILDERS[cfg.optimizer](cfg)

@@ -57,7 +57,7 @@ from agent.robot_types import place_height_m
 from trainer.fitness import TrialResult
 from trainer.judges import MAX_EXTRA_PERCEPTIONS, make_judge
 from trainer.monitor_client import MonitorClient, pose_matches
-from trainer.worker import ServerAddress, WorkerSpec
+from trainer.worker_spec import ServerAddress, WorkerSpec
 
 log = logging.getLogger(__name__)
 
