@@ -44,7 +44,7 @@ def test_bad_variants_and_variants_with_servers_are_refused() -> None:
 
 def _spec(stub_args: tuple[str, ...] = ()) -> WorkerSpec:
     return WorkerSpec(trial=PAPER_TRIAL.with_duration(3.0), gait_template=gait_to_dict(STARTER),
-                      stub_args=("--no-vision-noise", "--no-vision") + stub_args)
+                      stub_args=("--no-vision-noise", "--no-vision") + stub_args, engine="socket")
 
 
 @pytest.mark.slow

@@ -88,3 +88,13 @@ def test_evaluate_walks_on_a_stub_with_the_step_asked_for() -> None:
         runs[step] = json.loads(res.output.splitlines()[0])
     assert not runs["0.002"]["fell"] and not runs["0.004"]["fell"]
     assert runs["0.002"]["distance_m"] != runs["0.004"]["distance_m"]
+
+
+def test_the_engines_have_one_list_and_one_default_everywhere() -> None:
+    from trainer.compare import SideSpec
+    from trainer.trial_spec import PAPER_TRIAL
+    from trainer.worker_spec import DEFAULT_ENGINE, ENGINES, WorkerSpec
+
+    assert DEFAULT_ENGINE in ENGINES
+    assert TrainConfig().engine == SideSpec(server="stub").engine == DEFAULT_ENGINE
+    assert WorkerSpec(trial=PAPER_TRIAL, gait_template={}).engine == DEFAULT_ENGINE

@@ -15,6 +15,7 @@ import yaml
 
 from trainer.optimizers import OPTIMIZER_NAMES
 from trainer.trial_spec import TRIALS
+from trainer.worker_spec import DEFAULT_ENGINE, ENGINES
 
 
 def _load_config_file(path: str | None) -> dict[str, Any]:
@@ -107,7 +108,7 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
 @click.option("--stub-physics", "stub_physics", multiple=True, metavar="K=V",
               help="A physics setting of the own stubs (PhysicsParams, as tfswalk stub --physics), e.g. "
                    "contact_law=mujoco; repeatable.  [default: the calibrated model]")
-@click.option("--engine", type=click.Choice(["inprocess", "socket"]),
+@click.option("--engine", type=click.Choice(list(ENGINES)),
               help="How the own stubs' trials run: inprocess (in each worker process, the same results bit for "
                    "bit, faster) or socket (a stub server process per worker, over TCP).  [default: inprocess]")
 @click.option("--physics-variant", "physics_variants", multiple=True, metavar='"K=V;K=V"',
@@ -264,7 +265,7 @@ def _check_template(cfg: Any) -> None:
                    "(the trials then walk one after the other over sockets).")
 @click.option("--workers", type=click.IntRange(1), help="Processes walking the own stub's trials.  "
               "[default: one per core; a server takes one trial at a time]")
-@click.option("--engine", type=click.Choice(["inprocess", "socket"]), default="inprocess", show_default=True,
+@click.option("--engine", type=click.Choice(list(ENGINES)), default=DEFAULT_ENGINE, show_default=True,
               help="How the own stub's trials run: in the worker processes (the same results bit for bit, faster) "
                    "or on stub server processes over TCP.")
 @click.option("--log-level", default="WARNING", show_default=True, help="Logging level (stderr).",

@@ -31,6 +31,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from trainer.gait_set import GaitSet
+from trainer.worker_spec import DEFAULT_ENGINE
 
 log = logging.getLogger(__name__)
 T = TypeVar("T")
@@ -173,7 +174,7 @@ class SideSpec:
     rcssserver3d: str | None = None
     #: the own stub's trials: ``inprocess`` (in worker processes, the same results bit for bit as
     #: over sockets; stub options it cannot follow walk over sockets) or ``socket`` (a stub process)
-    engine: str = "inprocess"
+    engine: str = DEFAULT_ENGINE
     #: processes walking the own stub's trials (None: one per core); a server walks one at a time
     workers: int | None = None
     robot_type: int = 0  # the NAO hetero type walked

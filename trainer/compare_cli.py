@@ -12,6 +12,7 @@ import click
 
 from trainer.controllers import CONTROLLERS
 from trainer.trial_spec import TRIALS
+from trainer.worker_spec import DEFAULT_ENGINE, ENGINES
 
 _SERVER_HELP = ("stub (the trainer's own stub; stub:--opt=value,... passes tfswalk stub options), real (a local "
                 "rcssserver3d started here: --rcssserver3d, $RCSSSERVER3D or PATH) or HOST:AGENTPORT:MONITORPORT.")
@@ -39,7 +40,7 @@ _SERVER_HELP = ("stub (the trainer's own stub; stub:--opt=value,... passes tfswa
               help="Walk the gaits with this agent controller (repeatable, each reported apart; default: the "
                    "set's own template, the open-loop starter unless it names one): " + ", ".join(CONTROLLERS) + ".")
 @click.option("--sequential", is_flag=True, help="Run the two servers one after the other (default: at once).")
-@click.option("--engine", type=click.Choice(["inprocess", "socket"]), default="inprocess", show_default=True,
+@click.option("--engine", type=click.Choice(list(ENGINES)), default=DEFAULT_ENGINE, show_default=True,
               help="How a stub side's trials run: in worker processes on all cores (the same results bit for bit) "
                    "or on one stub server process over TCP.")
 @click.option("--log-level", default="WARNING", show_default=True, help="Logging threshold.",

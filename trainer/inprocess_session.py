@@ -20,12 +20,10 @@ from server_stub.physics.model import DEFAULT_TIMESTEP_S
 from server_stub.physics.params import parse_physics_overrides, physics_variant_items
 from trainer.fitness import TrialResult
 from trainer.inprocess import InProcessTrial
-from trainer.worker_spec import WorkerSpec
+from trainer.worker_spec import ENGINES, WorkerSpec
 
 __all__ = ["ENGINES", "InProcessSession", "world_settings"]
 
-#: how the trainer walks trials on its own stubs: ``inprocess`` (this module) or ``socket`` (a stub process)
-ENGINES = ("inprocess", "socket")
 
 _IGNORED_FLAGS = frozenset({"--no-vision", "--no-vision-noise"})
 

@@ -47,6 +47,7 @@ from trainer.report import (
 )
 from trainer.trial_spec import TRIALS, trial_by_name
 from trainer.worker import EvalTask, ServerAddress, WorkerSpec
+from trainer.worker_spec import DEFAULT_ENGINE, ENGINES
 
 log = logging.getLogger(__name__)
 
@@ -97,7 +98,7 @@ class TrainConfig:
     physics_variants: list[str] = field(default_factory=list)
     #: how the own stubs' trials run: 'inprocess' (in each worker process, bit for bit the socket trial,
     #: faster: docs/benchmarks.md) or 'socket' (a stub process per worker); servers are always socket
-    engine: str = "inprocess"
+    engine: str = DEFAULT_ENGINE
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -201,8 +202,8 @@ class TrainConfig:
         if self.optimizer not in OPTIMIZER_NAMES:
             raise ValueError(f"setting 'optimizer' must be one of {', '.join(OPTIMIZER_NAMES)}, "
                              f"got {self.optimizer!r}")
-        if self.engine not in ("inprocess", "socket"):
-            raise ValueError(f"setting 'engine' must be 'inprocess' or 'socket', got {self.engine!r}")
+        if self.engine not in ENGINES:
+            raise ValueError(f"setting 'engine' must be one of {', '.join(ENGINES)}, got {self.engine!r}")
         if self.trial not in TRIALS:
             raise ValueError(f"setting 'trial' must be one of {', '.join(sorted(TRIALS))}, got {self.trial!r}")
         if self.scaling not in ("shift", "rank"):

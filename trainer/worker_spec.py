@@ -10,7 +10,13 @@ from typing import Any
 
 from trainer.trial_spec import TrialSpec
 
-__all__ = ["EvalTask", "ServerAddress", "WorkerSpec"]
+__all__ = ["DEFAULT_ENGINE", "ENGINES", "EvalTask", "ServerAddress", "WorkerSpec"]
+
+#: how the trainer walks trials on its own stubs: ``inprocess`` (``trainer.inprocess_session``:
+#: in the worker's own process) or ``socket`` (a stub process, an agent and a monitor over TCP);
+#: the same trials bit for bit
+ENGINES = ("inprocess", "socket")
+DEFAULT_ENGINE = "inprocess"
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,9 +86,8 @@ class WorkerSpec:
     #: ``server`` None and this set: the worker starts its own real rcssserver3d from this executable
     #: (``trainer.rcssserver3d.RealServer``) and replaces it when it dies
     rcssserver3d: str | None = None
-    #: own stubs only: ``socket`` (a stub process, an agent and a monitor over TCP) or ``inprocess``
-    #: (``trainer.inprocess_session``: the same trials, bit for bit, in the worker's own process)
-    engine: str = "socket"
+    #: own stubs only: one of :data:`ENGINES`
+    engine: str = DEFAULT_ENGINE
 
 
 @dataclass(frozen=True, slots=True)
