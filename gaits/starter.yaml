@@ -1,7 +1,6 @@
 # tfswalk starter gait (see docs/tfs-gait.md for every key). Rounded from a gait of a small GA
-# (60 x 12, 10 s trials) on the MuJoCo stub (NaoWorld, 2 ms substeps, one-cycle delay emulated):
-# about 9.1 m in 20 s (0.45 m/s) without a fall from five starts jittered by 5 mm and 0.5 deg
-# (with the solver converged, as now: 9.15 m, 0.46 m/s, from the same five starts, no fall).
+# (60 x 12, 10 s trials) on an earlier model of the MuJoCo stub (2 ms substeps). What it walks
+# on today's stub and on the real server: the README's Results (bench/readme_results.py).
 format: tfswalk-gait/1
 name: starter
 params:            # the six TFS genes, paper order (ch, ck, A, B, C, omega)

@@ -206,3 +206,15 @@ def test_bad_arguments_are_rejected() -> None:
 def test_module_registers_the_id_once() -> None:
     gym_env._register()
     assert ENV_ID in gym.registry
+
+
+def test_the_example_of_docs_gym_md_runs_and_its_starter_genes_walk() -> None:
+    """The documented example, as written (its episode shortened only by the time limit it sets)."""
+    import re
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "gym.md").read_text(encoding="utf-8")
+    code = re.search(r"```python\n(.*?)```", doc, re.S).group(1).replace("print(", "_ = (")
+    scope: dict = {}
+    exec(compile(code, "docs/gym.md", "exec"), scope)  # noqa: S102 - the repository's own example
+    assert scope["info"]["distance_m"] > 5.0 and not scope["terminated"]

@@ -100,7 +100,8 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
               help="Trials of each final candidate at the end.  [default: 10]")
 @click.option("--final-candidates", type=click.IntRange(1),
               help="Gaits re-walked at the end (the optimiser's best and the best others of the last generation); "
-                   "best.yaml is the best mean over their --final-repeats starts (1: the optimiser's best).  "
+                   "best.yaml is the one with the fewest falls over their --final-repeats starts, then the best "
+                   "mean (1: the optimiser's best).  "
                    "[default: 10]")
 @click.option("--stub-timestep", "stub_timestep_s", type=float, metavar="S",
               help="MuJoCo step of the own stubs, s (finer steps walk gaits faster than the real server: docs/"
