@@ -38,6 +38,9 @@ from trainer.compare import (  # noqa: E402
 from trainer.controllers import CONTROLLERS, controller_template  # noqa: E402
 from trainer.gait_set import GaitSet, load_gait_set  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from readme_results import servers_here, write_block  # noqa: E402  (bench/: the script's folder)
+
 
 def _stub_side(variant: str) -> str:
     """``"K=V;K=V"`` -> a ``stub:`` side; ``timestep=S`` is the MuJoCo step, every other key a physics setting."""
@@ -87,14 +90,7 @@ def main() -> int:
     key = f"{a.trial_duration}:{a.repeats}:{a.seed}"
     cache_path = Path(a.cache)
     cache: dict = json.loads(cache_path.read_text()) if cache_path.exists() else {}
-    real_have_server = True
-    try:
-        from trainer.rcssserver3d import find_rcssserver3d
-
-        find_rcssserver3d(a.rcssserver3d)
-    except Exception as exc:  # noqa: BLE001 - any reason means: no real half
-        real_have_server = False
-        print(f"(no rcssserver3d: {exc}; using cached real results only)")
+    real_have_server = "real" in servers_here(a.rcssserver3d)  # else the cached real results only
 
     def kw(controller: str | None) -> dict:
         return base_kw if controller is None else {**base_kw, "template": controller_template(controller)}
@@ -156,8 +152,6 @@ def main() -> int:
                     _write_doc(Path(a.doc), v, ps, pr, a)
                     docs_written = True
     if a.write and pooled_rows:
-        from readme_results import write_block
-
         head = ("| controller | stub physics | pool | gaits | Spearman | falls agree | falls real / stub | "
                 "walk on both | speed stub − real mean | mean abs |")
         write_block(Path(a.write), [head, "|---|---|---|---|---|---|---|---|---|---|", *pooled_rows],

@@ -121,6 +121,19 @@ def results_block(out: dict[str, dict[str, Any]]) -> list[str]:
     return lines
 
 
+def servers_here(executable: str | None = None) -> list[str]:
+    """``["stub", "real"]`` when an rcssserver3d is found (``executable``, ``$RCSSSERVER3D`` or PATH),
+    else ``["stub"]`` with one line saying why (the bench scripts then leave the real half out)."""
+    from trainer.rcssserver3d import find_rcssserver3d
+
+    try:
+        find_rcssserver3d(executable)
+    except Exception as exc:  # noqa: BLE001 - any reason: no real half
+        print(f"(no rcssserver3d: {exc}; the stub only)")
+        return ["stub"]
+    return ["stub", "real"]
+
+
 def write_block(readme: Path, block: list[str], marker: str = "results") -> None:
     """Replace the lines between the README's ``<!-- MARKER:begin -->`` / ``<!-- MARKER:end -->``
     lines with ``block`` (also ``bench/robot_types.py``'s ``types`` block)."""
@@ -145,14 +158,7 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true", help="short trials and sets (a smoke test)")
     ap.add_argument("--write", metavar="README", help="also write the block into this README")
     a = ap.parse_args()
-    servers = ["stub"]
-    try:
-        from trainer.rcssserver3d import find_rcssserver3d
-
-        find_rcssserver3d()
-        servers.append("real")
-    except Exception as exc:  # noqa: BLE001 - any reason: no real column
-        print(f"(no rcssserver3d: {exc}; stub column only)")
+    servers = servers_here()
     instrument = len(servers) == 2
     # one thread per server: a stub side walks on its own worker processes, a real side on its server
     with ThreadPoolExecutor(len(servers)) as ex:

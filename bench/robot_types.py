@@ -33,7 +33,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from readme_results import write_block  # noqa: E402  (bench/ is on the path: the script's folder)
+from readme_results import servers_here, write_block  # noqa: E402  (bench/ is on the path: the script's folder)
 
 from trainer.compare import (  # noqa: E402
     GaitOutcome,
@@ -106,14 +106,7 @@ def main() -> int:
     ap.add_argument("--repeats-instrument", type=int, default=3, help="starts per instrument gait")
     ap.add_argument("--write", metavar="README", help="also write the table into this README")
     a = ap.parse_args()
-    servers = ["stub"]
-    try:
-        from trainer.rcssserver3d import find_rcssserver3d
-
-        find_rcssserver3d()
-        servers.append("real")
-    except Exception as exc:  # noqa: BLE001 - any reason: no real column
-        print(f"(no rcssserver3d: {exc}; stub column only)")
+    servers = servers_here()
     STORE.mkdir(parents=True, exist_ok=True)
     for t in a.types:
         # one thread per server: a stub side walks on its own worker processes, a real side on its server

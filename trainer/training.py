@@ -137,10 +137,6 @@ class TrainConfig:
             raise ValueError("stub_timestep_s sets the trainer's own stubs: it cannot go with real_servers")
         if self.stub_physics and (self.real_servers or self.servers):
             raise ValueError("stub_physics sets the trainer's own stubs: it cannot go with servers")
-        if self.stub_physics:
-            from server_stub.physics.params import parse_physics_overrides
-
-            parse_physics_overrides(self.stub_physics)
         if self.real_servers and self.physics_variants:
             raise ValueError("physics_variants vary the trainer's own stubs: they cannot go with real_servers")
 
@@ -164,9 +160,11 @@ class TrainConfig:
         return f"{OWN_STUBS} ({self.engine}, {workers} worker{'s' if workers != 1 else ''})"
 
     def check_physics_variants(self) -> None:
-        """``ValueError`` for a bad physics variant, or for variants with servers (their physics is their own)."""
-        from server_stub.physics.params import physics_variant_items
+        """``ValueError`` for a bad ``stub_physics`` setting or physics variant, or for variants with
+        servers (their physics is their own)."""
+        from server_stub.physics.params import parse_physics_overrides, physics_variant_items
 
+        parse_physics_overrides(self.stub_physics)
         for variant in self.physics_variants:
             try:
                 physics_variant_items(variant)
