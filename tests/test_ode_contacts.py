@@ -21,14 +21,24 @@ BOX_XML = """
     <body name="box" pos="0 0 0.0095">
       <freejoint/>
       <geom name="box" type="box" size="0.04 0.08 0.01" mass="{mass}" friction="100 0 0"/>
-    </body>
+    </body>{other}
   </worldbody>
 </mujoco>
 """
 
 
-def _box_world(mass_kg: float, normal: bool = True) -> tuple[mujoco.MjModel, mujoco.MjData, OdeContactLaw]:
-    m = mujoco.MjModel.from_xml_string(BOX_XML.format(mass=mass_kg))
+#: a second resting body far away: the world then has two constraint islands (as a NAO and the ball do)
+OTHER_BODY_XML = """
+    <body name="other" pos="2 0 0.0095">
+      <freejoint/>
+      <geom name="other" type="box" size="0.04 0.08 0.01" mass="0.2" friction="100 0 0"/>
+    </body>"""
+
+
+def _box_world(mass_kg: float, normal: bool = True,
+               islands: int = 1) -> tuple[mujoco.MjModel, mujoco.MjData, OdeContactLaw]:
+    other = OTHER_BODY_XML if islands == 2 else ""
+    m = mujoco.MjModel.from_xml_string(BOX_XML.format(mass=mass_kg, other=other))
     d = mujoco.MjData(m)
     owner = np.full(m.ngeom, -1, dtype=np.intp)
     owner[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "box")] = 0
@@ -37,10 +47,13 @@ def _box_world(mass_kg: float, normal: bool = True) -> tuple[mujoco.MjModel, muj
     return m, d, law
 
 
+@pytest.mark.parametrize("islands", [1, 2])
 @pytest.mark.parametrize(("mass_kg", "normal"), [(0.2, True), (2.0, True), (0.2, False), (2.0, False)])
-def test_a_pushed_sole_slides_at_slip_times_force_whatever_its_load(mass_kg: float, normal: bool) -> None:
-    m, d, law = _box_world(mass_kg, normal)
+def test_a_pushed_sole_slides_at_slip_times_force_whatever_its_load(mass_kg: float, normal: bool,
+                                                                    islands: int) -> None:
+    m, d, law = _box_world(mass_kg, normal, islands)
     law.step(m, d, 25)  # settle on its four corners
+    assert d.nisland == islands  # with two, the solver reads the islands' copies of D and R
     push_n = 0.5  # low and flat: no tipping, each corner keeps touching
     d.xfrc_applied[1, 0] = push_n
     law.step(m, d, 50)
@@ -62,7 +75,7 @@ def test_a_resting_sole_sinks_the_surface_layer_plus_its_cfm_spring() -> None:
 def test_the_fds_law_leaves_the_normal_rows_as_compiled() -> None:
     m, d, law = _box_world(2.0, normal=False)
     law.step(m, d, 100)
-    m2 = mujoco.MjModel.from_xml_string(BOX_XML.format(mass=2.0))
+    m2 = mujoco.MjModel.from_xml_string(BOX_XML.format(mass=2.0, other=""))
     d2 = mujoco.MjData(m2)
     mujoco.mj_step(m2, d2, 100)
     assert d.qpos[2] == pytest.approx(d2.qpos[2], abs=1e-9)  # at rest no friction acts: the same sinking

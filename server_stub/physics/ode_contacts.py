@@ -112,18 +112,32 @@ class OdeContactLaw:
             raise RuntimeError("ODE's contact law needs MuJoCo's elliptic cone (contact_cone=elliptic)")
         h = m.opt.timestep
         fr = np.concatenate((adr + 1, adr + 2))
-        d.efc_D[fr] = h / s.slip
-        d.efc_R[fr] = s.slip / h
+        _set_impedance(d, fr, h / s.slip)
         d.efc_aref[fr] = -d.efc_vel[fr] / h
         if not normal:
             return
         depth = np.maximum(-d.efc_pos[adr] - s.surface_layer_m, 0.0)
-        d.efc_D[adr] = h / s.cfm
-        d.efc_R[adr] = s.cfm / h
+        _set_impedance(d, adr, h / s.cfm)
         d.efc_aref[adr] = s.erp * depth / (h * h) - d.efc_vel[adr] / h
         # the cone's regularised mu that keeps MuJoCo's elliptic cost continuous between its zones
         # for these D (D_t = D_n * friction**2 / mu**2); the cone itself stays |f_t| <= friction * f_n
         d.contact.mu[cids] = d.contact.friction[cids, 0] * np.sqrt(s.slip / s.cfm)
+
+
+def _set_impedance(d: mujoco.MjData, rows: np.ndarray, impedance: float) -> None:
+    """Sets rows' ``D`` (and ``R = 1 / D``) where the solver reads them.
+
+    ``mj_step1`` copies ``efc_D`` and ``efc_R`` into the constraint islands' arrays (``iefc_D``,
+    ``iefc_R``) when it finds them; the island solver then reads only those, so a value written
+    to ``efc_D`` alone is silently ignored whenever the world has islands (a NAO and the ball are
+    two). ``efc_aref`` and the contacts' ``mu`` are read at solve time and need no copy.
+    """
+    d.efc_D[rows] = impedance
+    d.efc_R[rows] = 1.0 / impedance
+    if d.nisland > 0:
+        irows = d.map_efc2iefc[rows]
+        d.iefc_D[irows] = impedance
+        d.iefc_R[irows] = 1.0 / impedance
 
 
 def stepper_for(m: mujoco.MjModel, physics: PhysicsParams, geom_robot: Mapping[int, int]) -> Stepper:
