@@ -6,10 +6,12 @@ stop comes back +25.8 deg at once; a hip yaw swing twists the planted feet and y
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from server_stub.launcher import StubProcess
-from trainer.probes import contact_runs, run_probes
+from trainer.probes import contact_runs, run_probes, steered_walk, yaw_rate_deg_s
 from trainer.training import stub_args
 
 
@@ -67,3 +69,20 @@ def test_contact_runs_counts_only_the_runs_seen_from_start_to_end() -> None:
     assert contact_runs([F, T, T, F]) == [2]
     assert contact_runs([T, T, T]) == []
     assert contact_runs([]) == []
+
+
+def test_a_yaw_rate_is_fitted_through_the_wrap_at_180_deg() -> None:
+    # turning left at 2 deg/s through +180 -> -180: one straight line, not a jump of -360
+    samples = [(t * 0.04, ((170.0 + 2.0 * t * 0.04 + 180.0) % 360.0) - 180.0) for t in range(200)]
+    assert yaw_rate_deg_s(samples) == pytest.approx(2.0, rel=1e-9)
+    assert math.isnan(yaw_rate_deg_s(samples[:5]))  # too few samples
+
+
+@pytest.mark.parametrize("asymmetry", [0.3, -0.3])
+def test_the_steer_probes_walk_with_a_constant_stride_asymmetry_whatever_the_gyro(asymmetry: float) -> None:
+    from agent.behaviours.walk import heading_correction
+    from agent.gait.gait_file import load_gait, starter_gait_path
+
+    walk = steered_walk(load_gait(starter_gait_path()), 0, asymmetry)
+    walk._integrate_heading(None)  # what the walk does each cycle in play: the gyro is not read
+    assert heading_correction(walk._gait, walk.heading_deg, walk.heading_integral_deg_s) == pytest.approx(asymmetry)

@@ -48,6 +48,14 @@ standing for 2 s under a P hold of its stand pose):
   in contact, with neither, and the mean length of one foot's contact (cycles). How long a foot
   keeps touching depends on how far the contact lets it sink: ODE's stiff contacts let the lifting
   foot go at once, soft ones keep it touching an extra cycle (double support that steadies the walk).
+* ``steer`` / ``steer_quick``: the same two walks with a constant stride asymmetry (the heading
+  hold's actuator, ``agent.behaviours.walk.heading_correction``: the left hip's swing scaled by
+  1 + u, the right one's by 1 - u) of u = +0.3 and then, from a fresh placement, u = -0.3, no
+  feedback: the torso's mean yaw rate from 2 s to 10 s after PlayOn for each (deg/s,
+  counter-clockwise positive, a line fitted to the unwrapped yaw of every monitor frame) and the
+  steering authority, half their difference (deg/s per 0.3 of asymmetry, positive when u < 0
+  turns left). It is what a heading hold can do against a turn: where a server's authority is
+  small, the hold saturates and the robot walks a curve.
 """
 
 from __future__ import annotations
@@ -149,13 +157,15 @@ class ProbeRig:
         out = {**self.zero, **speeds}
         return lambda w: out
 
-    def place_standing(self, x_m: float = PROBE_XY_M[0], y_m: float = PROBE_XY_M[1]) -> None:
-        """Move the robot upright to (x, y, 0.4) facing +x and stand 2 s holding the stand pose."""
+    def place_standing(self, x_m: float = PROBE_XY_M[0], y_m: float = PROBE_XY_M[1],
+                       turn_deg: float = 0.0) -> None:
+        """Move the robot upright to (x, y, 0.4) facing +x (turned ``turn_deg`` counter-clockwise from
+        it) and stand 2 s holding the stand pose."""
         from agent.protocol.trainer_commands import agent_move_command, play_mode_command
 
         self.behaviour.script = self.hold()
         self.send(play_mode_command("BeforeKickOff"), agent_move_command(self.unum, self.team, x_m, y_m,
-                                                                           self.place_z_m, -90.0))
+                                                                           self.place_z_m, -90.0 + turn_deg))
         self.run(2.5)
 
     def torso_z(self) -> float:
@@ -339,6 +349,95 @@ def probe_step_contact(rig: ProbeRig) -> dict[str, float]:
 def probe_step_contact_quick(rig: ProbeRig) -> dict[str, float]:
     return _step_contact(rig, QUICK_SHUFFLE_GENES)
 
+#: stride asymmetry of the ``steer`` probes (the heading hold's own limit, ``heading_max_fraction``)
+STEER_ASYMMETRY = 0.3
+
+#: the ``steer`` probes' starts: (sideways offset m, turn deg) from the probe spot; a walk's yaw rate
+#: over 8 s wanders by about 2 deg/s from start to start on either server, so each sign is the mean
+#: over these
+STEER_STARTS = ((0.0, 0.0), (1.0, 1.0), (2.0, -1.0), (3.0, 2.0))
+
+
+def steered_walk(gait: Any, robot_type: int, asymmetry: float) -> Any:
+    """A :class:`~agent.behaviours.walk.WalkBehaviour` of ``gait`` walking with the constant stride
+    asymmetry ``asymmetry`` (no gyro feedback): the heading hold's gain set to 1 per degree and its
+    heading held at ``asymmetry`` degrees."""
+    import dataclasses
+
+    from agent.behaviours.walk import WalkBehaviour
+
+    extras = dataclasses.replace(gait.extras, heading_gain_per_deg=1.0, heading_integral_gain_per_deg_s=0.0,
+                                 heading_max_fraction=max(abs(asymmetry), 1e-9))
+
+    class SteeredWalk(WalkBehaviour):
+        def _integrate_heading(self, world: Any) -> None:
+            self.heading_deg = asymmetry
+            self.heading_integral_deg_s = 0.0
+
+    return SteeredWalk(dataclasses.replace(gait, extras=extras), robot_type)
+
+
+def yaw_rate_deg_s(samples: list[tuple[float, float]]) -> float:
+    """Least-squares slope (deg/s) of the unwrapped yaw over (game time s, yaw deg) samples."""
+    if len(samples) < 10:
+        return math.nan
+    unwrapped, last = [], None
+    for _, yaw in samples:
+        if last is not None:
+            yaw = last + ((yaw - last + 180.0) % 360.0 - 180.0)
+        unwrapped.append(yaw)
+        last = yaw
+    ts = [t for t, _ in samples]
+    t_mean, y_mean = statistics.fmean(ts), statistics.fmean(unwrapped)
+    var = sum((t - t_mean) ** 2 for t in ts)
+    return sum((t - t_mean) * (y - y_mean) for t, y in zip(ts, unwrapped, strict=True)) / var if var else math.nan
+
+
+def _steer(rig: ProbeRig, genes: tuple[float, ...] | None) -> dict[str, float]:
+    from agent.gait.gait_file import Gait, load_gait, starter_gait_path
+    from agent.protocol.trainer_commands import play_mode_command
+
+    gait = load_gait(starter_gait_path())
+    if genes is not None:
+        gait = Gait.from_genes(genes, gait)
+    out: dict[str, float] = {}
+    for sign, key in ((1.0, "plus"), (-1.0, "minus")):
+        rates, falls = [], 0
+        for dy_m, turn_deg in STEER_STARTS:
+            walk = steered_walk(gait, rig.robot_type, sign * STEER_ASYMMETRY)
+            rig.place_standing(PROBE_XY_M[0], PROBE_XY_M[1] - dy_m, turn_deg)
+            rig.behaviour.script = lambda w, walk=walk: walk.act(w).joint_speeds_rad_s
+            rig.send(play_mode_command("PlayOn"))
+            rig.run(2.0)
+            rig.monitor.pop_snapshots()
+            samples: list[tuple[float, float]] = []
+            for _ in range(round(8.0 / CYCLE_S)):
+                rig.cycle()
+                for snap in rig.monitor.pop_snapshots():
+                    pose = snap.agents.get((rig.team, rig.unum))
+                    if pose is not None and snap.game_time_s is not None and pose.up_z > 0.6:
+                        samples.append((float(snap.game_time_s), float(pose.yaw_deg)))
+                if walk.fallen:
+                    break
+            rig.send(play_mode_command("BeforeKickOff"))
+            rig.cycle()
+            falls += int(walk.fallen)
+            if not walk.fallen:
+                rates.append(yaw_rate_deg_s(samples))
+        out[f"yaw_rate_{key}_deg_s"] = statistics.fmean(rates) if rates else math.nan
+        out[f"falls_{key}"] = float(falls)
+    out["authority_deg_s"] = (out["yaw_rate_minus_deg_s"] - out["yaw_rate_plus_deg_s"]) / 2.0
+    return out
+
+
+def probe_steer(rig: ProbeRig) -> dict[str, float]:
+    return _steer(rig, None)
+
+
+def probe_steer_quick(rig: ProbeRig) -> dict[str, float]:
+    return _steer(rig, QUICK_SHUFFLE_GENES)
+
+
 
 def _ball_track(rig: ProbeRig, seconds: float) -> list[tuple[float, float, float]]:
     """Ball centre (m) in every monitor frame from now on, ``seconds`` of them (0.04 s apart).
@@ -457,6 +556,8 @@ PROBES: dict[str, Callable[[ProbeRig], dict[str, float]]] = {
     "stop_release": probe_stop_release,
     "step_contact": probe_step_contact,
     "step_contact_quick": probe_step_contact_quick,
+    "steer": probe_steer,
+    "steer_quick": probe_steer_quick,
     "ball_roll": probe_ball_roll,
     "ball_bounce": probe_ball_bounce,
     "kick": probe_kick,
@@ -474,6 +575,8 @@ EXPECTED: dict[str, str] = {
     "stop_release.laj2_change_deg": "25.8",
     "step_contact_quick.both_feet_frac": "0.08-0.11",
     "step_contact_quick.contact_run_cycles": "3.44-3.52",
+    "steer.authority_deg_s": "1.4",
+    "steer_quick.authority_deg_s": "-0.7 (no steering)",
     "ball_roll.v1_rest_m": "0.68",
     "ball_roll.v3_rest_m": "2.03",
     "ball_bounce.first_rebound_top_m": "0.345",
