@@ -184,3 +184,39 @@ def test_a_placement_counts_any_frame_since_the_move_that_shows_the_robot_uprigh
     lying_at_spot = snap(2, (-21.0, -21.0), 45.0, 0.1)  # fallen where it was placed: not placed
     s._monitor = Burst([lying_at_spot])  # type: ignore[assignment]
     assert not s._placed_since_move(-21.0, -21.0, 45.0)
+
+
+class _SettleScript:
+    """Stands in for a real server's placement and settle: the settled robot is down ``downs`` times."""
+
+    def __init__(self, session: TrialSession, downs: int) -> None:
+        import numpy as np
+
+        from agent.protocol.scene_graph.reader import AgentPose
+
+        self.placements = 0
+        self.downs = downs
+        up = AgentPose("Left", 1, 0, (-21.0, -21.0, 0.38), 45.0, (0.0, 0.0, 1.0), np.eye(4))
+        down = AgentPose("Left", 1, 0, (-21.2, -21.1, 0.05), 45.0, (0.7, 0.7, 0.1), np.eye(4))
+        session._place = self.place  # type: ignore[method-assign]
+        session._settle = lambda: None  # type: ignore[method-assign]
+        session._pose = lambda: down if self.placements <= self.downs else up  # type: ignore[method-assign]
+
+    def place(self, x_m: float, y_m: float, heading_deg: float, attempts: int = 3) -> None:
+        self.placements += 1
+
+
+@pytest.mark.parametrize(("downs", "placements"), [(0, 1), (1, 2), (2, 3), (5, 3)])
+def test_a_real_server_robot_down_after_its_settle_is_placed_again(downs: int, placements: int) -> None:
+    from trainer.session import SETTLE_ATTEMPTS
+    from trainer.worker import ServerAddress
+
+    spec = WorkerSpec(trial=PAPER_TRIAL, gait_template=gait_to_dict(STARTER),
+                      server=ServerAddress("127.0.0.1", 3100, 3200))
+    s = TrialSession(spec)  # nothing is connected before open()
+    script = _SettleScript(s, downs)
+    assert s._prepare_start((0.0, 0.0, 0.0)) == []
+    # a robot that fell while it settled is placed again, up to SETTLE_ATTEMPTS placements; after
+    # those the trial is walked anyway (a stand the gait cannot hold is its own result)
+    assert script.placements == placements <= SETTLE_ATTEMPTS
+    assert s.settle_retries == min(downs, SETTLE_ATTEMPTS)

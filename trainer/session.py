@@ -54,7 +54,7 @@ from agent.protocol.trainer_commands import (
     time_command,
 )
 from agent.robot_types import place_height_m
-from trainer.fitness import TrialResult
+from trainer.fitness import TrialResult, is_fallen
 from trainer.judges import MAX_EXTRA_PERCEPTIONS, make_judge
 from trainer.monitor_client import MonitorClient, pose_matches
 from trainer.worker_spec import ServerAddress, WorkerSpec
@@ -66,6 +66,10 @@ PLACE_TOL_M = 0.05
 PLACE_TOL_DEG = 5.0
 #: a placed robot is upright (the move resets its orientation): a fallen one left at the spot is not placed
 PLACE_MIN_UP_Z = 0.9
+#: Placements (each with its settle) a real-server trial tries until the settled robot stands; after
+#: the last one the trial is walked anyway (a gait whose stand pose cannot hold the robot falls at
+#: the start, which is its result)
+SETTLE_ATTEMPTS = 3
 #: Cycles without any perception after which the server counts as hung.
 STEP_TIMEOUT_S = 10.0
 #: Torso height a move places a type-0 robot at (the server's AgentRadius), m; other types:
@@ -140,6 +144,8 @@ class TrialSession:
         self._waker = WakeNudge(self.behaviour)
         #: the torso height (m) the last real-server settle ended at (None on the stub)
         self.settled_z_m: float | None = None
+        #: real-server trials whose settled robot was down, so placed again (``SETTLE_ATTEMPTS``)
+        self.settle_retries = 0
         self._stub: Any = None
         #: the own real rcssserver3d (``trainer.rcssserver3d.RealServer``) when ``spec.rcssserver3d`` names one
         self._real: Any = None
@@ -373,8 +379,15 @@ class TrialSession:
         sx, sy = trial.start_xy_m
         dx, dy, dh = jitter
         if not self.is_stub:
-            self._place(sx + dx, sy + dy, trial.heading_deg + dh)
-            self._settle()
+            for attempt in range(1, SETTLE_ATTEMPTS + 1):
+                self._place(sx + dx, sy + dy, trial.heading_deg + dh)
+                self._settle()
+                if self._standing():
+                    return []
+                self.settle_retries += 1
+                log.log(logging.INFO if attempt < SETTLE_ATTEMPTS else logging.WARNING,
+                        "the robot was down after the settle (attempt %d of %d)%s", attempt, SETTLE_ATTEMPTS,
+                        ": placing it again" if attempt < SETTLE_ATTEMPTS else ": walking the trial anyway")
             return []
         # the stub: one command puts the robot into a canonical standing state at the
         # (jittered) start, bit-identical on every stub whatever ran before
@@ -384,6 +397,14 @@ class TrialSession:
         return [stand_reset_command(START_STATE, self._unum, self._team, sx + dx, sy + dy,
                                     heading_to_move_rot(trial.heading_deg + dh), joints,
                                     round(trial.settle_s / CYCLE_S), trial.ball_park_m)]
+
+    def _standing(self) -> bool:
+        """The newest monitor frame shows the robot not fallen by the trial's rule (``is_fallen``).
+
+        Without this check a robot that went down while it settled was judged fallen at the first
+        frame after PlayOn (0.04 s), a fall the gait never made."""
+        p = self._pose()
+        return p is not None and not is_fallen(float(p.up_z), float(p.pos_m[2]))
 
     def _placed_since_move(self, x_m: float, y_m: float, heading_deg: float) -> bool:
         """A frame read since the last pop shows the torso upright at (x, y, heading) (the tolerances
