@@ -444,8 +444,8 @@ def evaluate_generation(pool: Any, population: np.ndarray, generation: int, cfg:
     identical result on the stub, so it is not walked again: its line in
     ``evaluations.jsonl`` is a copy marked ``worker: "repeat"`` with wall time 0. Within a
     generation identical (genes, start) pairs are walked once. A converged GA population
-    repeats most of its genes (elites, children of identical parents): in the 20 s paper run
-    79 % of the simulated time went to such repeats.
+    repeats most of its genes (elites, children of identical parents), so most of a late
+    generation's trials are such repeats.
     """
     per_ind: dict[int, list[float]] = {i: [] for i in range(len(population))}
     records: list[EvaluationRecord] = []
@@ -593,7 +593,7 @@ def run_training(cfg: TrainConfig, out_dir: str | os.PathLike[str], *, resume: b
     total = cfg.generations * cfg.population * cfg.trials_per_individual
     progress = ProgressBar(total, stream, label="trials")
     progress.resume_at(opt.generation * cfg.population * cfg.trials_per_individual)
-    from trainer.cluster import make_pool  # cluster back end hook (issue 6): 'local' WorkerPool or 'dask' DaskPool
+    from trainer.cluster import make_pool  # the back end: the local WorkerPool or a DaskPool
 
     # Trials on stubs are deterministic: a repeated (genes, start) is not walked again.
     known: dict[TrialKey, EvaluationRecord] | None = None
@@ -656,9 +656,8 @@ def pick_final(walks: Sequence[Sequence[dict[str, Any]]]) -> int:
     unless all are such); ties: the earlier.
 
     Fewest falls first: a gait that falls from some starts is worth less to a user than a slower one
-    that never does, and a mean over 10 starts still rewards a fast gait that falls late (the paper
-    run on the calibrated stub with the heading hold: the best mean fell in 2 of its 10 starts on the
-    stub and 7 of 10 on the real server; the best mean of those that never fell, 0 of 10 there)."""
+    that never does, and a mean over the starts still rewards a fast gait that falls late; a gait
+    that falls from a few stub starts tends to fall from more on the real server (docs/training.md)."""
     scores = [_mean_of(w) for w in walks]
     scores = [-math.inf if math.isnan(x) else x for x in scores]
     falls = [sum(bool(x.get("fell")) for x in w if "fitness" in x) for w in walks]
