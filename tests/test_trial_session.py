@@ -220,3 +220,15 @@ def test_a_real_server_robot_down_after_its_settle_is_placed_again(downs: int, p
     # those the trial is walked anyway (a stand the gait cannot hold is its own result)
     assert script.placements == placements <= SETTLE_ATTEMPTS
     assert s.settle_retries == min(downs, SETTLE_ATTEMPTS)
+
+
+@pytest.mark.parametrize(("fell", "fall_time_s", "down"), [(True, 0.04, True), (True, 0.2, True), (True, 0.32, False),
+                                                           (False, None, False)])
+def test_a_real_server_trial_that_falls_before_the_gait_could_fell_it_counts_as_a_bad_start(
+        fell: bool, fall_time_s: float | None, down: bool) -> None:
+    from trainer.fitness import TrialResult
+    from trainer.session import _down_at_start
+
+    r = TrialResult.from_dict({"fitness": 0.0, "distance_m": 0.0, "deviation_m": 0.0, "fell": fell,
+                               "fall_time_s": fall_time_s, "sim_time_s": fall_time_s or 77.0})
+    assert _down_at_start(r) is down

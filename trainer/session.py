@@ -70,6 +70,11 @@ PLACE_MIN_UP_Z = 0.9
 #: the last one the trial is walked anyway (a gait whose stand pose cannot hold the robot falls at
 #: the start, which is its result)
 SETTLE_ATTEMPTS = 3
+#: A real-server trial judged fallen this soon after PlayOn (s) started from a robot that was already
+#: down (no gait topples a standing NAO in 0.2 s; the monitor frame that showed it standing after its
+#: settle can lag the robot); such a trial is walked again, up to ``START_ATTEMPTS`` times in all
+START_FALL_MAX_S = 0.2
+START_ATTEMPTS = 3
 #: Cycles without any perception after which the server counts as hung.
 STEP_TIMEOUT_S = 10.0
 #: Torso height a move places a type-0 robot at (the server's AgentRadius), m; other types:
@@ -146,6 +151,8 @@ class TrialSession:
         self.settled_z_m: float | None = None
         #: real-server trials whose settled robot was down, so placed again (``SETTLE_ATTEMPTS``)
         self.settle_retries = 0
+        #: real-server trials walked again because the robot was down at the start (``START_FALL_MAX_S``)
+        self.start_retries = 0
         self._stub: Any = None
         #: the own real rcssserver3d (``trainer.rcssserver3d.RealServer``) when ``spec.rcssserver3d`` names one
         self._real: Any = None
@@ -441,17 +448,24 @@ class TrialSession:
         self._genes = tuple(float(g) for g in genes)
         self.behaviour.set_gait(gait)
         trial = self.spec.trial
-        pre = self._prepare_start(tuple(float(j) for j in jitter))  # type: ignore[arg-type]
         agent = self._agent
         assert agent is not None
         world = agent.world
-        self._monitor.pop_snapshots()  # type: ignore[union-attr]  # frames of earlier trials are no samples
-        self._send(*pre, time_command(0.0), play_mode_command("PlayOn"), ball_command(trial.ball_park_m, (0, 0, 0)))
-        self._run_until(lambda: world.play_mode == "PlayOn", max_cycles=20, what="PlayOn")
-        result = self._walk()
-        self._send(play_mode_command("BeforeKickOff"))
-        # the walk behaviour resets (and takes the next gait) when it sees the mode leave PlayOn
-        self._run_until(lambda: world.play_mode != "PlayOn", max_cycles=20, what="the end of PlayOn")
+        for attempt in range(1, START_ATTEMPTS + 1):
+            pre = self._prepare_start(tuple(float(j) for j in jitter))  # type: ignore[arg-type]
+            self._monitor.pop_snapshots()  # type: ignore[union-attr]  # frames of earlier trials are no samples
+            self._send(*pre, time_command(0.0), play_mode_command("PlayOn"),
+                       ball_command(trial.ball_park_m, (0, 0, 0)))
+            self._run_until(lambda: world.play_mode == "PlayOn", max_cycles=20, what="PlayOn")
+            result = self._walk()
+            self._send(play_mode_command("BeforeKickOff"))
+            # the walk behaviour resets (and takes the next gait) when it sees the mode leave PlayOn
+            self._run_until(lambda: world.play_mode != "PlayOn", max_cycles=20, what="the end of PlayOn")
+            if self.is_stub or not _down_at_start(result) or attempt == START_ATTEMPTS:
+                break
+            self.start_retries += 1
+            log.info("the robot was down %.2f s after PlayOn, before the gait could fell it (attempt %d of %d): "
+                     "starting the trial again", result.fall_time_s, attempt, START_ATTEMPTS)
         self.trials_run += 1
         return dataclasses.replace(result, wall_time_s=time.perf_counter() - t_wall)
 
@@ -498,6 +512,11 @@ class TrialSession:
                 pose = snap.agents.get((self._team, self._unum))
                 if pose is not None:
                     yield float(snap.game_time_s), pose
+
+
+def _down_at_start(result: TrialResult) -> bool:
+    """The trial ended in a fall within ``START_FALL_MAX_S`` of PlayOn."""
+    return bool(result.fell and result.fall_time_s is not None and result.fall_time_s <= START_FALL_MAX_S)
 
 
 def check_sync_and_fast(agent: AgentSession, probe_cycles: int = 100) -> None:
