@@ -42,7 +42,15 @@ def test_agreement_counts_falls_and_compares_speeds_of_gaits_that_walk_on_both()
 def test_a_gait_falls_when_half_of_its_trials_fell() -> None:
     o = GaitOutcome("g", (0.0,) * 6, (1.0, 2.0), (True, False), (3.0, None), (1.0, 2.0), (3.0, 20.0))
     assert o.falls and o.mean_fitness == 1.5
-    assert o.mean_speed_m_s == pytest.approx((1 / 3 + 2 / 20) / 2)
+    assert o.mean_speed_m_s == pytest.approx(2 / 20)  # the walking speed: of the trial that did not fall
+
+
+def test_a_gaits_speed_is_that_of_its_trials_that_did_not_fall_or_of_all_when_every_one_fell() -> None:
+    slump = GaitOutcome("g", (0.0,) * 6, (-0.2, 10.0, 11.0), (True, False, False), (0.04, None, None),
+                        (-0.2, 10.0, 11.0), (0.04, 20.0, 20.0))
+    assert slump.mean_speed_m_s == pytest.approx((10.0 / 20 + 11.0 / 20) / 2)  # not -5 m/s from the slump
+    fallers = GaitOutcome("g", (0.0,) * 6, (1.0, 2.0), (True, True), (2.0, 4.0), (1.0, 2.0), (2.0, 4.0))
+    assert fallers.mean_speed_m_s == pytest.approx(0.5)
 
 
 def test_sides_are_stub_real_or_an_address() -> None:

@@ -7,7 +7,7 @@ fitness, falls, speed; overall (pure functions, tested on their own):
 * fall agreement: the share of gaits that both servers call "falls" or both "walks" (a gait
   falls on a server when at least half of its trials there fell);
 * speed difference for the gaits that walk on both: mean signed and mean absolute difference of
-  the mean speed (distance / time walked), m/s.
+  the mean speed (distance / time walked, over the trials that did not fall), m/s.
 
 A server is ``stub`` (the trainer's own stub; ``stub:ARG,ARG`` passes ``tfswalk stub`` options,
 e.g. ``stub:--timestep=0.004``), ``real`` (a local rcssserver3d this process starts, see
@@ -91,8 +91,12 @@ class GaitOutcome:
 
     @property
     def mean_speed_m_s(self) -> float:
-        """Distance over time walked, averaged over the trials."""
-        return statistics.fmean(d / t if t > 0 else 0.0 for d, t in zip(self.distance_m, self.sim_time_s, strict=True))
+        """Distance over time walked (m/s), averaged over the trials that did not fall (over all of
+        them when every one fell): a trial that fell early says little about the walking speed, and
+        one that fell at its first frame would swamp the mean (-5 m/s for a 0.2 m slump in 0.04 s)."""
+        trials = list(zip(self.distance_m, self.sim_time_s, self.fell, strict=True))
+        walked = [(d, t) for d, t, fell in trials if not fell] or [(d, t) for d, t, _ in trials]
+        return statistics.fmean(d / t if t > 0 else 0.0 for d, t in walked)
 
 
 @dataclass(frozen=True, slots=True)
