@@ -81,6 +81,9 @@ def main() -> int:
                          "<!-- controllers:begin --> and <!-- controllers:end --> lines")
     ap.add_argument("--validation", action="append", default=[], metavar="SET_NAME",
                     help="a set kept out of calibration: pooled apart as the validation figure (repeatable)")
+    ap.add_argument("--tables-from", metavar="OUT.json", action="append", default=[],
+                    help="walk nothing: the tables of the results an earlier run wrote with --out (repeatable; "
+                         "the sets, controllers and variants given select from them)")
     a = ap.parse_args()
     variants = a.variant if a.variant is not None else [""]
     controllers: list[str | None] = list(a.controller) if a.controller else [None]
@@ -98,6 +101,10 @@ def main() -> int:
     results: dict[tuple[str | None, str, str], list[GaitOutcome]] = {}
     wall: dict[str, float] = {}
     lock = threading.Lock()
+    for path in a.tables_from:
+        for k, rows in json.loads(Path(path).read_text()).items():
+            c, side, set_name = k.split("|")
+            results[(c or None, side, set_name)] = outcomes_from_json(rows)
 
     def real_job(controller: str | None, gs: GaitSet) -> None:
         rows, dt = _run("real", kw(controller), gs)
@@ -111,13 +118,15 @@ def main() -> int:
     # the real sides walk on their own servers in threads while this thread walks the stub sides
     # on worker processes (one per core)
     real_jobs = [(c, gs) for c in controllers for gs in sets
-                 if _cache_key(gs, c, key) not in cache and real_have_server]
+                 if _cache_key(gs, c, key) not in cache and real_have_server and not a.tables_from]
     with ThreadPoolExecutor(max_workers=max(1, a.real_servers)) as ex:
         futures = [ex.submit(real_job, c, gs) for c, gs in real_jobs]
         for c in controllers:
             for gs in sets:
                 for v in variants:
                     side = _stub_side(v)
+                    if a.tables_from:
+                        continue
                     rows, dt = _run(side, kw(c), gs, a.workers)
                     results[(c, side, gs.name)] = outcomes_from_json(rows)
                     wall[side] = wall.get(side, 0.0) + dt
@@ -126,7 +135,7 @@ def main() -> int:
             f.result()
     for c in controllers:
         for gs in sets:
-            if _cache_key(gs, c, key) in cache:
+            if _cache_key(gs, c, key) in cache and not a.tables_from:
                 results[(c, "real", gs.name)] = outcomes_from_json(cache[_cache_key(gs, c, key)])
     print("\n| controller | variant | set | n | Spearman | falls agree | falls real / stub | walk on both | "
           "speed stub-real mean | mean abs |")
@@ -138,7 +147,7 @@ def main() -> int:
             side = _stub_side(v)
             pools: dict[str, tuple[list[GaitOutcome], list[GaitOutcome]]] = {}
             for gs in sets:
-                if (c, "real", gs.name) not in results:
+                if (c, "real", gs.name) not in results or (c, side, gs.name) not in results:
                     continue
                 r, s = results[(c, "real", gs.name)], results[(c, side, gs.name)]
                 pool = "validation" if gs.name in a.validation else "calibration"
@@ -157,7 +166,7 @@ def main() -> int:
         write_block(Path(a.write), [head, "|---|---|---|---|---|---|---|---|---|---|", *pooled_rows],
                     marker="controllers")
         print(f"(written into {a.write})")
-    if a.out:
+    if a.out and not a.tables_from:
         Path(a.out).write_text(json.dumps({f"{k[0] or ''}|{k[1]}|{k[2]}": outcomes_to_json(x)
                                            for k, x in results.items()}))
     print("\nwall s per server:", {k: round(x, 1) for k, x in wall.items()})
