@@ -35,3 +35,18 @@ def test_non_finite_values_come_back_as_round_gives_them() -> None:
 
 def test_a_zero_keeps_the_sign_of_the_value_as_round_does() -> None:
     assert [math.copysign(1.0, z) for z in round_decimals([-0.001, 0.001, -0.0, 0.0], 2)] == [-1.0, 1.0, -1.0, 1.0]
+
+
+@pytest.mark.parametrize("decimals", [2, 4])
+def test_unsigned_zeros_are_round_plus_zero_to_the_last_bit(decimals: int) -> None:
+    rng = np.random.default_rng(5)
+    scale = 10.0**decimals
+    values = np.concatenate([
+        rng.uniform(-8.0, 8.0, 20000),
+        rng.uniform(-1.0, 1.0, 20000) * 10.0 ** rng.integers(-8, 7, 20000),
+        (rng.integers(-20000, 20000, 5000) + 0.5) / scale,
+        np.array([-0.0, 0.0, -0.001, -0.00004, -0.00005, -1e-300, -2.675, 5e15, -7e20]),
+    ]).tolist() + [math.inf, -math.inf]
+    want = [round(v, decimals) + 0.0 for v in values]
+    assert _bits(round_decimals(values, decimals, signed_zero=False)) == _bits(want)
+    assert math.isnan(round_decimals([math.nan], decimals, signed_zero=False)[0])
