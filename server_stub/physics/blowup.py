@@ -23,6 +23,7 @@ log = logging.getLogger(__name__)
 
 _W = mujoco.mjtWarning
 _BAD_WARNINGS = tuple(int(w) for w in (_W.mjWARN_BADQACC, _W.mjWARN_BADQVEL, _W.mjWARN_BADQPOS))
+_BAD_QACC, _BAD_QVEL, _BAD_QPOS = _BAD_WARNINGS
 #: A robot dof faster than this (rad/s or m/s) is a numerical blow-up in the making (motors: <= 8.8 rad/s).
 MAX_SANE_ROBOT_SPEED = 500.0
 
@@ -38,16 +39,19 @@ class BlowUpGuard:
 
     def unstable(self, d: mujoco.MjData, robot_dofs: np.ndarray) -> bool:
         """The last cycle blew up (a new bad-state warning, or a robot dof too fast or NaN)."""
-        counts = d.warning.number
-        bad = sum(int(counts[w]) for w in _BAD_WARNINGS)
+        counts = d.warning.number.tolist()
+        bad = counts[_BAD_QACC] + counts[_BAD_QVEL] + counts[_BAD_QPOS]
         if bad != self.bad_seen:
             self.bad_seen = bad
             return True
         if robot_dofs.size == 0:
             return False
-        v = d.qvel[robot_dofs]
-        # not (|v| <= limit) for every dof: also catches NaN (a NaN maximum compares False)
-        return not (v.max() <= MAX_SANE_ROBOT_SPEED and -MAX_SANE_ROBOT_SPEED <= v.min())
+        # not (|v| <= limit) for every dof, with plain floats (this runs every cycle; numpy's
+        # max and min of a few dozen numbers cost more): a NaN makes the sum NaN, which fails
+        # s == s, so a NaN anywhere is caught as numpy's NaN maximum was
+        v = d.qvel[robot_dofs].tolist()
+        s = sum(v)
+        return not (max(v) <= MAX_SANE_ROBOT_SPEED and -MAX_SANE_ROBOT_SPEED <= min(v) and s == s)
 
     def recover(self, m: mujoco.MjModel, d: mujoco.MjData, robots: Sequence[RobotRecord], nsub: int,
                 cycle_s: float, start: tuple[np.ndarray, np.ndarray, np.ndarray, float],

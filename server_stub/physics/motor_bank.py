@@ -90,18 +90,26 @@ class MotorBank:
         index = r.name_index
         vmax_list = self.vmax_list
         pending = self.pending
-        for name, speed in speeds_rad_s.items():
-            i = index.get(name)
-            if i is None:
-                raise KeyError(f"robot {r.rid} (type {r.robot_type}) has no joint {name!r}")
-            v = float(speed)
-            if v != v:  # NaN: ignored
-                continue
-            if v != 0.0 and (r.asleep or r.idle_cycles):
-                r.wake()
-            vmax = vmax_list[i]
-            pending[i] = vmax if v > vmax else (-vmax if v < -vmax else v)
-            self.any_pending = True
+        # a non-zero command wakes the robot (once is enough: awake and idle 0 stay so in this loop)
+        wake = r.asleep or r.idle_cycles
+        set_any = False
+        try:
+            for name, speed in speeds_rad_s.items():
+                i = index[name]
+                v = float(speed)
+                if v != v:  # NaN: ignored
+                    continue
+                if wake and v != 0.0:
+                    r.wake()
+                    wake = False
+                vmax = vmax_list[i]
+                pending[i] = vmax if v > vmax else (-vmax if v < -vmax else v)
+                set_any = True
+        except KeyError:
+            raise KeyError(f"robot {r.rid} (type {r.robot_type}) has no joint {name!r}") from None
+        finally:
+            if set_any:
+                self.any_pending = True
 
     def resolve(self, m: mujoco.MjModel, d: mujoco.MjData) -> bool:
         """Start of a cycle: the pending commands replace those in force by the 0.7.3 rules. True if any changed."""
