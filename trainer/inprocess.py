@@ -38,6 +38,7 @@ Frames: world x towards the right goal, y to the top touch line, z up (m); headi
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 
@@ -78,18 +79,22 @@ def perception_of(world: NaoWorld, rid: int, joint_names: tuple[str, ...], sim_t
     """The perception robot ``rid`` gets of the world's current state, as the stub writes it
     (2 decimals; ``joint_names`` in the server's ``HJ`` order; no ``See``, no ``hear``; no
     ``FRP`` at all when ``feet`` is False)."""
-    angles = world.joint_angles_deg(rid)
-    if tuple(angles) == joint_names:  # the world's order is the server's: no look-ups
-        hj = dict(zip(joint_names, round_decimals(angles.values(), 2), strict=True))
+    angles = world.joint_angles_deg_list(rid)
+    order = world.joint_names(rid)
+    if order == joint_names:  # the world's order is the server's: no look-ups
+        hj = dict(zip(joint_names, round_decimals(angles, 2), strict=True))
     else:
-        hj = dict(zip(joint_names, round_decimals([float(angles[n]) for n in joint_names], 2), strict=True))
+        by_name = dict(zip(order, angles, strict=True))
+        hj = dict(zip(joint_names, round_decimals([float(by_name[n]) for n in joint_names], 2), strict=True))
     frp = {k: ForceResistance(k, _r2(c), _r2(f)) for k, (c, f) in world.foot_forces(rid).items()} if feet else {}
-    sim_r, game_r = round_decimals((sim_time_s, game_time_s), 2)
+    # the gyro, the accelerometer and the two clocks rounded in one pass (the same round per number)
+    gx, gy, gz, ax, ay, az, sim_r, game_r = round_decimals(
+        [*world.gyro_deg_s(rid).tolist(), *world.accel_m_s2(rid).tolist(), sim_time_s, game_time_s], 2)
     return Perception(
         sim_time_s=sim_r,
         game_state=PerceivedGameState(game_time_s=game_r, play_mode=play_mode),
-        gyro=GyroRate("torso", _r2(world.gyro_deg_s(rid))),
-        accel=Acceleration("torso", _r2(world.accel_m_s2(rid))),
+        gyro=GyroRate("torso", (gx, gy, gz)),
+        accel=Acceleration("torso", (ax, ay, az)),
         joint_angles_deg=hj,
         foot_forces=frp,
     )
@@ -101,8 +106,15 @@ def wire_speeds(limit_rad_s: Mapping[str, float], speeds_rad_s: Mapping[str, flo
     :func:`~agent.protocol.effectors.written_speed_limits`) and rounded to the effector's
     :data:`~agent.protocol.effectors.HINGE_DECIMALS` (:func:`agent.protocol.decimals.round_decimals`:
     ``round`` bit for bit, the float the server parses from ``%.4f``; -0 is written 0)."""
-    clamped = [clamp_hinge_speed(float(v), limit_rad_s[name]) for name, v in speeds_rad_s.items()]
-    return {name: v + 0.0 for name, v in zip(speeds_rad_s, round_decimals(clamped, HINGE_DECIMALS), strict=True)}
+    # clamp_hinge_speed inlined (this runs for every joint every cycle): the same comparisons
+    clamped = [lim if v > lim else -lim if v < -lim else v
+               for v, lim in zip([float(v) for v in speeds_rad_s.values()],
+                                 [limit_rad_s[name] for name in speeds_rad_s], strict=True)]
+    total = sum(clamped)
+    if total != total:  # a NaN among them (or +inf and -inf under infinite limits): clamp_hinge_speed's check
+        for v in clamped:
+            clamp_hinge_speed(v, math.inf)
+    return dict(zip(speeds_rad_s, round_decimals(clamped, HINGE_DECIMALS, signed_zero=False), strict=True))
 
 
 class MonitorTorsoView:
@@ -112,7 +124,8 @@ class MonitorTorsoView:
     since it was last sent, every number written with 6 significant digits (``%g``)."""
 
     def __init__(self) -> None:
-        self._sent: np.ndarray | None = None
+        #: the 16 entries last sent (row by row), None: the next frame is a full state
+        self._sent: list[float] | None = None
         self._seen: tuple[tuple[float, float, float], float] = ((0.0, 0.0, 0.0), 1.0)
 
     def full_state(self) -> None:
@@ -121,10 +134,12 @@ class MonitorTorsoView:
 
     def frame(self, torso_world_4x4: np.ndarray) -> tuple[tuple[float, float, float], float]:
         """One monitor frame: the torso position (world, m) and up-vector z as the trainer reads them."""
+        now = torso_world_4x4.ravel().tolist()
         sent = self._sent
-        if sent is None or bool(np.any(np.abs(torso_world_4x4 - sent) > SLT_CHANGE_THRESHOLD)):
-            self._sent = torso_world_4x4.copy()
-            (_, _, _, x), (_, _, _, y), (_, _, up_z, z) = torso_world_4x4[:3].tolist()
+        # |now - sent| > threshold for any entry, per entry as numpy compared them (plain floats: 16 numbers)
+        if sent is None or [1 for a, b in zip(now, sent, strict=True) if abs(a - b) > SLT_CHANGE_THRESHOLD]:
+            self._sent = now
+            x, y, up_z, z = now[3], now[7], now[10], now[11]
             self._seen = ((float(format_g(x)), float(format_g(y)), float(format_g(z))), float(format_g(up_z)))
         return self._seen
 
@@ -242,8 +257,9 @@ class InProcessTrial:
         p = perception_of(self.world, self.robot_id, self.joint_names, now_s, self.game_time_s,
                           PLAY_ON, self._feet)
         self.world_model.update(p)
-        pos, up_z = self.torso()
-        if not self._fell and is_fallen(up_z, float(pos[2])):
+        # self.torso() with plain floats (the same products and sums)
+        _, _, torso_z, _, qx, qy, _ = self.world.torso_pose_list(self.robot_id)
+        if not self._fell and is_fallen(1.0 - 2.0 * (qx * qx + qy * qy), torso_z):
             self._fell = True
         judge = self.judge
         if judge is not None:

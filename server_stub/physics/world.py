@@ -256,6 +256,10 @@ class NaoWorld:
         r = self._robot(rid)
         return dict(zip(r.names, np.degrees(self.data.qpos[r.qadr]).tolist(), strict=True))
 
+    def joint_angles_deg_list(self, rid: int) -> list[float]:
+        """Hinge angles (deg) in ``joint_names(rid)`` order: the values of :meth:`joint_angles_deg`."""
+        return np.degrees(self.data.qpos[self._robot(rid).qadr]).tolist()
+
     def joint_angles_rad(self, rid: int) -> np.ndarray:
         """Hinge angles (rad) in ``joint_names(rid)`` order."""
         return self.data.qpos[self._robot(rid).qadr].copy()
@@ -342,6 +346,12 @@ class NaoWorld:
         """World position of the torso centre, m."""
         r = self._robot(rid)
         return self.data.qpos[r.root_qadr : r.root_qadr + 3].copy()
+
+    def torso_pose_list(self, rid: int) -> list[float]:
+        """The torso's position (m) and quaternion (w, x, y, z) as 7 floats: :meth:`torso_pos_m`
+        followed by :meth:`torso_quat_wxyz` (plain floats, for a per-cycle reader)."""
+        a = self._robot(rid).root_qadr
+        return self.data.qpos[a : a + 7].tolist()
 
     def torso_quat_wxyz(self, rid: int) -> np.ndarray:
         """World orientation of the torso as a quaternion (w, x, y, z)."""
