@@ -37,25 +37,25 @@ class BlowUpGuard:
         #: cycles recovered so far
         self.recoveries = 0
 
-    def unstable(self, d: mujoco.MjData, robot_dofs: np.ndarray) -> bool:
+    def unstable(self, d: mujoco.MjData, robot_dofs: np.ndarray | slice) -> bool:
         """The last cycle blew up (a new bad-state warning, or a robot dof too fast or NaN)."""
         counts = d.warning.number.tolist()
         bad = counts[_BAD_QACC] + counts[_BAD_QVEL] + counts[_BAD_QPOS]
         if bad != self.bad_seen:
             self.bad_seen = bad
             return True
-        if robot_dofs.size == 0:
-            return False
         # not (|v| <= limit) for every dof, with plain floats (this runs every cycle; numpy's
         # max and min of a few dozen numbers cost more): a NaN makes the sum NaN, which fails
         # s == s, so a NaN anywhere is caught as numpy's NaN maximum was
         v = d.qvel[robot_dofs].tolist()
+        if not v:
+            return False
         s = sum(v)
         return not (max(v) <= MAX_SANE_ROBOT_SPEED and -MAX_SANE_ROBOT_SPEED <= min(v) and s == s)
 
     def recover(self, m: mujoco.MjModel, d: mujoco.MjData, robots: Sequence[RobotRecord], nsub: int,
                 cycle_s: float, start: tuple[np.ndarray, np.ndarray, np.ndarray, float],
-                ball_dadr: int, clock_dadr: np.ndarray, robot_dofs: np.ndarray, sim_time_s: float,
+                ball_dadr: int, clock_dadr: np.ndarray, robot_dofs: np.ndarray | slice, sim_time_s: float,
                 step: Stepper = mujoco.mj_step) -> None:
         """Undo a cycle that blew up: restore its ``start`` state (qpos, qvel, qacc_warmstart, time),
         zero the offending robots' velocities, rerun its ``nsub`` substeps.

@@ -35,6 +35,6 @@ def resolve_commands(
     ``current_rad_s``: the velocities in force. A pending command replaces the current one only
     where ``min_rad < angle < max_rad`` (0.7.3 stop rule). Returns a new array.
     """
-    inside = (angles_rad > min_rad) & (angles_rad < max_rad)
-    accept = inside & ~np.isnan(pending_rad_s)
+    # pending == pending: not NaN (one ufunc for isnan and its negation)
+    accept = (angles_rad > min_rad) & (angles_rad < max_rad) & (pending_rad_s == pending_rad_s)
     return np.where(accept, pending_rad_s, current_rad_s)

@@ -22,7 +22,7 @@ from server_stub.physics.compile import CompiledWorld
 from server_stub.physics.motor import resolve_commands
 from server_stub.physics.ode_contacts import Stepper
 from server_stub.physics.params import PhysicsParams
-from server_stub.physics.robot import RobotRecord
+from server_stub.physics.robot import RobotRecord, index_view
 
 __all__ = ["MotorBank"]
 
@@ -44,11 +44,17 @@ class MotorBank:
         self.vmax_list: list[float] = []
         self.rule_lo = np.zeros(0)
         self.rule_hi = np.zeros(0)
+        self._qadr_ix: slice | np.ndarray = self.hinge_qadr
+        self._dadr_ix: slice | np.ndarray = self.hinge_dadr
+        self._wrap_ix: slice | np.ndarray = self.wrap_idx
 
     def configure(self, compiled: CompiledWorld) -> None:
         """Take the arrays of a newly compiled model (the commands carried over included)."""
         self.hinge_qadr, self.hinge_dadr = compiled.hinge_qadr, compiled.hinge_dadr
         self.hinge_mdiag, self.wrap_idx = compiled.hinge_mdiag, compiled.wrap_idx
+        # the same indices as slices where they are runs (one robot's are): the per-cycle reads and writes
+        self._qadr_ix, self._dadr_ix = index_view(self.hinge_qadr), index_view(self.hinge_dadr)
+        self._wrap_ix = index_view(self.wrap_idx)
         #: the stop rule's limits (the joint limits widened by ``physics.stop_rule_allowance_deg``)
         slack = math.radians(self.physics.stop_rule_allowance_deg)
         self.rule_lo, self.rule_hi = compiled.lo - slack, compiled.hi + slack
@@ -115,12 +121,12 @@ class MotorBank:
         """Start of a cycle: the pending commands replace those in force by the 0.7.3 rules. True if any changed."""
         if not self.any_pending:
             return False
-        cmd = resolve_commands(self.pending, self.cmd, d.qpos[self.hinge_qadr], self.rule_lo, self.rule_hi)
+        cmd = resolve_commands(self.pending, self.cmd, d.qpos[self._qadr_ix], self.rule_lo, self.rule_hi)
         changed = bool((cmd != self.cmd).any())  # np.array_equal's answer (no NaN in force), cheaper
         self.cmd = cmd
         self.pending.fill(np.nan)
         self.any_pending = False
-        m.wrap_prm[self.wrap_idx] = -self.cmd
+        m.wrap_prm[self._wrap_ix] = -self.cmd
         return changed
 
     def hold_still(self, r: RobotRecord, m: mujoco.MjModel) -> None:
@@ -155,7 +161,7 @@ class MotorBank:
         -> 2.9 for the paper-run gait, 2.3 -> 1.5 for the bench's stepping robot
         (``bench/bench_physics.py`` times both on the same states).
         """
-        dadr = self.hinge_dadr
+        dadr = self._dadr_ix
         reach = (self.cmd - d.qvel[dadr]) / m.opt.timestep
         limit = MOTOR_MAX_TORQUE_NM / d.M[self.hinge_mdiag]
         d.qacc_warmstart[dadr] = np.minimum(np.maximum(reach, -limit), limit)  # np.clip, cheaper

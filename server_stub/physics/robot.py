@@ -12,7 +12,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["RobotRecord", "yaw_quat_wxyz"]
+__all__ = ["RobotRecord", "index_view", "yaw_quat_wxyz"]
+
+
+def index_view(idx: np.ndarray) -> slice | np.ndarray:
+    """``idx`` as a slice where it is an evenly spaced increasing run (the same elements, read as a
+    view and written in place without numpy's fancy indexing: cheaper per cycle), else ``idx``."""
+    n = len(idx)
+    if n == 0:
+        return idx
+    start = int(idx[0])
+    step = int(idx[1]) - start if n > 1 else 1
+    if step <= 0 or not np.array_equal(idx, np.arange(start, start + step * n, step)):
+        return idx
+    return slice(start, start + step * (n - 1) + 1, step)
 
 
 def yaw_quat_wxyz(yaw_deg: float) -> np.ndarray:

@@ -25,6 +25,7 @@ __all__ = ["GRAVITY_M_S2", "all_body_poses", "gyro_deg_s", "sample_accelerometer
 
 #: Gravity in the world frame, m/s^2.
 GRAVITY_M_S2 = np.array([0.0, 0.0, -9.81])
+_GRAVITY = tuple(GRAVITY_M_S2.tolist())
 _BOTTOM_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 
 
@@ -34,11 +35,18 @@ def sample_accelerometers(d: mujoco.MjData, robots: Iterable[RobotRecord], cycle
     ``buf``: a (9,) scratch array for the torso's rotation matrix.
     """
     inv_dt = 1.0 / cycle_s
+    rot_t = buf.reshape(3, 3).T
+    gx, gy, gz = _GRAVITY
+    qvel, qpos = d.qvel, d.qpos
     for r in robots:
-        v = d.qvel[r.root_dadr : r.root_dadr + 3].copy()
-        mujoco.mju_quat2Mat(buf, d.qpos[r.root_qadr + 3 : r.root_qadr + 7])
-        a_world = (v - r.v_prev) * inv_dt - GRAVITY_M_S2
-        r.acc = buf.reshape(3, 3).T @ a_world
+        a = r.root_dadr
+        v = qvel[a : a + 3].copy()
+        mujoco.mju_quat2Mat(buf, qpos[r.root_qadr + 3 : r.root_qadr + 7])
+        # (v - v_prev) / cycle - g per component with plain floats (numpy's ufuncs on 3 numbers cost more)
+        vx, vy, vz = v.tolist()
+        px, py, pz = r.v_prev.tolist()
+        a_world = np.array([(vx - px) * inv_dt - gx, (vy - py) * inv_dt - gy, (vz - pz) * inv_dt - gz])
+        r.acc = rot_t @ a_world
         r.v_prev = v
 
 

@@ -35,7 +35,7 @@ from server_stub.physics.model import DEFAULT_TIMESTEP_S, MAX_ROBOT_SLOTS, robot
 from server_stub.physics.motor_bank import MotorBank
 from server_stub.physics.ode_contacts import Stepper, stepper_for
 from server_stub.physics.params import DEFAULT_PHYSICS, PhysicsParams
-from server_stub.physics.robot import RobotRecord, yaw_quat_wxyz
+from server_stub.physics.robot import RobotRecord, index_view, yaw_quat_wxyz
 from server_stub.physics.sensors import all_body_poses, gyro_deg_s, sample_accelerometers
 from server_stub.physics.snapshots import decode_snapshot, encode_snapshot
 
@@ -92,9 +92,10 @@ class NaoWorld:
         self.model, self.data = c.model, c.data
         self._guard.bad_seen = 0
         self._clock_qadr, self._clock_dadr = c.clock_qadr, c.clock_dadr
+        self._clock_qix, self._clock_dix = index_view(c.clock_qadr), index_view(c.clock_dadr)  # set every cycle
         self._ball_qadr, self._ball_dadr, self._ball_geom = c.ball_qadr, c.ball_dadr, c.ball_geom
         self._foot_owner, self._geom_robot = c.foot_owner, c.geom_robot
-        self._robot_dofs = c.robot_dofs
+        self._robot_dofs = index_view(c.robot_dofs)  # a slice for one robot (read every cycle)
         in_play = self._ball.in_play if old is not None else False
         self._ball = BallPhysics(c.model, c.ball_qadr, c.ball_dadr, c.ball_geom,
                                  np.array(sorted(c.geom_robot), dtype=np.intp),
@@ -205,8 +206,8 @@ class NaoWorld:
         """Advance one cycle: resolve commands, sample the accelerometer, run the substeps."""
         m, d = self.model, self.data
         commands_changed = self._motors.resolve(m, d)
-        d.qvel[self._clock_dadr] = 1.0
-        d.qpos[self._clock_qadr] = 0.0
+        d.qvel[self._clock_dix] = 1.0
+        d.qpos[self._clock_qix] = 0.0
         sample_accelerometers(d, self._robots.values(), self.cycle_s, self._quat_buf)
         qpos0, qvel0, warm0, time0 = d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), d.time
         sleepers = [r for r in self._robots.values() if r.asleep] if self.physics.auto_disable else []
