@@ -108,8 +108,8 @@ def wire_speeds(limit_rad_s: Mapping[str, float], speeds_rad_s: Mapping[str, flo
     ``round`` bit for bit, the float the server parses from ``%.4f``; -0 is written 0)."""
     # clamp_hinge_speed inlined (this runs for every joint every cycle): the same comparisons
     clamped = [lim if v > lim else -lim if v < -lim else v
-               for v, lim in zip([float(v) for v in speeds_rad_s.values()],
-                                 [limit_rad_s[name] for name in speeds_rad_s], strict=True)]
+               for v, lim in zip(map(float, speeds_rad_s.values()), map(limit_rad_s.__getitem__, speeds_rad_s),
+                                 strict=True)]
     total = sum(clamped)
     if total != total:  # a NaN among them (or +inf and -inf under infinite limits): clamp_hinge_speed's check
         for v in clamped:

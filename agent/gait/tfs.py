@@ -126,6 +126,28 @@ def leg_rates(p: TfsParams, phase_rad: float) -> tuple[float, float, float]:
     return hip_r, knee_r, -(hip_r + knee_r)
 
 
+def _leg_targets_and_rates(p: TfsParams, phase_rad: float) -> tuple[float, float, float, float, float, float]:
+    """:func:`leg_targets` and :func:`leg_rates` at ``phase_rad`` in one call (the phase wrapped
+    once; the same arithmetic as those two)."""
+    phi = wrap_phase(phase_rad)
+    w = p.omega
+    if phi < math.pi:
+        hip = p.ch_deg + p.a_deg * math.sin(phi)
+        hip_r = p.a_deg * w * math.cos(phi)
+    else:
+        hip = p.ch_deg + p.b_deg * math.sin(phi - math.pi)
+        hip_r = p.b_deg * w * math.cos(phi - math.pi)
+    if HALF_PI <= phi <= THREE_HALF_PI:
+        knee = p.ck_deg
+    else:
+        knee = p.ck_deg + p.c_deg * math.cos(phi)
+    if HALF_PI <= phi < THREE_HALF_PI:
+        knee_r = 0.0
+    else:
+        knee_r = -p.c_deg * w * math.sin(phi)
+    return hip, knee, -(hip + knee), hip_r, knee_r, -(hip_r + knee_r)
+
+
 def gait_targets(p: TfsParams, t: float) -> dict[str, float]:
     """Sagittal targets (deg) of both legs at time ``t`` (unit of ``omega``, e.g. cycles).
 
@@ -153,11 +175,9 @@ def gait_targets_and_rates_deg(
     ``omega_rad_s`` converts phase rates to time rates (``p.omega`` is not used for that, so
     ``p`` may be in any time base). This is the per-cycle entry point of the walk behaviour.
     """
-    lh, lk, la = leg_targets(p, phase_rad)
-    rh, rk, ra = leg_targets(p, phase_rad + math.pi)
+    lh, lk, la, lhr, lkr, lar = _leg_targets_and_rates(p, phase_rad)
+    rh, rk, ra, rhr, rkr, rar = _leg_targets_and_rates(p, phase_rad + math.pi)
     scale = omega_rad_s / p.omega if p.omega != 0.0 else 0.0
-    lhr, lkr, lar = leg_rates(p, phase_rad)
-    rhr, rkr, rar = leg_rates(p, phase_rad + math.pi)
     targets = {"llj3": lh, "llj4": lk, "llj5": la, "rlj3": rh, "rlj4": rk, "rlj5": ra}
     rates = {
         "llj3": lhr * scale, "llj4": lkr * scale, "llj5": lar * scale,
