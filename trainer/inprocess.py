@@ -134,7 +134,10 @@ class MonitorTorsoView:
 
     def frame(self, torso_world_4x4: np.ndarray) -> tuple[tuple[float, float, float], float]:
         """One monitor frame: the torso position (world, m) and up-vector z as the trainer reads them."""
-        now = torso_world_4x4.ravel().tolist()
+        return self.frame_entries(torso_world_4x4.ravel().tolist())
+
+    def frame_entries(self, now: list[float]) -> tuple[tuple[float, float, float], float]:
+        """:meth:`frame` of the transform's 16 entries, row by row (``NaoWorld.body_part_pose_list``)."""
         sent = self._sent
         # |now - sent| > threshold for any entry, per entry as numpy compared them (plain floats: 16 numbers)
         if sent is None or [1 for a, b in zip(now, sent, strict=True) if abs(a - b) > SLT_CHANGE_THRESHOLD]:
@@ -265,7 +268,8 @@ class InProcessTrial:
         if judge is not None:
             judge.perceive(float(self.world_model.game_time_s or 0.0), self.world_model.foot_forces)
             if (self.walk_cycles - 1) % MONITOR_EVERY_CYCLES == 0 and not self.judged:
-                seen_pos, seen_up_z = self.monitor.frame(self.world.body_part_pose(self.robot_id, self._torso_part))
+                seen_pos, seen_up_z = self.monitor.frame_entries(
+                    self.world.body_part_pose_list(self.robot_id, self._torso_part))
                 self.judged = judge.update(float(format_g(self.game_time_s)), seen_pos, seen_up_z)
 
     def torso(self) -> tuple[np.ndarray, float]:

@@ -315,12 +315,19 @@ def walk_targets(gait: Gait, t_s: float, phase_rad: float, stand_deg: dict[str, 
     g_t, g_r = gait_targets_and_rates_deg(gait.params, phase_rad, gait.omega_rad_s)
     if stride_asymmetry != 0.0:
         ch = gait.params.ch_deg
-        for hip, ankle, u in (("llj3", "llj5", stride_asymmetry), ("rlj3", "rlj5", -stride_asymmetry)):
-            dh, dhr = u * (g_t[hip] - ch), u * g_r[hip]
-            g_t[hip] += dh
-            g_r[hip] += dhr
-            g_t[ankle] -= dh
-            g_r[ankle] -= dhr
+        # the left leg with u, the right one with -u (unrolled: this runs every cycle)
+        u = stride_asymmetry
+        dh, dhr = u * (g_t["llj3"] - ch), u * g_r["llj3"]
+        g_t["llj3"] += dh
+        g_r["llj3"] += dhr
+        g_t["llj5"] -= dh
+        g_r["llj5"] -= dhr
+        u = -stride_asymmetry
+        dh, dhr = u * (g_t["rlj3"] - ch), u * g_r["rlj3"]
+        g_t["rlj3"] += dh
+        g_r["rlj3"] += dhr
+        g_t["rlj5"] -= dh
+        g_r["rlj5"] -= dhr
     s_t = stand_deg
     targets = posture_deg
     rates = dict.fromkeys(targets, 0.0)

@@ -205,28 +205,31 @@ class NaoWorld:
     def step_cycle(self) -> None:
         """Advance one cycle: resolve commands, sample the accelerometer, run the substeps."""
         m, d = self.model, self.data
+        robots = self._robots.values()
+        auto_disable = self.physics.auto_disable
+        ball = self._ball
         commands_changed = self._motors.resolve(m, d)
         d.qvel[self._clock_dix] = 1.0
         d.qpos[self._clock_qix] = 0.0
-        sample_accelerometers(d, self._robots.values(), self.cycle_s, self._quat_buf)
+        sample_accelerometers(d, robots, self.cycle_s, self._quat_buf)
         qpos0, qvel0, warm0, time0 = d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), d.time
-        sleepers = [r for r in self._robots.values() if r.asleep] if self.physics.auto_disable else []
+        sleepers = [r for r in robots if r.asleep] if auto_disable else []
         for r in sleepers:
             d.qvel[r.dof_adrs] = 0.0
-        self._ball.before_step(d)
+        ball.before_step(d)
         if commands_changed and self.predict_warm_start:
             self._motors.step_after_command_change(m, d, self._nsub, warm0, self._step)
         else:
             self._step(m, d, self._nsub)
         if self._guard.unstable(d, self._robot_dofs):
-            self._guard.recover(m, d, list(self._robots.values()), self._nsub, self.cycle_s,
+            self._guard.recover(m, d, list(robots), self._nsub, self.cycle_s,
                                 (qpos0, qvel0, warm0, time0), self._ball_dadr, self._clock_dadr,
                                 self._robot_dofs, self.sim_time_s, self._step)
-        if self.physics.auto_disable:
-            apply_auto_disable(m, d, self._robots.values(), sleepers, qpos0, self.physics,
+        if auto_disable:
+            apply_auto_disable(m, d, robots, sleepers, qpos0, self.physics,
                                lambda: touched_robots(d, self._geom_robot, self._ball_geom),
                                self._all_foot_forces)
-        self._ball.after_step(d)
+        ball.after_step(d)
         self._cycle += 1
         self._kin_dirty = True
         self._drop_derived()
@@ -338,6 +341,14 @@ class NaoWorld:
         t[:3, 3] = self.data.xpos[body]
         t[3, :] = (0.0, 0.0, 0.0, 1.0)
         return t
+
+    def body_part_pose_list(self, rid: int, index: int) -> list[float]:
+        """:meth:`body_part_pose` as its 16 entries, row by row (plain floats, for a per-cycle reader)."""
+        body = int(self._robot(rid).body_ids[index])
+        self._ensure_kinematics()
+        r0, r1, r2, r3, r4, r5, r6, r7, r8 = self.data.xmat[body].tolist()
+        x, y, z = self.data.xpos[body].tolist()
+        return [r0, r1, r2, x, r3, r4, r5, y, r6, r7, r8, z, 0.0, 0.0, 0.0, 1.0]
 
     def body_part_names(self, rid: int) -> tuple[str, ...]:
         """SimSpark body part names of robot ``rid``, in the order of :meth:`body_pose_array`."""
