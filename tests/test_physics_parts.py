@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from server_stub.physics.blowup import BlowUpGuard
+from server_stub.physics.blowup import MAX_SANE_ROBOT_SPEED, BlowUpGuard
 from server_stub.physics.compile import compile_world
 from server_stub.physics.contacts import touched_robots
 from server_stub.physics.motor_bank import MotorBank
@@ -73,6 +73,11 @@ def test_the_guard_sees_a_nan_or_an_insane_speed_as_a_blow_up() -> None:
     assert not guard.unstable(w.data, w._robot_dofs)
     w.data.qvel[w._robots[rid].dof_adrs[7]] = np.nan
     assert guard.unstable(w.data, w._robot_dofs)
+    for fast in (MAX_SANE_ROBOT_SPEED * 1.01, -MAX_SANE_ROBOT_SPEED * 1.01, np.inf, -np.inf):
+        w.data.qvel[w._robots[rid].dof_adrs[7]] = fast
+        assert guard.unstable(w.data, w._robot_dofs)
+    w.data.qvel[w._robots[rid].dof_adrs[7]] = -MAX_SANE_ROBOT_SPEED  # at the limit: sane
+    assert not guard.unstable(w.data, w._robot_dofs)
 
 
 def test_a_snapshot_only_restores_into_a_world_with_the_same_robots() -> None:

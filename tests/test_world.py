@@ -355,3 +355,27 @@ def test_stand_reset_gives_the_same_state_after_a_blow_up_as_on_a_fresh_world() 
     b = settled(used, rid)
     assert used.recoveries == before  # the reset does not look like a new blow-up
     assert a == b
+
+
+def test_the_per_cycle_readers_give_the_numbers_of_the_array_readers() -> None:
+    w = NaoWorld()
+    rid = w.add_robot(0, (0.0, -5.0, 0.4))
+    w.add_robot(2, (1.0, -5.0, 0.4))
+    w.set_joint_velocities(rid, {"llj3": 1.0, "rlj4": -0.5})
+    _settle(w, 7)
+    assert w.joint_angles_deg_list(rid) == list(w.joint_angles_deg(rid).values())
+    assert w.torso_pose_list(rid) == [*w.torso_pos_m(rid).tolist(), *w.torso_quat_wxyz(rid).tolist()]
+    for k in range(len(w.body_part_names(rid))):
+        assert w.body_part_pose_list(rid, k) == w.body_part_pose(rid, k).ravel().tolist()
+
+
+def test_index_view_is_a_slice_only_for_evenly_spaced_increasing_runs() -> None:
+    from server_stub.physics.robot import index_view
+
+    a = np.arange(100.0)
+    for idx in ([3, 4, 5, 6], [1, 3, 5], [7], [2, 3, 5], [5, 4, 3], [4, 4]):
+        ix = np.array(idx, dtype=np.intp)
+        view = index_view(ix)
+        assert isinstance(view, slice) == (idx in ([3, 4, 5, 6], [1, 3, 5], [7]))
+        assert a[view].tolist() == a[ix].tolist()
+    assert index_view(np.zeros(0, dtype=np.intp)).size == 0
