@@ -66,7 +66,11 @@ class FallDetector:
             gx, gy, gz = float(gyro_deg_s[0]), float(gyro_deg_s[1]), float(gyro_deg_s[2])
             if math.sqrt(gx * gx + gy * gy + gz * gz) > self.max_gyro_deg_s:
                 return self.fallen
-        t = tilt_deg((ax, ay, az))
+        # tilt_deg((ax, ay, az)) with the norm already at hand (the same n: the same sums and root)
+        if n == 0.0 or not math.isfinite(n):
+            t = None
+        else:
+            t = math.degrees(math.acos(max(-1.0, min(1.0, az / n))))
         if t is not None and t > self.tilt_threshold_deg:
             self.count += 1
             if self.count >= self.min_cycles:

@@ -50,3 +50,19 @@ def test_unsigned_zeros_are_round_plus_zero_to_the_last_bit(decimals: int) -> No
     want = [round(v, decimals) + 0.0 for v in values]
     assert _bits(round_decimals(values, decimals, signed_zero=False)) == _bits(want)
     assert math.isnan(round_decimals([math.nan], decimals, signed_zero=False)[0])
+
+
+def test_clamp_round_is_the_clamp_then_the_unsigned_round() -> None:
+    from agent.protocol.decimals import clamp_round_decimals
+
+    rng = np.random.default_rng(7)
+    values = np.concatenate([rng.uniform(-9.0, 9.0, 20000), rng.normal(0.0, 1e-4, 5000),
+                             (rng.integers(-70000, 70000, 5000) + 0.5) / 1e4,
+                             np.array([6.1395, -6.1395, 6.13954, -6.13956, 0.0, -0.0, 1e300, -1e300])]).tolist()
+    values += [math.inf, -math.inf]
+    limits = [6.1395 if k % 3 else 8.8066 for k in range(len(values))]
+    clamped = [lim if v > lim else -lim if v < -lim else v for v, lim in zip(values, limits, strict=True)]
+    assert _bits(clamp_round_decimals(values, limits, 4)) == _bits(round_decimals(clamped, 4, signed_zero=False))
+    assert _bits(clamp_round_decimals([math.inf, -math.inf, 3.0], [math.inf, math.inf, 1.0], 4)) == _bits(
+        [math.inf, -math.inf, 1.0])
+    assert math.isnan(clamp_round_decimals([math.nan], [1.0], 4)[0])

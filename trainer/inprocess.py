@@ -47,7 +47,7 @@ import numpy as np
 from agent.behaviours.walk import WalkBehaviour
 from agent.field import heading_to_yaw_deg
 from agent.gait.gait_file import Gait
-from agent.protocol.decimals import round_decimals
+from agent.protocol.decimals import clamp_round_decimals, round_decimals
 from agent.protocol.effectors import HINGE_DECIMALS, clamp_hinge_speed, written_speed_limits
 from agent.protocol.perceptors import Acceleration, ForceResistance, GyroRate, PerceivedGameState, Perception
 from agent.protocol.scene_graph.writer import SLT_CHANGE_THRESHOLD
@@ -106,15 +106,14 @@ def wire_speeds(limit_rad_s: Mapping[str, float], speeds_rad_s: Mapping[str, flo
     :func:`~agent.protocol.effectors.written_speed_limits`) and rounded to the effector's
     :data:`~agent.protocol.effectors.HINGE_DECIMALS` (:func:`agent.protocol.decimals.round_decimals`:
     ``round`` bit for bit, the float the server parses from ``%.4f``; -0 is written 0)."""
-    # clamp_hinge_speed inlined (this runs for every joint every cycle): the same comparisons
-    clamped = [lim if v > lim else -lim if v < -lim else v
-               for v, lim in zip(map(float, speeds_rad_s.values()), map(limit_rad_s.__getitem__, speeds_rad_s),
-                                 strict=True)]
-    total = sum(clamped)
+    # clamp_hinge_speed's comparisons and the rounding in one pass (this runs for every joint every cycle)
+    wired = clamp_round_decimals(map(float, speeds_rad_s.values()), map(limit_rad_s.__getitem__, speeds_rad_s),
+                                 HINGE_DECIMALS)
+    total = sum(wired)
     if total != total:  # a NaN among them (or +inf and -inf under infinite limits): clamp_hinge_speed's check
-        for v in clamped:
+        for v in wired:
             clamp_hinge_speed(v, math.inf)
-    return dict(zip(speeds_rad_s, round_decimals(clamped, HINGE_DECIMALS, signed_zero=False), strict=True))
+    return dict(zip(speeds_rad_s, wired, strict=True))
 
 
 class MonitorTorsoView:

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-__all__ = ["round_decimals"]
+__all__ = ["clamp_round_decimals", "round_decimals"]
 
 _FAST_LIMIT = 1048576.0  # 2^20: below it the error of y is < 2^-33, far inside the margin below
 _HALF_MARGIN = 0.4999999995  # |y - round(y)| below this: y is not near a half-integer
@@ -42,3 +42,15 @@ def round_decimals(values: Iterable[float], decimals: int, signed_zero: bool = T
              else round(x, decimals))
             if -lim < (y := x * scale) < lim else round(x, decimals)
             for x in values]
+
+
+def clamp_round_decimals(values: Iterable[float], limits: Iterable[float], decimals: int) -> list[float]:
+    """``round_decimals(clamped, decimals, signed_zero=False)`` of each value clamped to +-its limit
+    (``limit if v > limit else -limit if v < -limit else v``; NaN stays NaN) in one pass: the
+    same floats as the two steps."""
+    scale = 10.0**decimals
+    fast, margin, magic = _FAST_LIMIT, _HALF_MARGIN, _ROUND_MAGIC
+    return [(r / scale if -margin < y - (r := (y + magic) - magic) < margin else round(c, decimals) + 0.0)
+            if -fast < (y := (c := (lim if v > lim else -lim if v < -lim else v)) * scale) < fast
+            else round(c, decimals) + 0.0
+            for v, lim in zip(values, limits, strict=True)]
