@@ -35,7 +35,7 @@ from server_stub.physics.model import DEFAULT_TIMESTEP_S, MAX_ROBOT_SLOTS, robot
 from server_stub.physics.motor_bank import MotorBank
 from server_stub.physics.ode_contacts import Stepper, stepper_for
 from server_stub.physics.params import DEFAULT_PHYSICS, PhysicsParams
-from server_stub.physics.robot import RobotRecord, yaw_quat_wxyz
+from server_stub.physics.robot import RobotRecord, index_view, yaw_quat_wxyz
 from server_stub.physics.sensors import all_body_poses, gyro_deg_s, sample_accelerometers
 from server_stub.physics.snapshots import decode_snapshot, encode_snapshot
 
@@ -92,9 +92,10 @@ class NaoWorld:
         self.model, self.data = c.model, c.data
         self._guard.bad_seen = 0
         self._clock_qadr, self._clock_dadr = c.clock_qadr, c.clock_dadr
+        self._clock_qix, self._clock_dix = index_view(c.clock_qadr), index_view(c.clock_dadr)  # set every cycle
         self._ball_qadr, self._ball_dadr, self._ball_geom = c.ball_qadr, c.ball_dadr, c.ball_geom
         self._foot_owner, self._geom_robot = c.foot_owner, c.geom_robot
-        self._robot_dofs = c.robot_dofs
+        self._robot_dofs = index_view(c.robot_dofs)  # a slice for one robot (read every cycle)
         in_play = self._ball.in_play if old is not None else False
         self._ball = BallPhysics(c.model, c.ball_qadr, c.ball_dadr, c.ball_geom,
                                  np.array(sorted(c.geom_robot), dtype=np.intp),
@@ -204,28 +205,31 @@ class NaoWorld:
     def step_cycle(self) -> None:
         """Advance one cycle: resolve commands, sample the accelerometer, run the substeps."""
         m, d = self.model, self.data
+        robots = self._robots.values()
+        auto_disable = self.physics.auto_disable
+        ball = self._ball
         commands_changed = self._motors.resolve(m, d)
-        d.qvel[self._clock_dadr] = 1.0
-        d.qpos[self._clock_qadr] = 0.0
-        sample_accelerometers(d, self._robots.values(), self.cycle_s, self._quat_buf)
+        d.qvel[self._clock_dix] = 1.0
+        d.qpos[self._clock_qix] = 0.0
+        sample_accelerometers(d, robots, self.cycle_s, self._quat_buf)
         qpos0, qvel0, warm0, time0 = d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), d.time
-        sleepers = [r for r in self._robots.values() if r.asleep] if self.physics.auto_disable else []
+        sleepers = [r for r in robots if r.asleep] if auto_disable else []
         for r in sleepers:
             d.qvel[r.dof_adrs] = 0.0
-        self._ball.before_step(d)
+        ball.before_step(d)
         if commands_changed and self.predict_warm_start:
             self._motors.step_after_command_change(m, d, self._nsub, warm0, self._step)
         else:
             self._step(m, d, self._nsub)
         if self._guard.unstable(d, self._robot_dofs):
-            self._guard.recover(m, d, list(self._robots.values()), self._nsub, self.cycle_s,
+            self._guard.recover(m, d, list(robots), self._nsub, self.cycle_s,
                                 (qpos0, qvel0, warm0, time0), self._ball_dadr, self._clock_dadr,
                                 self._robot_dofs, self.sim_time_s, self._step)
-        if self.physics.auto_disable:
-            apply_auto_disable(m, d, self._robots.values(), sleepers, qpos0, self.physics,
+        if auto_disable:
+            apply_auto_disable(m, d, robots, sleepers, qpos0, self.physics,
                                lambda: touched_robots(d, self._geom_robot, self._ball_geom),
                                self._all_foot_forces)
-        self._ball.after_step(d)
+        ball.after_step(d)
         self._cycle += 1
         self._kin_dirty = True
         self._drop_derived()
@@ -255,6 +259,10 @@ class NaoWorld:
         """Hinge angles (deg, 0 = build pose) keyed by perceptor name."""
         r = self._robot(rid)
         return dict(zip(r.names, np.degrees(self.data.qpos[r.qadr]).tolist(), strict=True))
+
+    def joint_angles_deg_list(self, rid: int) -> list[float]:
+        """Hinge angles (deg) in ``joint_names(rid)`` order: the values of :meth:`joint_angles_deg`."""
+        return np.degrees(self.data.qpos[self._robot(rid).qadr]).tolist()
 
     def joint_angles_rad(self, rid: int) -> np.ndarray:
         """Hinge angles (rad) in ``joint_names(rid)`` order."""
@@ -334,6 +342,14 @@ class NaoWorld:
         t[3, :] = (0.0, 0.0, 0.0, 1.0)
         return t
 
+    def body_part_pose_list(self, rid: int, index: int) -> list[float]:
+        """:meth:`body_part_pose` as its 16 entries, row by row (plain floats, for a per-cycle reader)."""
+        body = int(self._robot(rid).body_ids[index])
+        self._ensure_kinematics()
+        r0, r1, r2, r3, r4, r5, r6, r7, r8 = self.data.xmat[body].tolist()
+        x, y, z = self.data.xpos[body].tolist()
+        return [r0, r1, r2, x, r3, r4, r5, y, r6, r7, r8, z, 0.0, 0.0, 0.0, 1.0]
+
     def body_part_names(self, rid: int) -> tuple[str, ...]:
         """SimSpark body part names of robot ``rid``, in the order of :meth:`body_pose_array`."""
         return self._robot(rid).part_names
@@ -342,6 +358,12 @@ class NaoWorld:
         """World position of the torso centre, m."""
         r = self._robot(rid)
         return self.data.qpos[r.root_qadr : r.root_qadr + 3].copy()
+
+    def torso_pose_list(self, rid: int) -> list[float]:
+        """The torso's position (m) and quaternion (w, x, y, z) as 7 floats: :meth:`torso_pos_m`
+        followed by :meth:`torso_quat_wxyz` (plain floats, for a per-cycle reader)."""
+        a = self._robot(rid).root_qadr
+        return self.data.qpos[a : a + 7].tolist()
 
     def torso_quat_wxyz(self, rid: int) -> np.ndarray:
         """World orientation of the torso as a quaternion (w, x, y, z)."""
