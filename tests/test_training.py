@@ -52,8 +52,8 @@ def test_a_small_run_writes_every_result_a_person_wants(uninterrupted: Path) -> 
     assert all(len(c["fitness"]) == SMALL["final_repeats"] for c in candidates)
     summary = json.loads((uninterrupted / "summary.json").read_text())
     assert summary["best_genes"] == kept[0]["genes"] and summary["optimizer_best_genes"] == checkpoint["best"]["genes"]
-    # without --template the genes fill the training template: the starter gait with the heading hold
-    assert best.extras.heading_gain_per_deg == 0.01 and best.extras.heading_integral_gain_per_deg_s == 0.002
+    # without --template the genes fill the starter gait: the paper's open-loop gait, no heading hold
+    assert best.extras.heading_gain_per_deg == 0.0 and best.extras.heading_integral_gain_per_deg_s == 0.0
 
 
 def _record(generation: int, individual: int, genes: tuple[float, ...], fitness: float):  # type: ignore[no-untyped-def]
@@ -164,10 +164,11 @@ def test_genes_walked_before_from_the_same_start_are_not_walked_again(uninterrup
 # Re-recorded when the agent's joint rates became angle steps over whole server cycles (the real server's
 # 32-bit clock, agent.protocol.timing.cycles_between), the stop rule got its 3-degree allowance and impratio 0.15;
 # again when the contacts got their damping ratio 1.1 and impratio 0.12 (the contact timing of a walk) and
-# the training template its heading hold (agent/gait/train-template.yaml).
-PAPER_GA_BEFORE_SHA256 = "966e59f4c6dbed239f172b913068b593ae07ed2d42ffa35fa5efcae19f1995dc"
-PAPER_GA_BEFORE_FITNESS = [0.3277793484190226, 0.2698319477007882, 0.16316488975879617, -0.006929646455627089,
-                           0.3277793484190226, 0.2698319477007882, 0.2899491356255451, 0.2698319477007882]
+# the training template its heading hold (agent/gait/train-template.yaml); again when training went back to the
+# open-loop starter template on ODE's friction rows (trainer.training.TRAINING_STUB_PHYSICS, contact_law=fds).
+PAPER_GA_BEFORE_SHA256 = "f833c7d14bcd5700dc036af50405430c081fc314cf0936af47d681cbb9218d26"
+PAPER_GA_BEFORE_FITNESS = [0.32558731739734437, 0.28966629291306983, 0.16252849365572977, -0.005409366876078299,
+                           0.32558731739734437, 0.28966629291306983, 0.31911729034948755, 0.28966629291306983]
 
 
 def test_the_paper_ga_gives_the_evaluations_it_gave_before_the_optimiser_interface(tmp_path: Path) -> None:

@@ -85,8 +85,8 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
                    f"paper, {TRIALS['run'].duration_s:g} s run]")
 @click.option("--template", type=click.Path(exists=True, dir_okay=False),
               help="Gait YAML whose posture, PD gains and ramp the genes are combined with.  "
-                   "[default: agent/gait/train-template.yaml, the starter gait with the gyro heading hold; "
-                   "agent/gait/starter.yaml trains the paper's open-loop gait]")
+                   "[default: agent/gait/starter.yaml, the paper's open-loop gait; agent/gait/train-template.yaml "
+                   "adds the gyro heading hold]")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default="runs/train", show_default=True,
               help="Results folder (must be new or empty).")
 @click.option("--resume", "resume_dir", type=click.Path(exists=True, file_okay=False),
@@ -108,7 +108,8 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
                    "calibration.md).  [default: 0.02, one step per cycle as the real server]")
 @click.option("--stub-physics", "stub_physics", multiple=True, metavar="K=V",
               help="A physics setting of the own stubs (PhysicsParams, as tfswalk stub --physics), e.g. "
-                   "contact_law=mujoco; repeatable.  [default: the calibrated model]")
+                   "contact_law=mujoco (the calibrated model alone); repeatable; the settings given replace the "
+                   "default.  [default: contact_law=fds, ODE's friction rows on the calibrated model]")
 @click.option("--engine", type=click.Choice(list(ENGINES)),
               help="How the own stubs' trials run: inprocess (in each worker process, the same results bit for "
                    "bit, faster) or socket (a stub server process per worker, over TCP).  [default: inprocess]")

@@ -53,9 +53,14 @@ log = logging.getLogger(__name__)
 
 #: The starter gait shipped with the package: the template for posture, PD gains, ramp (gait sets, probes).
 DEFAULT_TEMPLATE = starter_gait_path()
-#: What ``tfswalk train`` fills with the genes unless told otherwise: the starter gait with the gyro
-#: heading hold on (``agent/gait/train-template.yaml`` says why).
+#: The starter gait with the gyro heading hold on (``agent/gait/train-template.yaml``): the
+#: ``heading-hold`` controller, and the training template of runs before 2026-12-24.
 TRAIN_TEMPLATE = train_template_path()
+#: The own stubs' physics of a run that names none: ODE's friction rows (force-dependent slip) on
+#: the calibrated model. With them the stub turns an open-loop walk as much as the real server does,
+#: so the GA (open loop, the starter template) has to find gaits that walk straight; its picks walk
+#: on the real server without falling for every robot type (docs/calibration.md).
+TRAINING_STUB_PHYSICS: tuple[str, ...] = ("contact_law=fds",)
 
 
 @dataclass
@@ -91,8 +96,8 @@ class TrainConfig:
     robot_type: int = 0
     stub_timestep_s: float | None = None  # MuJoCo step of the own stubs; None = the stub's default (20 ms)
     #: physics settings of the own stubs ("K=V" of server_stub.physics.params.PhysicsParams, as
-    #: ``tfswalk stub --physics``); empty = the calibrated model
-    stub_physics: list[str] = field(default_factory=list)
+    #: ``tfswalk stub --physics``); None = :data:`TRAINING_STUB_PHYSICS`, empty = the calibrated model
+    stub_physics: list[str] | None = None
     #: robustness: each trial is walked under the calibrated model and again under each of these stub
     #: physics variants ("K=V;K=V" of server_stub.physics.params.PhysicsParams); the fitness is the mean
     physics_variants: list[str] = field(default_factory=list)
@@ -159,12 +164,17 @@ class TrainConfig:
         workers = self.workers or default_workers()
         return f"{OWN_STUBS} ({self.engine}, {workers} worker{'s' if workers != 1 else ''})"
 
+    @property
+    def own_stub_physics(self) -> list[str]:
+        """The physics settings the own stubs walk with (``stub_physics``, else the training default)."""
+        return list(TRAINING_STUB_PHYSICS) if self.stub_physics is None else list(self.stub_physics)
+
     def check_physics_variants(self) -> None:
         """``ValueError`` for a bad ``stub_physics`` setting or physics variant, or for variants with
         servers (their physics is their own)."""
         from server_stub.physics.params import parse_physics_overrides, physics_variant_items
 
-        parse_physics_overrides(self.stub_physics)
+        parse_physics_overrides(self.own_stub_physics)
         for variant in self.physics_variants:
             try:
                 physics_variant_items(variant)
@@ -304,7 +314,7 @@ def worker_specs(cfg: TrainConfig, template: Gait, log_dir: str | None = None) -
                            log_dir=log_dir) for _ in range(cfg.real_servers)]
     n = cfg.workers or default_workers()
     return [WorkerSpec(trial=trial, gait_template=tdict, robot_type=cfg.robot_type, log_dir=log_dir,
-                       stub_args=stub_args(cfg.stub_timestep_s, cfg.stub_physics), engine=cfg.engine)
+                       stub_args=stub_args(cfg.stub_timestep_s, cfg.own_stub_physics), engine=cfg.engine)
             for _ in range(n)]
 
 
@@ -320,7 +330,8 @@ def stub_args(timestep_s: float | None = None, physics: Sequence[str] = ()) -> t
 
 
 def load_template(cfg: TrainConfig) -> Gait:
-    return load_gait(cfg.template or TRAIN_TEMPLATE)
+    """The run's template: ``cfg.template``, else the open-loop starter gait (the paper's gait)."""
+    return load_gait(cfg.template or DEFAULT_TEMPLATE)
 
 
 def load_resume_template(out: Path, cfg: TrainConfig, results: ResultsDir | None = None) -> Gait:

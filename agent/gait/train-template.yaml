@@ -1,8 +1,8 @@
-# The template `tfswalk train` fills with the GA's genes by default: the starter gait (posture, PD
-# gains, ramp; see starter.yaml) with the gyro heading hold on (extras, docs/tfs-gait.md). The real
-# rcssserver3d turns a walking robot more than the stub does (the open-loop ck -30 shuffle of a stub run
-# drifted 8-24 m sideways over 77 s there, mean 15.6 m against 9.3 m on the stub; 1.4-1.8 m with this
-# hold), so the GA learns gaits with the hold that steers them. `--template agent/gait/starter.yaml` trains the paper's open-loop gait.
+# The starter gait (posture, PD gains, ramp; see starter.yaml) with the gyro heading hold on (extras,
+# docs/tfs-gait.md): the heading-hold controller of the instrument, and `tfswalk train --template
+# agent/gait/train-template.yaml`. It was the training default until 2026-12-24; the default is now the
+# open-loop starter on a stub with ODE's friction rows (docs/training.md: a quick shuffle's stride
+# asymmetry does not steer the real robot, so the hold misled the GA).
 format: tfswalk-gait/1
 name: train-template
 params:            # the six TFS genes, paper order (ch, ck, A, B, C, omega)
