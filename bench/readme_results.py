@@ -1,6 +1,6 @@
 """Rerun the README's Results table: every headline figure on the stub and on a real rcssserver3d.
 
-    python bench/readme_results.py [--quick]
+    python bench/readme_results.py [--quick] [--walks-only] [--write README.md]
 
 Walks (robot type 0; every type's shipped gait: ``bench/robot_types.py``), each on the trainer's
 own stub and on a local real rcssserver3d 0.7.3 (``$RCSSSERVER3D``
@@ -146,6 +146,13 @@ def write_block(readme: Path, block: list[str], marker: str = "results") -> None
     readme.write_text(head + begin + "\n" + "\n".join(block) + "\n" + end + tail, encoding="utf-8")
 
 
+def _instrument_paragraph(readme: Path) -> list[str]:
+    """The instrument's paragraph of the README's Results block as it stands (``--walks-only``)."""
+    text = readme.read_text(encoding="utf-8")
+    block = text.split("<!-- results:begin -->", 1)[1].split("<!-- results:end -->", 1)[0]
+    return ["", *(line for line in block.splitlines() if line.startswith("How close the stub is"))]
+
+
 def _fmt_walks(o: GaitOutcome) -> str:
     dev = statistics.fmean(abs(d) for d in o.deviation_m)
     return (f"{o.mean_speed_m_s:.3f} m/s, {statistics.fmean(o.distance_m):.1f} m in "
@@ -157,9 +164,11 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="short trials and sets (a smoke test)")
     ap.add_argument("--write", metavar="README", help="also write the block into this README")
+    ap.add_argument("--walks-only", action="store_true",
+                    help="walk only the table's rows; with --write keep the README's instrument paragraph")
     a = ap.parse_args()
     servers = servers_here()
-    instrument = len(servers) == 2
+    instrument = len(servers) == 2 and not a.walks_only
     # one thread per server: a stub side walks on its own worker processes, a real side on its server
     with ThreadPoolExecutor(len(servers)) as ex:
         out = dict(zip(servers, ex.map(lambda s: _side(s, a.quick, instrument), servers), strict=True))
@@ -168,6 +177,8 @@ def main() -> int:
     if a.write:
         if a.quick:
             raise SystemExit("--quick figures are a smoke test: not written")
+        if a.walks_only:
+            block += _instrument_paragraph(Path(a.write))
         write_block(Path(a.write), block)
         print(f"(written into {a.write})")
     return 0

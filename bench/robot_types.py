@@ -1,7 +1,7 @@
 """The shipped gait of every NAO type on the stub and on a real rcssserver3d, and the sim-vs-real
 instrument per type: the README's "Every robot type" table.
 
-    python bench/robot_types.py [--types 0 1 2 3 4] [--repeats-instrument 3] [--write README.md]
+    python bench/robot_types.py [--types 0 1 2 3 4] [--repeats-instrument 3] [--walks-only] [--write README.md]
 
 For each type N (each on the trainer's own stub and on a local real rcssserver3d 0.7.3 at once,
 ``$RCSSSERVER3D`` or PATH; the real half is left out without one):
@@ -15,8 +15,9 @@ For each type N (each on the trainer's own stub and on a local real rcssserver3d
   what ``tfswalk compare SETS... --robot-type N --repeats R`` walks; Spearman and fall agreement
   over both sets pooled.
 
-The figures of each type are kept in ``docs/robot-types/typeN.json``; ``--write README.md`` puts the
-table of every type found there between the README's ``<!-- types:begin -->`` and
+``--walks-only`` reruns only the shipped gaits (after new gaits were shipped) and keeps each type's
+stored instrument figures. The figures of each type are kept in ``docs/robot-types/typeN.json``;
+``--write README.md`` puts the table of every type found there between the README's ``<!-- types:begin -->`` and
 ``<!-- types:end -->`` lines (types not rerun keep their stored figures).
 """
 
@@ -60,11 +61,11 @@ def instrument_sets(robot_type: int) -> tuple[str, ...]:
     return ("gaits/sets/random40.yaml", own)
 
 
-def _side(server: str, robot_type: int, repeats_instrument: int) -> dict[str, Any]:
+def _side(server: str, robot_type: int, repeats_instrument: int, instrument: bool = True) -> dict[str, Any]:
     walk = run_side(SideSpec(server=server, trial="paper", trial_duration_s=None, repeats=10, seed=2,
                              robot_type=robot_type), load_gait_set(ROOT / gait_path(robot_type)))[0]
     inst: list[GaitOutcome] = []
-    for path in instrument_sets(robot_type):
+    for path in instrument_sets(robot_type) if instrument else ():
         gs = load_gait_set(ROOT / path)
         res = run_side(SideSpec(server=server, trial_duration_s=20.0, repeats=repeats_instrument, seed=1,
                                 robot_type=robot_type), gs)
@@ -105,15 +106,24 @@ def main() -> int:
     ap.add_argument("--types", type=int, nargs="*", default=[0, 1, 2, 3, 4], help="types to rerun (none: only write)")
     ap.add_argument("--repeats-instrument", type=int, default=3, help="starts per instrument gait")
     ap.add_argument("--write", metavar="README", help="also write the table into this README")
+    ap.add_argument("--walks-only", action="store_true",
+                    help="rerun only the shipped gaits' walks; keep each type's stored instrument figures")
     a = ap.parse_args()
     servers = servers_here()
     STORE.mkdir(parents=True, exist_ok=True)
     for t in a.types:
         # one thread per server: a stub side walks on its own worker processes, a real side on its server
         with ThreadPoolExecutor(len(servers)) as ex:
-            sides = list(ex.map(lambda s, t=t: _side(s, t, a.repeats_instrument), servers))
-        data = dict(zip(servers, sides, strict=True))
+            sides = list(ex.map(lambda s, t=t: _side(s, t, a.repeats_instrument, not a.walks_only), servers))
+        data: dict[str, Any] = dict(zip(servers, sides, strict=True))
         data["repeats_instrument"] = a.repeats_instrument
+        stored_path = STORE / f"type{t}.json"
+        if a.walks_only and stored_path.is_file():  # the instrument as it was measured before
+            before = json.loads(stored_path.read_text())
+            data["repeats_instrument"] = before["repeats_instrument"]
+            for server in servers:
+                if server in before:
+                    data[server]["instrument"] = before[server]["instrument"]
         (STORE / f"type{t}.json").write_text(json.dumps(data) + "\n", encoding="utf-8")
         print("\n".join(table({t: data})[:3]), flush=True)
     stored = {int(p.stem[4:]): json.loads(p.read_text()) for p in sorted(STORE.glob("type[0-9].json"))}

@@ -14,12 +14,16 @@ config:
     final_candidates: 10
     workers: null
     servers: []
-    template: null
+    real_servers: 0
+    rcssserver3d: null
+    template: /work/main/agent/gait/starter.yaml
     elite_count: 2
     crossover_fraction: 0.8
     mutation_rate: 0.06
     scaling: shift
     robot_type: 2
     stub_timestep_s: null
+    stub_physics:
+    - contact_law=fds
     physics_variants: []
     engine: inprocess

@@ -12,8 +12,10 @@ config:
     jitter_heading_deg: 0.5
     final_repeats: 10
     final_candidates: 10
-    workers: 1
+    workers: null
     servers: []
+    real_servers: 0
+    rcssserver3d: null
     template: null
     elite_count: 2
     crossover_fraction: 0.8
@@ -21,5 +23,6 @@ config:
     scaling: shift
     robot_type: 3
     stub_timestep_s: null
+    stub_physics: null
     physics_variants: []
     engine: inprocess
