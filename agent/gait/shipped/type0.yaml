@@ -1,13 +1,20 @@
+# The stub-trained gait of NAO type 0: the paper's GA with the defaults (the open-loop starter
+# template on the stub with ODE's friction rows, contact_law=fds),
+#   tfswalk train --out runs/paper
+# (population 100, 28 generations, 77 s trials, seed 1; the final re-evaluation's pick of 10 candidates
+# x 10 jittered starts). Genes (ch, ck, A, B, C, omega) = (-3.34, -30.38, 20.85, -5.72, -24.59, 0.976);
+# on that stub 0.487 m/s, 0/10 falls; on the real rcssserver3d 0.7.3 0.537 m/s, 0/10 falls
+# (tfswalk evaluate GAIT --real-server --repeats 10 --seed 2). Summary: docs/paper-ga-fds/
 format: tfswalk-gait/1
 name: ga-best-paper-seed1-gen28
 robot_type: 0
 params:
-  ch_deg: 9.064663473156585
+  ch_deg: -3.33667293896724
   ck_deg: -30.375411199370877
-  a_deg: 15.227811636374629
-  b_deg: -7.677813203344314
-  c_deg: -38.17245486667578
-  omega: 0.9513061319561936
+  a_deg: 20.845801632932094
+  b_deg: -5.7231090152190305
+  c_deg: -24.594070297484173
+  omega: 0.9759581722381748
 time_base:
   omega_unit: rad_per_cycle
   cycle_s: 0.02
@@ -27,7 +34,7 @@ pd:
 extras:
   arm_swing_gain: 0.0
   torso_lean_deg: 0.0
-  heading_gain_per_deg: 0.01
-  heading_integral_gain_per_deg_s: 0.002
+  heading_gain_per_deg: 0.0
+  heading_integral_gain_per_deg_s: 0.0
   heading_max_fraction: 0.3
 allow_out_of_bounds: false

@@ -1,18 +1,20 @@
-# The stub-trained gait of NAO type 1: the paper's GA with the defaults on the calibrated stub,
+# The stub-trained gait of NAO type 1: the paper's GA with the defaults (the open-loop starter
+# template on the stub with ODE's friction rows, contact_law=fds),
 #   tfswalk train --robot-type 1 --out runs/type1
 # (population 100, 28 generations, 77 s trials, seed 1; the final re-evaluation's pick of 10 candidates
-# x 10 jittered starts). Genes (ch, ck, A, B, C, omega) = (17.26, -30.38, 10.44, -7.14, -27.67, 0.761);
-# on the stub 0.564 m/s, 0/10 falls. Summary: docs/robot-types/README.md
+# x 10 jittered starts). Genes (ch, ck, A, B, C, omega) = (-1.34, -30.38, 18.36, -2.48, -39.33, 0.976);
+# on that stub 0.593 m/s, 0/10 falls; on the real rcssserver3d 0.7.3 0.562 m/s, 0/10 falls
+# (tfswalk evaluate GAIT --real-server --repeats 10 --seed 2). Summary: docs/robot-types/README.md
 format: tfswalk-gait/1
-name: ga-best-paper-seed1-gen22
+name: ga-best-paper-seed1-gen28
 robot_type: 1
 params:
-  ch_deg: 17.257538106106914
+  ch_deg: -1.341856800037844
   ck_deg: -30.375411199370877
-  a_deg: 10.43549453079623
-  b_deg: -7.1447403288425875
-  c_deg: -27.667241978576776
-  omega: 0.7605713689876009
+  a_deg: 18.364204914767406
+  b_deg: -2.479684042391071
+  c_deg: -39.32690861279148
+  omega: 0.9759581722381748
 time_base:
   omega_unit: rad_per_cycle
   cycle_s: 0.02
@@ -32,7 +34,7 @@ pd:
 extras:
   arm_swing_gain: 0.0
   torso_lean_deg: 0.0
-  heading_gain_per_deg: 0.01
-  heading_integral_gain_per_deg_s: 0.002
+  heading_gain_per_deg: 0.0
+  heading_integral_gain_per_deg_s: 0.0
   heading_max_fraction: 0.3
 allow_out_of_bounds: false

@@ -1,19 +1,20 @@
-# The stub-trained gait of NAO type 3: the paper's GA with the defaults on the calibrated stub,
+# The stub-trained gait of NAO type 3: the paper's GA with the defaults (the open-loop starter
+# template on the stub with ODE's friction rows, contact_law=fds),
 #   tfswalk train --robot-type 3 --out runs/type3
 # (population 100, 28 generations, 77 s trials, seed 1; the final re-evaluation's pick of 10 candidates
-# x 10 jittered starts). Genes (ch, ck, A, B, C, omega) = (19.89, -43.57, 17.83, -7.14, -24.40, 0.483);
-# on the stub 0.623 m/s, 0/10 falls. Summary: docs/robot-types/README.md
-# (run with --workers 1, the same trials bit for bit: the stub's trials do not depend on the number of workers)
+# x 10 jittered starts). Genes (ch, ck, A, B, C, omega) = (7.78, -30.38, 10.44, -5.72, -28.51, 0.976);
+# on that stub 0.510 m/s, 0/10 falls; on the real rcssserver3d 0.7.3 0.492 m/s, 0/10 falls
+# (tfswalk evaluate GAIT --real-server --repeats 10 --seed 2). Summary: docs/robot-types/README.md
 format: tfswalk-gait/1
 name: ga-best-paper-seed1-gen28
 robot_type: 3
 params:
-  ch_deg: 19.8856070622287
-  ck_deg: -43.56633938414153
-  a_deg: 17.83152729976439
-  b_deg: -7.1447403288425875
-  c_deg: -24.39701792240553
-  omega: 0.4831325148915614
+  ch_deg: 7.7831274233231795
+  ck_deg: -30.375411199370877
+  a_deg: 10.43549453079623
+  b_deg: -5.7231090152190305
+  c_deg: -28.5077385565074
+  omega: 0.9759581722381748
 time_base:
   omega_unit: rad_per_cycle
   cycle_s: 0.02
@@ -33,7 +34,7 @@ pd:
 extras:
   arm_swing_gain: 0.0
   torso_lean_deg: 0.0
-  heading_gain_per_deg: 0.01
-  heading_integral_gain_per_deg_s: 0.002
+  heading_gain_per_deg: 0.0
+  heading_integral_gain_per_deg_s: 0.0
   heading_max_fraction: 0.3
 allow_out_of_bounds: false

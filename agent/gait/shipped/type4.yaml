@@ -1,19 +1,20 @@
-# The stub-trained gait of NAO type 4: the paper's GA with the defaults on the calibrated stub,
+# The stub-trained gait of NAO type 4: the paper's GA with the defaults (the open-loop starter
+# template on the stub with ODE's friction rows, contact_law=fds),
 #   tfswalk train --robot-type 4 --out runs/type4
 # (population 100, 28 generations, 77 s trials, seed 1; the final re-evaluation's pick of 10 candidates
-# x 10 jittered starts). Genes (ch, ck, A, B, C, omega) = (17.26, -36.06, 17.28, -7.14, -27.12, 0.702);
-# on the stub 0.622 m/s, 0/10 falls. Summary: docs/robot-types/README.md
-# (run with --workers 1, resumed with --workers 2 after 6 generations: the same trials bit for bit, as the stub's trials do not depend on the number of workers and a resumed run continues exactly)
+# x 10 jittered starts). Genes (ch, ck, A, B, C, omega) = (1.09, -28.00, 17.28, -6.89, -36.40, 0.999);
+# on that stub 0.581 m/s, 0/10 falls; on the real rcssserver3d 0.7.3 0.553 m/s, 0/10 falls
+# (tfswalk evaluate GAIT --real-server --repeats 10 --seed 2). Summary: docs/robot-types/README.md
 format: tfswalk-gait/1
 name: ga-best-paper-seed1-gen28
 robot_type: 4
 params:
-  ch_deg: 17.257538106106914
-  ck_deg: -36.061601166261816
+  ch_deg: 1.0853333948795996
+  ck_deg: -28.00317602819971
   a_deg: 17.28069383210894
-  b_deg: -7.1447403288425875
-  c_deg: -27.116612503442564
-  omega: 0.7018793162153452
+  b_deg: -6.885073321482167
+  c_deg: -36.403249334505134
+  omega: 0.9986331789255857
 time_base:
   omega_unit: rad_per_cycle
   cycle_s: 0.02
@@ -33,7 +34,7 @@ pd:
 extras:
   arm_swing_gain: 0.0
   torso_lean_deg: 0.0
-  heading_gain_per_deg: 0.01
-  heading_integral_gain_per_deg_s: 0.002
+  heading_gain_per_deg: 0.0
+  heading_integral_gain_per_deg_s: 0.0
   heading_max_fraction: 0.3
 allow_out_of_bounds: false
