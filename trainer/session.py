@@ -168,7 +168,7 @@ class TrialSession:
         self.server_restarts = 0
         self._genes: tuple[float, ...] = tuple(self.template.genes)
         self._outbox: list[str] = []
-        #: the own stub's physics variant (``--physics`` items; () = the calibrated model)
+        #: the own stub's physics variant (``--physics`` items; () = the stub args' own physics)
         self._physics: tuple[str, ...] = ()
         #: optional ``agent.recording.TrajectoryRecorder``: targets vs measured leg angles while walking
         self.recorder: Any = None
@@ -427,7 +427,7 @@ class TrialSession:
 
     # -- one trial -------------------------------------------------------------------------
     def use_physics(self, variant: str) -> None:
-        """Walk the next trials under the stub physics ``variant`` (``"K=V;K=V"``, "" = the calibrated
+        """Walk the next trials under the stub physics ``variant`` (``"K=V;K=V"``, "" = the stub args' own
         model; ``server_stub.physics.params``): the own stub is restarted with it when it differs.
         ``ValueError`` for a bad setting, or for a variant on a given server (its physics is its own)."""
         from server_stub.physics.params import physics_variant_items

@@ -98,7 +98,7 @@ class TrainConfig:
     #: physics settings of the own stubs ("K=V" of server_stub.physics.params.PhysicsParams, as
     #: ``tfswalk stub --physics``); None = :data:`TRAINING_STUB_PHYSICS`, empty = the calibrated model
     stub_physics: list[str] | None = None
-    #: robustness: each trial is walked under the calibrated model and again under each of these stub
+    #: robustness: each trial is walked under the run's own stub physics and again under each of these stub
     #: physics variants ("K=V;K=V" of server_stub.physics.params.PhysicsParams); the fitness is the mean
     physics_variants: list[str] = field(default_factory=list)
     #: how the own stubs' trials run: 'inprocess' (in each worker process, bit for bit the socket trial,
@@ -185,7 +185,7 @@ class TrainConfig:
 
     @property
     def trials_per_individual(self) -> int:
-        """``repeats`` starts, each walked under the calibrated model and every physics variant."""
+        """``repeats`` starts, each walked under the run's own stub physics and every physics variant."""
         return self.repeats * (1 + len(self.physics_variants))
 
     def trial_physics(self, trial: int) -> tuple[int, str]:
