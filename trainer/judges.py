@@ -100,11 +100,15 @@ class RunChallengeJudge:
     #: FRP force norms (lf, rf) of every perception, keyed by its game time (rounded to 1 ms)
     feet_by_time: dict[float, tuple[float | None, float | None]] = field(default_factory=dict)
 
+    #: the trial's nominal start x (its start line is 0.5 m beyond), m; the walk's own start is ``start_xy``
+    start_line_x_m: float | None = None
+
     @classmethod
     def for_trial(cls, trial: TrialSpec, start_xy: tuple[float, float], start_heading_deg: float
                   ) -> RunChallengeJudge:
         del start_heading_deg  # the run is scored along world +x
-        return cls(start_xy=start_xy, duration_s=trial.duration_s, finish_x_m=trial.finish_x_m)
+        return cls(start_xy=start_xy, duration_s=trial.duration_s, finish_x_m=trial.finish_x_m,
+                   start_line_x_m=trial.start_xy_m[0])
 
     def update(self, t_s: float, pos_m: Sequence[float], up_z: float) -> bool:
         if self.done:
@@ -131,7 +135,12 @@ class RunChallengeJudge:
     def result(self) -> TrialResult:
         end_s = self._end_s()
         feet = [f for gt, f in sorted(self.feet_by_time.items()) if 0.0 < gt <= end_s + 1e-6]
-        score = run_challenge_score(self.track, feet_off_ground_fraction(feet))
+        lines: dict[str, float] = {"run_s": self.duration_s}  # the trial's own numbers, one home: TrialSpec
+        if self.finish_x_m is not None:
+            lines["finish_x_m"] = self.finish_x_m
+        if self.start_line_x_m is not None:
+            lines["start_x_m"] = self.start_line_x_m
+        score = run_challenge_score(self.track, feet_off_ground_fraction(feet), **lines)
         last = self.track[-1] if self.track else TrackSample(0.0, *self.start_xy, 0.0, 1.0)
         distance = last.x_m - self.start_xy[0]
         fell = self.fell

@@ -23,6 +23,7 @@ import math
 from dataclasses import dataclass, replace
 
 from agent.field import BALL_RADIUS_M
+from trainer.fitness import PAPER_TRIAL_DURATION_S, WALL_MARGIN_M
 
 
 @dataclass(frozen=True, slots=True)
@@ -40,7 +41,7 @@ class TrialSpec:
     heading_deg: float
     duration_s: float
     settle_s: float = 1.0
-    wall_margin_m: float = 1.5
+    wall_margin_m: float = WALL_MARGIN_M
     finish_x_m: float | None = None
     ball_park_m: tuple[float, float, float] = (14.0, -9.0, BALL_RADIUS_M)
     judge: str = "paper"
@@ -53,7 +54,7 @@ class TrialSpec:
         return replace(self, duration_s=duration_s)
 
 
-PAPER_TRIAL = TrialSpec(name="paper", start_xy_m=(-21.0, -21.0), heading_deg=45.0, duration_s=77.0)
+PAPER_TRIAL = TrialSpec(name="paper", start_xy_m=(-21.0, -21.0), heading_deg=45.0, duration_s=PAPER_TRIAL_DURATION_S)
 RUN_TRIAL = TrialSpec(
     name="run", start_xy_m=(-13.5, 0.0), heading_deg=0.0, duration_s=20.0, settle_s=4.0, finish_x_m=14.5,
     ball_park_m=(0.0, -9.0, BALL_RADIUS_M), judge="run",
