@@ -11,7 +11,7 @@ import math
 import pytest
 
 from server_stub.launcher import StubProcess
-from trainer.probes import contact_runs, run_probes, steered_walk, yaw_rate_deg_s
+from trainer.probes import SteeredWalk, contact_runs, run_probes, yaw_rate_deg_s
 from trainer.training import stub_args
 
 
@@ -83,6 +83,6 @@ def test_the_steer_probes_walk_with_a_constant_stride_asymmetry_whatever_the_gyr
     from agent.behaviours.walk import heading_correction
     from agent.gait.gait_file import load_gait, starter_gait_path
 
-    walk = steered_walk(load_gait(starter_gait_path()), 0, asymmetry)
+    walk = SteeredWalk(load_gait(starter_gait_path()), 0, asymmetry)
     walk._integrate_heading(None)  # what the walk does each cycle in play: the gyro is not read
     assert heading_correction(walk._gait, walk.heading_deg, walk.heading_integral_deg_s) == pytest.approx(asymmetry)

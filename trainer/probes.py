@@ -60,6 +60,7 @@ standing for 2 s under a P hold of its stand pose):
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import statistics
 from collections.abc import Callable, Mapping
@@ -67,6 +68,8 @@ from typing import Any
 
 from agent.behaviours.base import Action
 from agent.behaviours.stand import p_hold_speeds_rad_s, stand_pose_deg
+from agent.behaviours.walk import WalkBehaviour
+from agent.gait.gait_file import Gait
 from agent.loop import AgentConfig, AgentSession
 from agent.protocol.timing import CYCLE_S
 from agent.protocol.trainer_commands import wrap_deg
@@ -302,8 +305,7 @@ QUICK_SHUFFLE_GENES = (7.4, -42.2, 16.2, -7.1, -38.4, 0.976)
 
 
 def _step_contact(rig: ProbeRig, genes: tuple[float, ...] | None) -> dict[str, float]:
-    from agent.behaviours.walk import WalkBehaviour
-    from agent.gait.gait_file import Gait, load_gait, starter_gait_path
+    from agent.gait.gait_file import load_gait, starter_gait_path
     from agent.protocol.trainer_commands import play_mode_command
 
     gait = load_gait(starter_gait_path())
@@ -358,43 +360,34 @@ STEER_ASYMMETRY = 0.3
 STEER_STARTS = ((0.0, 0.0), (1.0, 1.0), (2.0, -1.0), (3.0, 2.0))
 
 
-def steered_walk(gait: Any, robot_type: int, asymmetry: float) -> Any:
-    """A :class:`~agent.behaviours.walk.WalkBehaviour` of ``gait`` walking with the constant stride
-    asymmetry ``asymmetry`` (no gyro feedback): the heading hold's gain set to 1 per degree and its
-    heading held at ``asymmetry`` degrees."""
-    import dataclasses
+class SteeredWalk(WalkBehaviour):
+    """A walk of ``gait`` with the constant stride asymmetry ``asymmetry`` (no gyro feedback): the
+    heading hold's gain set to 1 per degree and its heading held at ``asymmetry`` degrees."""
 
-    from agent.behaviours.walk import WalkBehaviour
+    def __init__(self, gait: Gait, robot_type: int, asymmetry: float) -> None:
+        extras = dataclasses.replace(gait.extras, heading_gain_per_deg=1.0, heading_integral_gain_per_deg_s=0.0,
+                                     heading_max_fraction=max(abs(asymmetry), 1e-9))
+        self._asymmetry = asymmetry
+        super().__init__(dataclasses.replace(gait, extras=extras), robot_type)
 
-    extras = dataclasses.replace(gait.extras, heading_gain_per_deg=1.0, heading_integral_gain_per_deg_s=0.0,
-                                 heading_max_fraction=max(abs(asymmetry), 1e-9))
-
-    class SteeredWalk(WalkBehaviour):
-        def _integrate_heading(self, world: Any) -> None:
-            self.heading_deg = asymmetry
-            self.heading_integral_deg_s = 0.0
-
-    return SteeredWalk(dataclasses.replace(gait, extras=extras), robot_type)
+    def _integrate_heading(self, world: Any) -> None:
+        self.heading_deg = self._asymmetry
+        self.heading_integral_deg_s = 0.0
 
 
 def yaw_rate_deg_s(samples: list[tuple[float, float]]) -> float:
-    """Least-squares slope (deg/s) of the unwrapped yaw over (game time s, yaw deg) samples."""
+    """Least-squares slope (deg/s) of the unwrapped yaw over (game time s, yaw deg) samples; nan for
+    fewer than 10 samples."""
     if len(samples) < 10:
         return math.nan
-    unwrapped, last = [], None
-    for _, yaw in samples:
-        if last is not None:
-            yaw = last + ((yaw - last + 180.0) % 360.0 - 180.0)
-        unwrapped.append(yaw)
-        last = yaw
-    ts = [t for t, _ in samples]
-    t_mean, y_mean = statistics.fmean(ts), statistics.fmean(unwrapped)
-    var = sum((t - t_mean) ** 2 for t in ts)
-    return sum((t - t_mean) * (y - y_mean) for t, y in zip(ts, unwrapped, strict=True)) / var if var else math.nan
+    unwrapped = [samples[0][1]]
+    for _, yaw in samples[1:]:
+        unwrapped.append(unwrapped[-1] + wrap_deg(yaw - unwrapped[-1]))
+    return statistics.linear_regression([t for t, _ in samples], unwrapped).slope
 
 
 def _steer(rig: ProbeRig, genes: tuple[float, ...] | None) -> dict[str, float]:
-    from agent.gait.gait_file import Gait, load_gait, starter_gait_path
+    from agent.gait.gait_file import load_gait, starter_gait_path
     from agent.protocol.trainer_commands import play_mode_command
 
     gait = load_gait(starter_gait_path())
@@ -404,7 +397,7 @@ def _steer(rig: ProbeRig, genes: tuple[float, ...] | None) -> dict[str, float]:
     for sign, key in ((1.0, "plus"), (-1.0, "minus")):
         rates, falls = [], 0
         for dy_m, turn_deg in STEER_STARTS:
-            walk = steered_walk(gait, rig.robot_type, sign * STEER_ASYMMETRY)
+            walk = SteeredWalk(gait, rig.robot_type, sign * STEER_ASYMMETRY)
             rig.place_standing(PROBE_XY_M[0], PROBE_XY_M[1] - dy_m, turn_deg)
             rig.behaviour.script = lambda w, walk=walk: walk.act(w).joint_speeds_rad_s
             rig.send(play_mode_command("PlayOn"))
