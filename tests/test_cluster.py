@@ -11,6 +11,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -134,35 +135,63 @@ def test_a_failing_future_is_resubmitted_then_answered_with_an_error_result(clus
     assert pool.stats.failed == 2
 
 
+class _WorkerKiller(threading.Thread):
+    """Kills one Dask worker process with a trial in flight, once the first result is in.
+
+    It polls the scheduler from its own thread: at the moment the pool yields a result, both workers may
+    have just finished (trials of equal length finish together), so a check made there can find none busy.
+    """
+
+    def __init__(self, client: Any, plugin_name: str) -> None:
+        super().__init__(daemon=True)
+        self.client, self.plugin_name = client, plugin_name
+        self.armed, self.stop = threading.Event(), threading.Event()
+        self.killed_pid: int | None = None
+        self.victim_stubs: list[Any] = []
+
+    def run(self) -> None:
+        self.armed.wait()
+        while not self.stop.is_set() and self.killed_pid is None:
+            busy = [addr for addr, keys in self.client.processing().items() if keys]
+            if busy:
+                victim = busy[0]
+                pids = self.client.run(stub_pids, self.plugin_name, workers=[victim])[victim]
+                if pids:  # the victim's session is up: its stub must die with it
+                    self.victim_stubs = [psutil.Process(pid) for pid in pids]
+                    self.killed_pid = self.client.run(worker_pid, workers=[victim])[victim]
+                    os.kill(self.killed_pid, signal.SIGKILL)  # a worker process of the fixture's cluster
+                    return
+            self.stop.wait(0.02)
+
+
 def test_killing_a_worker_mid_generation_loses_no_evaluation(cluster: Any) -> None:
     spec = _spec(2.0)
     make_spec = functools.partial(WorkerSpec, trial=spec.trial, gait_template=spec.gait_template,
                                   stub_args=spec.stub_args)  # a callable run on each worker
     tasks: list[EvalTask] = []
-    for t in _tasks(4):
+    for t in _tasks(6):
         tasks += [EvalTask(len(tasks) + r, 0, t.individual, r, t.genes) for r in range(2)]
     results: list[tuple[EvalTask, dict[str, Any]]] = []
-    victim_stubs: list[Any] = []
     left_behind: list[Any] = []
-    killed_pid = None
+    killer: _WorkerKiller | None = None
     try:
         with DaskPool(cluster.scheduler_address, None, make_spec) as pool:
-            client = pool.client
+            killer = _WorkerKiller(pool.client, pool.plugin_name)
+            killer.start()
             for task, result in pool.evaluate(tasks):
                 results.append((task, result))
-                busy = [addr for addr, keys in client.processing().items() if keys]
-                if killed_pid is None and busy:  # kill a worker with a trial in flight
-                    victim = busy[0]
-                    pids = client.run(stub_pids, pool.plugin_name, workers=[victim])[victim]
-                    victim_stubs += [psutil.Process(pid) for pid in pids]
-                    killed_pid = client.run(worker_pid, workers=[victim])[victim]
-                    os.kill(killed_pid, signal.SIGKILL)  # a worker process of the fixture's cluster
-            remaining = set(client.run(worker_pid).values())
-        _, left_behind = psutil.wait_procs(victim_stubs, timeout=10.0)  # a stub dies with its worker
+                killer.armed.set()
+            killer.stop.set()
+            killer.join(timeout=30.0)
+            remaining = set(pool.client.run(worker_pid).values())
+        _, left_behind = psutil.wait_procs(killer.victim_stubs, timeout=10.0)  # a stub dies with its worker
     finally:
+        if killer is not None:
+            killer.armed.set()
+            killer.stop.set()
         for proc in left_behind:
             proc.kill()
-    assert killed_pid is not None and killed_pid not in remaining
+    assert killer.killed_pid is not None and killer.killed_pid not in remaining
     assert not left_behind
     keys = sorted((t.individual, t.repeat) for t, _ in results)
     assert keys == sorted((t.individual, t.repeat) for t in tasks)
