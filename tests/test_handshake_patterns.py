@@ -39,7 +39,7 @@ def _lost_a_drain_race(summary: dict) -> bool:
 @pytest.mark.parametrize("name", sorted(PATTERNS))
 def test_the_stub_answers_each_handshake_pattern_as_the_real_server(name: str) -> None:
     real = recorded(name)
-    for _ in range(3):
+    for _ in range(5):  # the agents' own race is lost now and then, on the real server too
         # a stub process of its own, as agents meet it (in this process the clients' threads would
         # share the interpreter with the server and wake late, which can reorder what they read)
         with StubProcess.start(extra_args=["--sync", "--no-vision"]) as stub:

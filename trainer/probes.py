@@ -386,7 +386,11 @@ def yaw_rate_deg_s(samples: list[tuple[float, float]]) -> float:
     return statistics.linear_regression([t for t, _ in samples], unwrapped).slope
 
 
-def _steer(rig: ProbeRig, genes: tuple[float, ...] | None) -> dict[str, float]:
+def _steer(rig: ProbeRig, genes: tuple[float, ...] | None,
+           steered: Callable[[Gait, int, float], WalkBehaviour] | None = None, amount: float = STEER_ASYMMETRY,
+           ) -> dict[str, float]:
+    """Yaw rates of ``steered(gait, robot_type, +amount)`` and ``(-amount)`` walks (default: the
+    stride asymmetry's :class:`SteeredWalk`) and the authority, half their difference."""
     from agent.gait.gait_file import load_gait, starter_gait_path
     from agent.protocol.trainer_commands import play_mode_command
 
@@ -397,7 +401,7 @@ def _steer(rig: ProbeRig, genes: tuple[float, ...] | None) -> dict[str, float]:
     for sign, key in ((1.0, "plus"), (-1.0, "minus")):
         rates, falls = [], 0
         for dy_m, turn_deg in STEER_STARTS:
-            walk = SteeredWalk(gait, rig.robot_type, sign * STEER_ASYMMETRY)
+            walk = (steered or SteeredWalk)(gait, rig.robot_type, sign * amount)
             rig.place_standing(PROBE_XY_M[0], PROBE_XY_M[1] - dy_m, turn_deg)
             rig.behaviour.script = lambda w, walk=walk: walk.act(w).joint_speeds_rad_s
             rig.send(play_mode_command("PlayOn"))
@@ -423,12 +427,37 @@ def _steer(rig: ProbeRig, genes: tuple[float, ...] | None) -> dict[str, float]:
     return out
 
 
+#: hip yaw-pitch offset of the ``steer_yaw`` probes, deg (the joint's range is -90..1 deg: a toe-out)
+HIP_YAW_STEER_DEG = 6.0
+
+
+def yaw_steered_gait(gait: Gait, toe_out_deg: float) -> Gait:
+    """``gait`` with one foot turned out by its hip yaw-pitch held at -|toe_out_deg| (deg): the left
+    one (llj1) for toe_out_deg > 0, the right one (rlj1) for < 0, the other at 0."""
+    posture = dict(gait.posture_deg)
+    posture["llj1"] = -max(toe_out_deg, 0.0)
+    posture["rlj1"] = -max(-toe_out_deg, 0.0)
+    return dataclasses.replace(gait, posture_deg=posture)
+
+
+def _yaw_steered_walk(gait: Gait, robot_type: int, toe_out_deg: float) -> WalkBehaviour:
+    return WalkBehaviour(yaw_steered_gait(gait, toe_out_deg), robot_type)
+
+
 def probe_steer(rig: ProbeRig) -> dict[str, float]:
     return _steer(rig, None)
 
 
 def probe_steer_quick(rig: ProbeRig) -> dict[str, float]:
     return _steer(rig, QUICK_SHUFFLE_GENES)
+
+
+def probe_steer_yaw(rig: ProbeRig) -> dict[str, float]:
+    return _steer(rig, None, _yaw_steered_walk, HIP_YAW_STEER_DEG)
+
+
+def probe_steer_yaw_quick(rig: ProbeRig) -> dict[str, float]:
+    return _steer(rig, QUICK_SHUFFLE_GENES, _yaw_steered_walk, HIP_YAW_STEER_DEG)
 
 
 
@@ -551,6 +580,8 @@ PROBES: dict[str, Callable[[ProbeRig], dict[str, float]]] = {
     "step_contact_quick": probe_step_contact_quick,
     "steer": probe_steer,
     "steer_quick": probe_steer_quick,
+    "steer_yaw": probe_steer_yaw,
+    "steer_yaw_quick": probe_steer_yaw_quick,
     "ball_roll": probe_ball_roll,
     "ball_bounce": probe_ball_bounce,
     "kick": probe_kick,
