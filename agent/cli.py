@@ -1,7 +1,8 @@
 """``tfswalk`` command line: the agent, plus lazily loaded commands of the other packages.
 
-``stub`` lives in ``server_stub.cli``, ``train``/``evaluate``/``render`` in ``trainer.cli``;
-they are imported only when invoked (``agent`` has no import-time dependency on them).
+``stub`` lives in ``server_stub.cli``, ``train``/``evaluate`` in ``trainer.commands.train_evaluate``,
+``render`` in ``trainer.commands.render``; they are imported only when invoked (``agent`` has no
+import-time dependency on them).
 """
 
 from __future__ import annotations
@@ -25,11 +26,11 @@ _log = logging.getLogger(__name__)
 #: command name -> "module:attribute" of a click command.
 LAZY_COMMANDS: dict[str, str] = {
     "stub": "server_stub.cli:stub",
-    "train": "trainer.cli:train",
-    "evaluate": "trainer.cli:evaluate",
-    "render": "trainer.cli:render",
-    "compare": "trainer.compare_cli:compare",
-    "play": "trainer.play_cli:play",
+    "train": "trainer.commands.train_evaluate:train",
+    "evaluate": "trainer.commands.train_evaluate:evaluate",
+    "render": "trainer.commands.render:render",
+    "compare": "trainer.commands.compare:compare",
+    "play": "trainer.commands.play:play",
 }
 
 

@@ -17,10 +17,10 @@ import time
 
 import numpy as np
 
-from trainer.cluster import make_pool
-from trainer.ga import GAConfig, GeneticAlgorithm
-from trainer.training import TrainConfig, load_template, worker_specs
-from trainer.worker import EvalTask
+from trainer.optimisers.ga import GAConfig, GeneticAlgorithm
+from trainer.runs.training import TrainConfig, load_template, worker_specs
+from trainer.workers.cluster import make_pool
+from trainer.workers.worker import EvalTask
 
 
 def tasks_for(n: int, seed: int, first_id: int = 0) -> list[EvalTask]:

@@ -27,7 +27,7 @@ from agent.protocol.perceptors import parse_perception
 from agent.world_model import WorldModel
 from server_stub.config import CYCLE_S
 from server_stub.launcher import StubProcess
-from trainer.monitor_client import MonitorClient
+from trainer.engines.monitor_client import MonitorClient
 
 GS_NUMBER = re.compile(rb"\(unum \d+\)")
 GAIT = Path(__file__).resolve().parent.parent / "gaits" / "paper-ga.yaml"

@@ -1,4 +1,4 @@
-"""Throughput of the Gymnasium env (trainer/gym_env.py): env steps/s and sim seconds per wall second.
+"""Throughput of the Gymnasium env (trainer/extras/gym_env.py): env steps/s and sim seconds per wall second.
 
 Run: ``python bench/bench_gym.py [--seconds 20]``. Prints one line per action mode, plus the
 share of a cycle spent building the perception (the protocol's 2-decimal numbers, the price of
@@ -13,8 +13,8 @@ import time
 import numpy as np
 
 from agent.gait.gait_file import load_gait, starter_gait_path
-from trainer.gym_env import NaoWalkEnv
-from trainer.inprocess import perception_of
+from trainer.engines.inprocess import perception_of
+from trainer.extras.gym_env import NaoWalkEnv
 
 
 def _run(env: NaoWalkEnv, action_fn, sim_s: float) -> tuple[int, float, float]:

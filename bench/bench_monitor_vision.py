@@ -9,10 +9,10 @@ import time
 
 import numpy as np
 
-from server_stub.game_state import StubGameState
-from server_stub.monitor_port import MonitorPort
+from server_stub.network.monitor_port import MonitorPort
+from server_stub.perception.vision import VisionSensor
 from server_stub.physics.world import NaoWorld
-from server_stub.vision import VisionSensor
+from server_stub.rules.game_state import StubGameState
 
 
 class _Rec:

@@ -3,7 +3,7 @@ bit, and the CPU time they take, extrapolated to the whole run.
 
 Walks every ``--every``-th of the trials the committed run walked (``docs/paper-ga-calibrated/
 evaluations.jsonl.gz``; the GA's repeats of known gaits are not walked again, as in training) with
-a worker's in-process session (``trainer.worker.make_session``, the run's template and its
+a worker's in-process session (``trainer.workers.worker.make_session``, the run's template and its
 start jitter), checks each fitness against the log, and prints the CPU seconds per walked
 simulated second. The estimate of the whole run on ``--workers`` uncontended cores: all of its
 walked trials (their logged ``sim_time_s``, plus each trial's settle) and the final
@@ -23,9 +23,9 @@ import time
 from pathlib import Path
 
 from agent.gait.gait_file import gait_to_dict, load_gait
-from trainer.training import TrainConfig, jitter_for
-from trainer.trial_spec import PAPER_TRIAL
-from trainer.worker import WorkerSpec, make_session
+from trainer.runs.training import TrainConfig, jitter_for
+from trainer.trials.trial_spec import PAPER_TRIAL
+from trainer.workers.worker import WorkerSpec, make_session
 
 RUN = Path(__file__).resolve().parent.parent / "docs" / "paper-ga-calibrated"
 

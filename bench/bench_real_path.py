@@ -6,7 +6,7 @@ On one local rcssserver3d (sync mode, real time off; ``$RCSSSERVER3D`` or ``--rc
   once, the monitor stream read and dropped as a trainer reads it: simulated s per wall s. This
   is the most a trial can walk per wall second on this server.
 * **trainer** — ``TrialSession.evaluate`` of ``--trials`` trials of the gait from jittered starts
-  (``trainer/session.py``: placement by ``move`` with a read-back check, the settle, PlayOn, the
+  (``trainer/engines/session.py``: placement by ``move`` with a read-back check, the settle, PlayOn, the
   walk, the return to BeforeKickOff): walked simulated s (the results' ``sim_time_s``) per wall s,
   and per trial the cycles and wall time of each phase and the placement attempts.
 
@@ -26,11 +26,11 @@ from collections import defaultdict
 from typing import Any
 
 from agent.gait.gait_file import gait_to_dict, load_gait
-from trainer.rcssserver3d import RealServer, find_rcssserver3d
-from trainer.session import TrialSession
-from trainer.training import jitter_for
-from trainer.trial_spec import PAPER_TRIAL
-from trainer.worker import ServerAddress, WorkerSpec
+from trainer.engines.rcssserver3d import RealServer, find_rcssserver3d
+from trainer.engines.session import TrialSession
+from trainer.runs.training import jitter_for
+from trainer.trials.trial_spec import PAPER_TRIAL
+from trainer.workers.worker import ServerAddress, WorkerSpec
 
 
 class PhaseClock:

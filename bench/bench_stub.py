@@ -28,10 +28,10 @@ from agent.gait.gait_file import load_gait
 from agent.loop import AgentConfig, AgentSession
 from server_stub.config import CYCLE_S
 from server_stub.launcher import StubProcess
-from trainer.fitness import to_trial_frame
-from trainer.monitor_client import MonitorClient
-from trainer.session import PLACE_Z_M
-from trainer.trial_spec import PAPER_TRIAL
+from trainer.engines.monitor_client import MonitorClient
+from trainer.engines.session import PLACE_Z_M
+from trainer.trials.fitness import to_trial_frame
+from trainer.trials.trial_spec import PAPER_TRIAL
 
 GAIT = Path(__file__).resolve().parent.parent / "gaits" / "paper-ga.yaml"
 #: cycles the robot stands after the beam before PlayOn (as a trial's settle time)
@@ -52,7 +52,7 @@ class WalkRun:
 def bench_physics(cycles: int) -> tuple[WalkRun, float]:
     """The walk in one process (``InProcessTrial``): the run with wall s per cycle of ``step_cycle``
     alone, and wall s per whole in-process cycle (physics + behaviour), over the walking cycles."""
-    from trainer.inprocess import InProcessTrial
+    from trainer.engines.inprocess import InProcessTrial
 
     sim = InProcessTrial(load_gait(GAIT), PAPER_TRIAL)
     world = sim.world

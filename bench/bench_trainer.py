@@ -24,10 +24,10 @@ import time
 import numpy as np
 
 from agent.gait.gait_file import gait_to_dict, load_gait
-from trainer.ga import GAConfig, initial_population
-from trainer.pool import WorkerPool
-from trainer.trial_spec import PAPER_TRIAL
-from trainer.worker import EvalTask, WorkerSpec
+from trainer.optimisers.ga import GAConfig, initial_population
+from trainer.trials.trial_spec import PAPER_TRIAL
+from trainer.workers.pool import WorkerPool
+from trainer.workers.worker import EvalTask, WorkerSpec
 
 
 def physics_only(cycles: int) -> float:

@@ -9,7 +9,7 @@ gait, the omega sweep of the starter's posture and 8 random Table I gaits), walk
 
 * ``inprocess``: the trainer's own stubs with the in-process engine (``tfswalk train``'s default);
 * ``socket``: the trainer's own stubs as stub server processes over TCP (``--engine socket``);
-* ``real``: local real rcssserver3d servers (``trainer.rcssserver3d``: ``$RCSSSERVER3D`` or PATH).
+* ``real``: local real rcssserver3d servers (``trainer.engines.rcssserver3d``: ``$RCSSSERVER3D`` or PATH).
 
 Prints simulated seconds walked per wall second for each and the ratios against the real
 servers. Without an rcssserver3d the real half is skipped.
@@ -26,11 +26,11 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from agent.gait.gait_file import gait_to_dict, load_gait  # noqa: E402
-from trainer.gait_set import load_gait_set, random_table1  # noqa: E402
-from trainer.pool import WorkerPool  # noqa: E402
-from trainer.training import stub_args  # noqa: E402
-from trainer.trial_spec import PAPER_TRIAL  # noqa: E402
-from trainer.worker import EvalTask, ServerAddress, WorkerSpec  # noqa: E402
+from trainer.instruments.gait_set import load_gait_set, random_table1  # noqa: E402
+from trainer.runs.training import stub_args  # noqa: E402
+from trainer.trials.trial_spec import PAPER_TRIAL  # noqa: E402
+from trainer.workers.pool import WorkerPool  # noqa: E402
+from trainer.workers.worker import EvalTask, ServerAddress, WorkerSpec  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -78,7 +78,7 @@ def main() -> int:
     engines = {e: [WorkerSpec(trial=PAPER_TRIAL, gait_template=template, stub_args=stub_args(), engine=e)
                    for _ in range(a.workers)] for e in ("inprocess", "socket")}
     try:
-        from trainer.rcssserver3d import RealServerGroup, find_rcssserver3d
+        from trainer.engines.rcssserver3d import RealServerGroup, find_rcssserver3d
 
         install = find_rcssserver3d()
     except Exception as exc:  # noqa: BLE001 - any reason: no real half

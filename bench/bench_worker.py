@@ -5,7 +5,7 @@ Alternates, ``--rounds`` times, two timed blocks on the same core:
 * **physics only** — ``bench/bench_physics.py``'s stepping figure (one NAO in a ``NaoWorld`` at
   the training step, 0.02 s, driven through its sinusoidal stepping gait with a plain PD and the
   server's one-cycle delay): simulated seconds per wall second;
-* **worker** — what a ``tfswalk train`` worker does for each task (``trainer.worker.make_session``
+* **worker** — what a ``tfswalk train`` worker does for each task (``trainer.workers.worker.make_session``
   with the in-process engine, ``evaluate`` of each gait from a jittered start: stand reset,
   settle, agent, world model, PD, judge): walked simulated seconds (the results' ``sim_time_s``)
   per wall second.
@@ -28,9 +28,9 @@ from bench_physics import run_gait  # this folder (run as a script)
 
 from agent.gait.gait_file import gait_to_dict, load_gait
 from server_stub.physics.world import NaoWorld
-from trainer.training import jitter_for
-from trainer.trial_spec import PAPER_TRIAL
-from trainer.worker import WorkerSpec, make_session
+from trainer.runs.training import jitter_for
+from trainer.trials.trial_spec import PAPER_TRIAL
+from trainer.workers.worker import WorkerSpec, make_session
 
 
 def physics_rate(seconds: float) -> tuple[float, float]:

@@ -8,7 +8,7 @@ Each gait set is walked once on a real rcssserver3d 0.7.3 (started here: ``--rcs
 a stub per variant (``KEY=VALUE;KEY=VALUE`` of ``server_stub.physics.params.PhysicsParams``; ""
 is the default model; the stub sides on one worker process per core, the real sides on
 ``--real-servers`` servers at once). ``--controller`` walks the sets with named agent settings
-(``trainer/controllers.py``), each reported apart; ``--validation SET_NAME`` keeps a set out of the
+(``trainer/instruments/controllers.py``), each reported apart; ``--validation SET_NAME`` keeps a set out of the
 calibration pool and reports it apart. Prints, per controller and variant, the instrument's figures
 per set and pooled: Spearman of fitness, fall agreement, speed difference.
 Without an rcssserver3d the real half is skipped and only cached results are used.
@@ -27,7 +27,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from trainer.compare import (  # noqa: E402
+from trainer.instruments.compare import (  # noqa: E402
     GaitOutcome,
     SideSpec,
     agreement,
@@ -35,8 +35,8 @@ from trainer.compare import (  # noqa: E402
     outcomes_to_json,
     run_side,
 )
-from trainer.controllers import CONTROLLERS, controller_template  # noqa: E402
-from trainer.gait_set import GaitSet, load_gait_set  # noqa: E402
+from trainer.instruments.controllers import CONTROLLERS, controller_template  # noqa: E402
+from trainer.instruments.gait_set import GaitSet, load_gait_set  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from readme_results import servers_here, write_block  # noqa: E402  (bench/: the script's folder)
@@ -176,7 +176,7 @@ def main() -> int:
 def _write_doc(path: Path, variant: str, stub: list[GaitOutcome], real: list[GaitOutcome],
                a: argparse.Namespace) -> None:
     """The per-gait table of ``variant`` against the real server, and its scatter plot beside it."""
-    from trainer.compare import plot_comparison, table_text
+    from trainer.instruments.compare import plot_comparison, table_text
 
     png = path.with_suffix(".png")
     plot_comparison(png, "stub", "real", stub, real)

@@ -2,10 +2,10 @@
 (a physics figure, not a speed one).
 
 rcssserver3d's robot-field contacts have FDS 5e-3: a contact slides at 5e-3 m/s per N of tangential
-force (docs/server-facts.md §6.3). The stub's contacts have no FDS, but MuJoCo's soft friction creeps too. This walks a
-gait in one process (``trainer.inprocess.InProcessTrial``, the paper trial's start) and, every cycle after the ramp-in,
-on a copy of the state with consistent kinematics (``mj_forward``), takes each foot's loaded contacts
-with the ground (normal force above ``--min-normal`` N) and compares
+force (docs/server-facts.md §6.3). The stub's contacts have no FDS, but MuJoCo's soft friction creeps
+too. This walks a gait in one process (``trainer.engines.inprocess.InProcessTrial``, the paper trial's
+start) and, every cycle after the ramp-in, on a copy of the state with consistent kinematics
+(``mj_forward``), takes each foot's loaded contacts with the ground (normal force above ``--min-normal`` N) and compares
 * the stub's own creep: the tangential velocity of the contact points (foot velocity at each point),
 * ODE's: ``-5e-3 * F`` with F the foot's mean tangential contact force.
 Prints the median creep per newton of both, and the slide each would add up to over the walk (per foot,
@@ -25,8 +25,8 @@ import numpy as np
 
 from agent.gait.gait_file import load_gait
 from agent.protocol.timing import CYCLE_S
-from trainer.inprocess import InProcessTrial
-from trainer.trial_spec import PAPER_TRIAL
+from trainer.engines.inprocess import InProcessTrial
+from trainer.trials.trial_spec import PAPER_TRIAL
 
 FDS_M_S_PER_N = 5e-3
 SKIP_S = 3.0  # the ramp-in (the stand before PlayOn is not walked)

@@ -2,10 +2,10 @@
 
     python bench/handshake_patterns.py [--tries N] [--pattern NAME ...] [--real] [--record]
 
-Every pattern of :data:`trainer.handshake_probe.PATTERNS` is run ``--tries`` times against a
+Every pattern of :data:`trainer.instruments.handshake_probe.PATTERNS` is run ``--tries`` times against a
 fresh stub (``tfswalk stub --sync`` as a process), and with ``--real`` against a fresh real
 server (``$RCSSSERVER3D``, sync mode) each time. It prints, per pattern and server, how many
-tries completed and the figures of :func:`trainer.handshake_probe.summarise` (the most common
+tries completed and the figures of :func:`trainer.instruments.handshake_probe.summarise` (the most common
 value over the tries, and the range of the wall time to the first perception).
 ``--record`` writes the real server's summaries to ``tests/fixtures/handshake/<pattern>.json``,
 which the tests replay against the stub.
@@ -24,14 +24,14 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from server_stub.launcher import StubProcess  # noqa: E402
-from trainer.handshake_probe import PATTERNS, pattern_digest, run_pattern, summarise  # noqa: E402
+from trainer.instruments.handshake_probe import PATTERNS, pattern_digest, run_pattern, summarise  # noqa: E402
 
 FIXTURES = Path(__file__).resolve().parents[1] / "tests" / "fixtures" / "handshake"
 
 
 def _run_on(kind: str, pattern: str, deadline_s: float) -> dict[str, Any]:
     if kind == "real":
-        from trainer.rcssserver3d import RealServer
+        from trainer.engines.rcssserver3d import RealServer
 
         server: Any = RealServer.start(mode="sync", rules="standard")
     else:

@@ -42,7 +42,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from agent.field import BALL_RADIUS_M  # noqa: E402
 from agent.protocol.trainer_commands import ball_command, play_mode_command  # noqa: E402
 from server_stub.launcher import StubProcess  # noqa: E402
-from trainer.monitor_client import MonitorClient, MonitorSnapshot  # noqa: E402
+from trainer.engines.monitor_client import MonitorClient, MonitorSnapshot  # noqa: E402
 
 FCP_SH = Path(__file__).resolve().parents[2] / "shared" / "tools" / "peers" / "fcp.sh"
 TEAM = "FCPortugal"
@@ -127,7 +127,7 @@ STUB_ARGS: list[str] = []
 
 def _start_server(kind: str) -> Any:
     if kind == "real":
-        from trainer.rcssserver3d import RealServer
+        from trainer.engines.rcssserver3d import RealServer
 
         return RealServer.start(mode="sync", rules="trial")
     return StubProcess.start(extra_args=["--sync", *STUB_ARGS])

@@ -34,8 +34,8 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from trainer.compare import Agreement, GaitOutcome, SideSpec, agreement, run_side  # noqa: E402
-from trainer.gait_set import GaitSet, load_gait_set  # noqa: E402
+from trainer.instruments.compare import Agreement, GaitOutcome, SideSpec, agreement, run_side  # noqa: E402
+from trainer.instruments.gait_set import GaitSet, load_gait_set  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -124,7 +124,7 @@ def results_block(out: dict[str, dict[str, Any]]) -> list[str]:
 def servers_here(executable: str | None = None) -> list[str]:
     """``["stub", "real"]`` when an rcssserver3d is found (``executable``, ``$RCSSSERVER3D`` or PATH),
     else ``["stub"]`` with one line saying why (the bench scripts then leave the real half out)."""
-    from trainer.rcssserver3d import find_rcssserver3d
+    from trainer.engines.rcssserver3d import find_rcssserver3d
 
     try:
         find_rcssserver3d(executable)

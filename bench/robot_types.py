@@ -36,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from readme_results import servers_here, write_block  # noqa: E402  (bench/ is on the path: the script's folder)
 
-from trainer.compare import (  # noqa: E402
+from trainer.instruments.compare import (  # noqa: E402
     GaitOutcome,
     SideSpec,
     agreement,
@@ -44,7 +44,7 @@ from trainer.compare import (  # noqa: E402
     outcomes_to_json,
     run_side,
 )
-from trainer.gait_set import load_gait_set  # noqa: E402
+from trainer.instruments.gait_set import load_gait_set  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 STORE = ROOT / "docs" / "robot-types"

@@ -17,7 +17,7 @@ import click
 
 from agent.protocol.framing import DEFAULT_MAX_FRAME_BYTES
 from server_stub.config import CYCLE_S, StubConfig, check_substep
-from server_stub.listen import PortBindError
+from server_stub.network.listen import PortBindError
 from server_stub.physics.model import DEFAULT_TIMESTEP_S
 
 __all__ = ["main", "stub"]

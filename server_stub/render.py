@@ -262,7 +262,7 @@ def _box_geom(scn: Any, pos: Sequence[float], half: Sequence[float], yaw_rad: fl
 
 
 def _field_line_segments() -> np.ndarray:
-    from server_stub.vision import FIELD_LINES_M
+    from server_stub.perception.vision import FIELD_LINES_M
 
     return np.asarray(FIELD_LINES_M)
 

@@ -33,18 +33,18 @@ import numpy as np
 
 from agent.field import BALL_RADIUS_M
 from agent.protocol.errors import FrameError
-from server_stub.agent_port import AgentConnection, AgentListener, BeamRequest, InitRequest
-from server_stub.agent_record import AgentRecord
-from server_stub.clock import ServerClock
 from server_stub.config import CYCLE_S, MONITOR_EVERY_CYCLES, StubConfig
-from server_stub.game_state import Referee, RobotView, StubGameState
-from server_stub.hearing import hears_for
-from server_stub.monitor_port import MonitorPort
-from server_stub.perception_assembly import SeeSensor, assemble_perceptions
-from server_stub.placement import BEAM_PLAY_MODES, BUILD_POS_M, FAILED_INIT_POS_M, beam_pose, init_yaw_deg
-from server_stub.sockets import AGENT_LISTENER, ServerSockets
-from server_stub.teams import claim_unum, init_position, release_team
-from server_stub.vision import VisionSensor
+from server_stub.network.agent_port import AgentConnection, AgentListener, BeamRequest, InitRequest
+from server_stub.network.agent_record import AgentRecord
+from server_stub.network.monitor_port import MonitorPort
+from server_stub.network.sockets import AGENT_LISTENER, ServerSockets
+from server_stub.perception.hearing import hears_for
+from server_stub.perception.perception_assembly import SeeSensor, assemble_perceptions
+from server_stub.perception.vision import VisionSensor
+from server_stub.rules.clock import ServerClock
+from server_stub.rules.game_state import Referee, RobotView, StubGameState
+from server_stub.rules.placement import BEAM_PLAY_MODES, BUILD_POS_M, FAILED_INIT_POS_M, beam_pose, init_yaw_deg
+from server_stub.rules.teams import claim_unum, init_position, release_team
 from server_stub.world_protocol import World
 
 __all__ = ["BUILD_POS_M", "AgentRecord", "StubServer", "init_position"]
@@ -68,7 +68,7 @@ class StubServer:
 
     ``world``: a :class:`server_stub.world_protocol.World` (a :class:`NaoWorld` built from the
     config when None; tests pass the kinematic fake). ``vision``: an object with ``see(server, rec) -> str`` (default: a
-    :class:`server_stub.vision.VisionSensor`; None = no ``See``). Sockets are bound by
+    :class:`server_stub.perception.vision.VisionSensor`; None = no ``See``). Sockets are bound by
     :meth:`bind` (called by :meth:`run` if needed) and closed when :meth:`run` returns or by
     :meth:`close`.
     """

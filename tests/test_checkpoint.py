@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from trainer.checkpoint import CHECKPOINT_FILE, EvaluationRecord, ResultsDir, ResultsDirError
-from trainer.fitness import TrialResult
-from trainer.ga import GAConfig, GeneticAlgorithm
+from trainer.optimisers.ga import GAConfig, GeneticAlgorithm
+from trainer.runs.checkpoint import CHECKPOINT_FILE, EvaluationRecord, ResultsDir, ResultsDirError
+from trainer.trials.fitness import TrialResult
 
 CONFIG = {"seed": 123, "trial": "paper", "ga": GAConfig(population_size=12, generations=4).to_dict()}
 

@@ -16,9 +16,9 @@ from click.testing import CliRunner, Result
 
 from agent.cli import LAZY_COMMANDS, main
 from agent.recording import COLUMNS
-from trainer.checkpoint import ResultsDir
-from trainer.training import TrainConfig
-from trainer.worker import ServerAddress
+from trainer.runs.checkpoint import ResultsDir
+from trainer.runs.training import TrainConfig
+from trainer.workers.worker import ServerAddress
 
 ROOT = Path(__file__).resolve().parent.parent
 STARTER = ROOT / "gaits" / "starter.yaml"

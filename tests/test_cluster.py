@@ -1,4 +1,4 @@
-"""The Dask back end (trainer.cluster): same results and result format as the local pool, no evaluation lost
+"""The Dask back end (trainer.workers.cluster): same results and result format as the local pool, no evaluation lost
 when a worker dies, a clear error without Dask, and the CLI options that select it."""
 
 from __future__ import annotations
@@ -23,12 +23,12 @@ from click.testing import CliRunner
 distributed = pytest.importorskip("distributed")
 psutil = pytest.importorskip("psutil")
 
-from trainer.cluster import LOCAL_SCHEDULER_KWARGS, ClusterError, DaskPool, make_pool  # noqa: E402
-from trainer.cluster_worker import stub_pids, worker_pid  # noqa: E402
-from trainer.ga import GAConfig, GeneticAlgorithm  # noqa: E402
-from trainer.pool import WorkerPool  # noqa: E402
-from trainer.training import TrainConfig, load_template, run_training, worker_specs  # noqa: E402
-from trainer.worker import EvalTask, ServerAddress, WorkerSpec  # noqa: E402
+from trainer.optimisers.ga import GAConfig, GeneticAlgorithm  # noqa: E402
+from trainer.runs.training import TrainConfig, load_template, run_training, worker_specs  # noqa: E402
+from trainer.workers.cluster import LOCAL_SCHEDULER_KWARGS, ClusterError, DaskPool, make_pool  # noqa: E402
+from trainer.workers.cluster_worker import stub_pids, worker_pid  # noqa: E402
+from trainer.workers.pool import WorkerPool  # noqa: E402
+from trainer.workers.worker import EvalTask, ServerAddress, WorkerSpec  # noqa: E402
 
 pytestmark = pytest.mark.slow
 
@@ -62,7 +62,7 @@ def cluster() -> Iterator[Any]:
 
 # -- choosing the back end -------------------------------------------------------------------
 def test_local_back_end_does_not_import_dask() -> None:
-    code = ("import sys; from trainer.cluster import make_pool; from trainer.training import TrainConfig, "
+    code = ("import sys; from trainer.workers.cluster import make_pool; from trainer.runs.training import TrainConfig, "
             "load_template, worker_specs; cfg = TrainConfig(workers=2); "
             "p = make_pool('local', worker_specs(cfg, load_template(cfg))); "
             "print(type(p).__name__, 'distributed' in sys.modules, 'dask' in sys.modules)")
@@ -229,8 +229,8 @@ def test_training_on_dask_gives_the_local_back_ends_results_for_the_same_seed(tr
 
 
 def _cli_kwargs(monkeypatch: pytest.MonkeyPatch, tmp_path: Path, *args: str) -> tuple[int, str, dict[str, Any]]:
-    import trainer.training
-    from trainer.cli import train
+    import trainer.runs.training
+    from trainer.commands.train_evaluate import train
 
     seen: dict[str, Any] = {}
 
@@ -240,7 +240,7 @@ def _cli_kwargs(monkeypatch: pytest.MonkeyPatch, tmp_path: Path, *args: str) -> 
         (Path(target) / "report.txt").write_text("report\n")
         return {}
 
-    monkeypatch.setattr(trainer.training, "run_training", fake_run_training)
+    monkeypatch.setattr(trainer.runs.training, "run_training", fake_run_training)
     res = CliRunner().invoke(train, ["--out", str(tmp_path / "run"), *args])
     return res.exit_code, res.output, seen
 

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from trainer.compare import GaitOutcome, agreement, parse_side, ranks, spearman, table_text
-from trainer.ga import TABLE_I_LOWER, TABLE_I_UPPER
-from trainer.gait_set import GaitSet, GaitSetError, NamedGenes, load_gait_set, omega_sweep, random_table1
+from trainer.instruments.compare import GaitOutcome, agreement, parse_side, ranks, spearman, table_text
+from trainer.instruments.gait_set import GaitSet, GaitSetError, NamedGenes, load_gait_set, omega_sweep, random_table1
+from trainer.optimisers.ga import TABLE_I_LOWER, TABLE_I_UPPER
 
 
 def outcome(name: str, fitness: float, fell: bool, distance: float = 1.0, t: float = 20.0) -> GaitOutcome:

@@ -1,11 +1,11 @@
-"""The sides of the sim-vs-real instrument walked (trainer/compare.py run_side / run_both): a stub side's
+"""The sides of the sim-vs-real instrument walked (trainer/instruments/compare.py run_side / run_both): a stub side's
 trials in process on several workers are the trials one stub process walks over sockets, bit for bit."""
 
 from __future__ import annotations
 
 from agent.gait.gait_file import load_gait, starter_gait_path
-from trainer.compare import SideSpec, run_both, run_side
-from trainer.gait_set import GaitSet, NamedGenes
+from trainer.instruments.compare import SideSpec, run_both, run_side
+from trainer.instruments.gait_set import GaitSet, NamedGenes
 
 STARTER = load_gait(starter_gait_path())
 SET = GaitSet("three", (NamedGenes("starter", tuple(STARTER.genes)),

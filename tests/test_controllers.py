@@ -1,4 +1,4 @@
-"""The instrument's controllers (trainer/controllers.py): named agent settings a gait set is walked
+"""The instrument's controllers (trainer/instruments/controllers.py): named agent settings a gait set is walked
 with, so the stub is checked against the real server for more than one agent."""
 
 from __future__ import annotations
@@ -8,10 +8,10 @@ from click.testing import CliRunner
 
 from agent.behaviours.walk import pd_for_gait
 from agent.gait.gait_file import gait_from_dict
-from trainer.compare import SideSpec, run_side
-from trainer.compare_cli import compare
-from trainer.controllers import CONTROLLERS, controller_template
-from trainer.gait_set import GaitSet, NamedGenes
+from trainer.commands.compare import compare
+from trainer.instruments.compare import SideSpec, run_side
+from trainer.instruments.controllers import CONTROLLERS, controller_template
+from trainer.instruments.gait_set import GaitSet, NamedGenes
 
 GAIT = NamedGenes("starter", (18.0, -43.5, 13.3, -10.4, -19.0, 0.48))
 

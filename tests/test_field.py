@@ -17,9 +17,9 @@ import pytest
 
 from agent import field
 from agent.robot_types import AGENT_RADIUS_M, MOTOR_MAX_TORQUE_NM
+from server_stub.perception.vision import LANDMARKS_M
 from server_stub.physics.model import RobotPlacement, build_scene
-from server_stub.vision import LANDMARKS_M
-from trainer.fitness import STANDARD_ARENA
+from trainer.trials.fitness import STANDARD_ARENA
 
 FIXTURE = Path(__file__).parent / "fixtures" / "monitor_stream.txt"
 _NUM = r"(-?[0-9.e+-]+)"

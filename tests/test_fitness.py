@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from trainer.fitness import (
+from trainer.trials.fitness import (
     Arena,
     PaperTrialJudge,
     TrackSample,

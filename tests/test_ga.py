@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from trainer.ga import (
+from trainer.optimisers.ga import (
     GAConfig,
     GAStateError,
     GeneticAlgorithm,

@@ -1,4 +1,4 @@
-"""The Gymnasium environment ``tfswalk/NaoWalk-v0`` (trainer/gym_env.py) over the stub's physics."""
+"""The Gymnasium environment ``tfswalk/NaoWalk-v0`` (trainer/extras/gym_env.py) over the stub's physics."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from agent.behaviours.walk import WalkBehaviour  # noqa: E402
 from agent.gait.gait_file import load_gait, starter_gait_path  # noqa: E402
-from trainer import gym_env  # noqa: E402
-from trainer.gym_env import ENV_ID, NaoWalkEnv, observation_layout  # noqa: E402
-from trainer.inprocess import InProcessTrial  # noqa: E402
+from trainer.engines.inprocess import InProcessTrial  # noqa: E402
+from trainer.extras import gym_env  # noqa: E402
+from trainer.extras.gym_env import ENV_ID, NaoWalkEnv, observation_layout  # noqa: E402
 
 STARTER = load_gait(starter_gait_path())
 STARTER_GENES = np.array([*STARTER.genes[:5], STARTER.omega_rad_per_cycle], dtype=np.float32)

@@ -1,5 +1,5 @@
 """The stub's sync-mode handshake is the real server's, for every order and timing of scene, init
-and (syn) that agents use: each pattern of trainer.handshake_probe replayed against the stub must
+and (syn) that agents use: each pattern of trainer.instruments.handshake_probe replayed against the stub must
 give what rcssserver3d 0.7.3 gave (tests/fixtures/handshake/, recorded with
 ``python bench/handshake_patterns.py --real --tries 3 --record``)."""
 
@@ -13,7 +13,7 @@ import pytest
 
 from server_stub.config import StubConfig
 from server_stub.launcher import InProcessStub, StubProcess
-from trainer.handshake_probe import PATTERNS, pattern_digest, run_pattern, summarise
+from trainer.instruments.handshake_probe import PATTERNS, pattern_digest, run_pattern, summarise
 
 FIXTURES = Path(__file__).parent / "fixtures" / "handshake"
 

@@ -1,4 +1,4 @@
-"""The one in-process trial loop (trainer/inprocess.py): the stub's start, timing, perceptions and monitor
+"""The one in-process trial loop (trainer/engines/inprocess.py): the stub's start, timing, perceptions and monitor
 view, and the same results, bit for bit, as a trial over sockets on the trainer's own stub."""
 
 from __future__ import annotations
@@ -23,9 +23,9 @@ from agent.protocol.sexp import parse
 from agent.protocol.timing import CYCLE_S
 from agent.robot_types import AGENT_RADIUS_M, ROBOT_TYPES, joint_by_perceptor, joints_for_type
 from server_stub.physics.world import NaoWorld
-from trainer.inprocess import InProcessTrial, MonitorTorsoView, perception_of, wire_speeds
-from trainer.training import stub_args
-from trainer.trial_spec import PAPER_TRIAL, RUN_TRIAL
+from trainer.engines.inprocess import InProcessTrial, MonitorTorsoView, perception_of, wire_speeds
+from trainer.runs.training import stub_args
+from trainer.trials.trial_spec import PAPER_TRIAL, RUN_TRIAL
 
 STARTER = load_gait(starter_gait_path())
 PAPER_RUN = Path(__file__).resolve().parent.parent / "docs" / "paper-ga-calibrated" / "evaluations.jsonl.gz"
@@ -199,8 +199,8 @@ def test_in_process_and_socket_trials_are_the_same_for_every_robot_type(robot_ty
 def _assert_in_process_equals_socket(trial_spec, robot_type: int) -> None:  # type: ignore[no-untyped-def]
     """The starter and the falling WILD gait, from one jittered start: the in-process trial equals
     the socket trial on a stub process bit for bit (but the wall time)."""
-    from trainer.session import TrialSession
-    from trainer.worker import WorkerSpec
+    from trainer.engines.session import TrialSession
+    from trainer.workers.worker import WorkerSpec
 
     session = TrialSession(WorkerSpec(trial=trial_spec, gait_template=gait_to_dict(STARTER), robot_type=robot_type,
                                       stub_args=stub_args()))

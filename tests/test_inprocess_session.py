@@ -13,11 +13,11 @@ import pytest
 
 from agent.gait.gait_file import gait_to_dict, load_gait
 from server_stub.physics.model import DEFAULT_TIMESTEP_S
-from trainer.inprocess_session import InProcessSession, world_settings
-from trainer.session import TrialSession
-from trainer.training import TrainConfig, run_training, stub_args
-from trainer.trial_spec import PAPER_TRIAL
-from trainer.worker import ServerAddress, WorkerSpec, make_session
+from trainer.engines.inprocess_session import InProcessSession, world_settings
+from trainer.engines.session import TrialSession
+from trainer.runs.training import TrainConfig, run_training, stub_args
+from trainer.trials.trial_spec import PAPER_TRIAL
+from trainer.workers.worker import ServerAddress, WorkerSpec, make_session
 
 STARTER = load_gait("gaits/starter.yaml")
 PAPER_GA = load_gait("gaits/paper-ga.yaml")

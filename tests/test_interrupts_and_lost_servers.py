@@ -18,14 +18,14 @@ from interrupts import TFSWALK, interrupt_when
 from agent.gait.gait_file import gait_to_dict, load_gait
 from agent.protocol.framing import ConnectionClosed
 from server_stub.launcher import StubProcess, find_free_port
-from trainer.pool import WorkerPool
-from trainer.session import CLOSED_BY_GIVEN_SERVER, TrialSession
-from trainer.trial_spec import PAPER_TRIAL
-from trainer.worker import EvalTask, ServerAddress, WorkerSpec
+from trainer.engines.session import CLOSED_BY_GIVEN_SERVER, TrialSession
+from trainer.trials.trial_spec import PAPER_TRIAL
+from trainer.workers.pool import WorkerPool
+from trainer.workers.worker import EvalTask, ServerAddress, WorkerSpec
 
 ROOT = Path(__file__).resolve().parent.parent
 STARTER = load_gait(ROOT / "gaits" / "starter.yaml")
-#: what Python's default logging format looks like ("WARNING:trainer.session:...")
+#: what Python's default logging format looks like ("WARNING:trainer.engines.session:...")
 DEFAULT_LOG_FORMAT = re.compile(r"^(DEBUG|INFO|WARNING|ERROR):[\w.]+:")
 
 
@@ -88,7 +88,7 @@ def test_a_given_server_that_comes_back_is_reconnected_and_the_trial_repeated(
     err = capfd.readouterr().err
     warnings = [line for line in err.splitlines() if "trial 0 failed" in line]
     assert len(warnings) == 1
-    assert warnings[0].startswith("WARNING trainer.worker: ")  # the one log format, in the workers too
+    assert warnings[0].startswith("WARNING trainer.workers.worker: ")  # the one log format, in the workers too
     assert CLOSED_BY_GIVEN_SERVER in warnings[0] and "reconnected to" in warnings[0]
     assert not any(DEFAULT_LOG_FORMAT.match(line) for line in err.splitlines())
 
@@ -224,7 +224,7 @@ def test_train_and_its_workers_log_in_one_format(tmp_path: Path) -> None:
         stub.stop()
     assert proc.returncode == 0, err
     logged = [line for line in err.replace("\r", "\n").splitlines() if re.match(r"^(INFO|WARNING) ", line)]
-    assert any(line.startswith("WARNING trainer.worker: trial ") for line in logged)
+    assert any(line.startswith("WARNING trainer.workers.worker: trial ") for line in logged)
     assert not any(DEFAULT_LOG_FORMAT.match(line) for line in err.splitlines())
     rows = [json.loads(line) for line in (out / "evaluations.jsonl").read_text().splitlines()]
     assert all(r["end_reason"] != "error" for r in rows)

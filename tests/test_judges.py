@@ -1,4 +1,4 @@
-"""The Judge extension point (trainer/judges.py): one judge per trial type, picked by TrialSpec.judge."""
+"""The Judge extension point (trainer/trials/judges.py): one judge per trial type, picked by TrialSpec.judge."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import dataclasses
 import pytest
 
 from agent.protocol.perceptors import ForceResistance
-from trainer.fitness import PaperTrialJudge, TrackSample, feet_off_ground_fraction, run_challenge_score
-from trainer.judges import JUDGES, Judge, RunChallengeJudge, make_judge
-from trainer.trial_spec import PAPER_TRIAL, RUN_TRIAL
+from trainer.trials.fitness import PaperTrialJudge, TrackSample, feet_off_ground_fraction, run_challenge_score
+from trainer.trials.judges import JUDGES, Judge, RunChallengeJudge, make_judge
+from trainer.trials.trial_spec import PAPER_TRIAL, RUN_TRIAL
 
 STANDING = {"lf": ForceResistance("lf", (0.0, 0.0, 0.0), (0.0, 0.0, 20.0)),
             "rf": ForceResistance("rf", (0.0, 0.0, 0.0), (0.0, 0.0, 20.0))}

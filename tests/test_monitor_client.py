@@ -13,7 +13,7 @@ from captures import monitor_frames  # noqa: E402
 
 from agent.protocol.framing import ConnectionClosed, FrameDecoder, encode_frame
 from agent.protocol.trainer_commands import TrainerCommandError, heading_to_move_rot, move_rot_to_heading
-from trainer.monitor_client import MonitorClient, MonitorConnectError, WaitTimeout
+from trainer.engines.monitor_client import MonitorClient, MonitorConnectError, WaitTimeout
 
 
 def _frames() -> dict[int, str]:

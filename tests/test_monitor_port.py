@@ -14,8 +14,8 @@ import pytest
 from agent.protocol.framing import FramedConnection
 from agent.protocol.scene_graph.writer import body_part_names
 from agent.protocol.sexp import parse
-from server_stub.game_state import StubGameState
-from server_stub.monitor_port import MonitorPort
+from server_stub.network.monitor_port import MonitorPort
+from server_stub.rules.game_state import StubGameState
 
 
 class _Rec:

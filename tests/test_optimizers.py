@@ -18,9 +18,8 @@ import yaml
 from click.testing import CliRunner
 
 from agent.cli import main
-from trainer.checkpoint import CHECKPOINT_FILE, ResultsDir, ResultsDirError
-from trainer.ga import TABLE_I_LOWER, TABLE_I_UPPER, GeneticAlgorithm
-from trainer.optimizers import (
+from trainer.optimisers.ga import TABLE_I_LOWER, TABLE_I_UPPER, GeneticAlgorithm
+from trainer.optimisers.registry import (
     OPTIMIZER_NAMES,
     CMAESConfig,
     CMAESOptimizer,
@@ -31,8 +30,9 @@ from trainer.optimizers import (
     optimizer_class,
     optimizer_from_state,
 )
-from trainer.training import TrainConfig, run_training
-from trainer.worker import EvalTask
+from trainer.runs.checkpoint import CHECKPOINT_FILE, ResultsDir, ResultsDirError
+from trainer.runs.training import TrainConfig, run_training
+from trainer.workers.worker import EvalTask
 
 LOWER = np.asarray(TABLE_I_LOWER)
 UPPER = np.asarray(TABLE_I_UPPER)
@@ -273,7 +273,7 @@ class _FakePool:
 @pytest.mark.parametrize("repeats", [1, 2])
 def test_run_training_asks_the_ga_what_the_old_driver_asked(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                              repeats: int) -> None:
-    monkeypatch.setattr("trainer.cluster.make_pool", _FakePool)
+    monkeypatch.setattr("trainer.workers.cluster.make_pool", _FakePool)
     cfg = TrainConfig(population=8, generations=4, seed=3, repeats=repeats, final_repeats=1)
     run_training(cfg, tmp_path / "run", stream=open(os.devnull, "w"))
     with ResultsDir.open_for_resume(tmp_path / "run") as results:
@@ -289,7 +289,7 @@ def test_run_training_asks_the_ga_what_the_old_driver_asked(tmp_path: Path, monk
 
 
 def test_run_training_with_cmaes_resumes_a_stopped_run_exactly(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr("trainer.cluster.make_pool", _FakePool)
+    monkeypatch.setattr("trainer.workers.cluster.make_pool", _FakePool)
     cfg = TrainConfig(population=6, generations=4, seed=4, optimizer="cmaes", final_repeats=1)
     full = run_training(cfg, tmp_path / "full", stream=open(os.devnull, "w"))
 
@@ -321,7 +321,7 @@ def test_run_training_with_cmaes_resumes_a_stopped_run_exactly(tmp_path: Path, m
 
 def test_a_run_stopped_before_the_optimizer_interface_resumes_to_the_uninterrupted_result(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr("trainer.cluster.make_pool", _FakePool)
+    monkeypatch.setattr("trainer.workers.cluster.make_pool", _FakePool)
     cfg = TrainConfig(population=6, generations=3, seed=8, final_repeats=1)
     full = run_training(cfg, tmp_path / "full", stream=open(os.devnull, "w"))
     original = ResultsDir.write_checkpoint
@@ -351,7 +351,7 @@ def test_a_run_stopped_before_the_optimizer_interface_resumes_to_the_uninterrupt
 
 
 def test_a_resume_refuses_another_optimizer(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr("trainer.cluster.make_pool", _FakePool)
+    monkeypatch.setattr("trainer.workers.cluster.make_pool", _FakePool)
     run_training(TrainConfig(population=4, generations=1, optimizer="cmaes", final_repeats=1), tmp_path / "r",
                  stream=open(os.devnull, "w"))
     with pytest.raises(ResultsDirError, match="trains with --optimizer cmaes: it cannot resume with ga"):
@@ -359,7 +359,7 @@ def test_a_resume_refuses_another_optimizer(tmp_path: Path, monkeypatch: pytest.
 
 
 def test_run_training_drives_the_optimizer_it_is_given(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr("trainer.cluster.make_pool", _FakePool)
+    monkeypatch.setattr("trainer.workers.cluster.make_pool", _FakePool)
     cfg = TrainConfig(population=6, generations=2, seed=3, optimizer="cmaes", final_repeats=1)
     given = CMAESOptimizer(CMAESConfig(population_size=6, generations=2, seed=99, sigma0=0.1))
     first = given.ask()
@@ -451,7 +451,7 @@ def test_an_unknown_optimizer_is_a_one_line_usage_error(tmp_path: Path) -> None:
 
 
 def test_the_optimizer_can_come_from_the_config_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr("trainer.cluster.make_pool", _FakePool)
+    monkeypatch.setattr("trainer.workers.cluster.make_pool", _FakePool)
     (tmp_path / "c.yaml").write_text("optimizer: cmaes\npopulation: 4\ngenerations: 1\nfinal_repeats: 1\n")
     res = CliRunner().invoke(main, ["train", "--config", str(tmp_path / "c.yaml"), "--out", str(tmp_path / "r")])
     assert res.exit_code == 0, res.output
@@ -462,7 +462,7 @@ def test_the_optimizer_can_come_from_the_config_file(tmp_path: Path, monkeypatch
 _CMAES_SCRIPT = """
 import json, sys
 import numpy as np
-from trainer.optimizers import CMAESConfig, CMAESOptimizer
+from trainer.optimisers.registry import CMAESConfig, CMAESOptimizer
 
 def fitness(genes):
     return -np.sum((genes - 5.0) ** 2, axis=1)

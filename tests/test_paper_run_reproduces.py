@@ -16,10 +16,10 @@ import mujoco
 import pytest
 
 from agent.gait.gait_file import gait_to_dict, load_gait
-from trainer.session import TrialSession
-from trainer.training import stub_args
-from trainer.trial_spec import PAPER_TRIAL
-from trainer.worker import WorkerSpec
+from trainer.engines.session import TrialSession
+from trainer.runs.training import stub_args
+from trainer.trials.trial_spec import PAPER_TRIAL
+from trainer.workers.worker import WorkerSpec
 
 RUN = Path(__file__).resolve().parent.parent / "docs" / "paper-ga-calibrated" / "evaluations.jsonl.gz"
 RUN_TEMPLATE = RUN.parent / "template.yaml"  # the template the run filled with its genes

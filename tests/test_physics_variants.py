@@ -11,10 +11,10 @@ import pytest
 
 from agent.gait.gait_file import gait_to_dict, load_gait
 from server_stub.physics.params import physics_variant_items
-from trainer.session import TrialSession
-from trainer.training import TrainConfig
-from trainer.trial_spec import PAPER_TRIAL
-from trainer.worker import ServerAddress, WorkerSpec
+from trainer.engines.session import TrialSession
+from trainer.runs.training import TrainConfig
+from trainer.trials.trial_spec import PAPER_TRIAL
+from trainer.workers.worker import ServerAddress, WorkerSpec
 
 STARTER = load_gait("gaits/starter.yaml")
 LOW_FRICTION = "contact_friction=1; contact_solref=0.04 3"
@@ -77,7 +77,7 @@ def test_a_robust_run_walks_every_individual_under_the_model_and_each_variant(tm
     import json
     import os
 
-    from trainer.training import run_training
+    from trainer.runs.training import run_training
 
     cfg = TrainConfig(population=3, generations=1, trial_duration_s=1.5, workers=2, final_repeats=1, seed=2,
                       physics_variants=[LOW_FRICTION])

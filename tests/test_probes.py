@@ -1,4 +1,4 @@
-"""The low-level probes on the trainer's own stub, against what rcssserver3d 0.7.3 gave (trainer/probes.py).
+"""The low-level probes on the trainer's own stub, against what rcssserver3d 0.7.3 gave (trainer/instruments/probes.py).
 
 The real server's figures (``tfswalk compare SET --a real --b stub --probes``): a joint pushed into its
 stop comes back +25.8 deg at once; a hip yaw swing twists the planted feet and yaws the torso over
@@ -11,8 +11,8 @@ import math
 import pytest
 
 from server_stub.launcher import StubProcess
-from trainer.probes import SteeredWalk, contact_runs, run_probes, yaw_rate_deg_s
-from trainer.training import stub_args
+from trainer.instruments.probes import SteeredWalk, contact_runs, run_probes, yaw_rate_deg_s
+from trainer.runs.training import stub_args
 
 
 @pytest.fixture(scope="module")

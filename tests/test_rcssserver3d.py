@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from stub_client import printed_clock_after
 
-from trainer.rcssserver3d import (
+from trainer.engines.rcssserver3d import (
     TRIAL_RULES,
     Rcssserver3dError,
     Rcssserver3dInstall,
@@ -138,11 +138,11 @@ def test_trial_on_a_real_server_that_free_ran_and_got_unknown_commands() -> None
     """Sync mode free-runs until an agent joins (a monitor backlog of old frames), and unknown trainer
     commands are ignored: a trial after both is judged from its own start."""
     from agent.gait.gait_file import gait_to_dict, load_gait
-    from trainer.monitor_client import MonitorClient
-    from trainer.session import TrialSession
-    from trainer.training import DEFAULT_TEMPLATE
-    from trainer.trial_spec import PAPER_TRIAL
-    from trainer.worker import ServerAddress, WorkerSpec
+    from trainer.engines.monitor_client import MonitorClient
+    from trainer.engines.session import TrialSession
+    from trainer.runs.training import DEFAULT_TEMPLATE
+    from trainer.trials.trial_spec import PAPER_TRIAL
+    from trainer.workers.worker import ServerAddress, WorkerSpec
 
     with RealServer.start(REAL) as server:
         early = MonitorClient(server.host, server.monitor_port, timeout_s=5.0)
@@ -166,10 +166,10 @@ def test_trial_on_a_real_server_that_free_ran_and_got_unknown_commands() -> None
 def test_robots_whose_own_stand_pose_topples_them_are_placed_and_their_trials_judged() -> None:
     """The real monitor stream comes in bursts: a robot that stands in a deep crouch (the gait's own
     pose) and topples within the burst that showed it placed must count as placed, its trial a fall."""
-    from trainer.controllers import controller_template
-    from trainer.session import TrialSession
-    from trainer.trial_spec import PAPER_TRIAL
-    from trainer.worker import ServerAddress, WorkerSpec
+    from trainer.engines.session import TrialSession
+    from trainer.instruments.controllers import controller_template
+    from trainer.trials.trial_spec import PAPER_TRIAL
+    from trainer.workers.worker import ServerAddress, WorkerSpec
 
     genes = (30.0, -50.0, 10.0, -10.0, -20.0, 0.6)  # stands at hip 30, knee -50 deg: it sits down
     with RealServer.start(REAL) as server:
@@ -185,7 +185,7 @@ def test_robots_whose_own_stand_pose_topples_them_are_placed_and_their_trials_ju
 
 @needs_real
 def test_a_robot_placed_by_the_trainer_hangs_until_a_joint_moves() -> None:
-    from trainer.probes import run_probes
+    from trainer.instruments.probes import run_probes
 
     with RealServer.start(REAL) as server:
         r = run_probes(server.host, server.agent_port, server.monitor_port, ("move_hang",))["move_hang"]
@@ -236,8 +236,8 @@ def test_evaluate_and_train_start_their_own_real_servers(tmp_path: Path) -> None
 @needs_real
 def test_the_real_server_prints_the_32_bit_clock_the_stub_prints() -> None:
     """rcssserver3d's clock is a 32-bit float: around 101.39 s the printed steps go uneven, just as
-    server_stub.clock prints them (the reason the walk counts cycles: agent.behaviours.walk)."""
-    from server_stub.clock import ServerClock
+    server_stub.rules.clock prints them (the reason the walk counts cycles: agent.behaviours.walk)."""
+    from server_stub.rules.clock import ServerClock
 
     with RealServer.start(REAL) as server:
         seen = [t for t in printed_clock_after(server.host, server.agent_port, 101.6) if t >= 100.0]
@@ -255,7 +255,7 @@ def test_a_joint_pushed_into_its_stop_comes_back_on_the_real_server_as_on_the_st
     """The 0.7.3 stop rule ignores a command while the joint is at or past its stop, yet ODE's hard
     stop (bounce 1) keeps putting it back inside: the arm comes back at once (tests/test_probes.py
     checks the stub against the same figure)."""
-    from trainer.probes import run_probes
+    from trainer.instruments.probes import run_probes
 
     with RealServer.start(REAL) as server:
         r = run_probes(server.host, server.agent_port, server.monitor_port, ("stop_release",))["stop_release"]
@@ -266,7 +266,7 @@ def test_a_joint_pushed_into_its_stop_comes_back_on_the_real_server_as_on_the_st
 def test_a_rolled_and_a_dropped_ball_on_the_real_server_as_the_stub_is_checked_against() -> None:
     """SimSpark's ball drag stops a ball rolled at 1 m/s after 0.68 m and its bouncy contact sends a
     ball dropped from 1 m back up 0.345 m (tests/test_probes.py checks the stub against them)."""
-    from trainer.probes import run_probes
+    from trainer.instruments.probes import run_probes
 
     with RealServer.start(REAL) as server:
         r = run_probes(server.host, server.agent_port, server.monitor_port, ("ball_roll", "ball_bounce"))
@@ -280,7 +280,7 @@ def test_a_quick_shuffle_lets_each_foot_go_on_the_real_server_as_on_the_stub() -
     """ODE's stiff contacts let a lifting foot go at once: in the quick shuffle both feet touch in
     8-11 % of the cycles and a foot's contact lasts about 3.5 cycles (tests/test_probes.py checks
     the stub against the same figures)."""
-    from trainer.probes import run_probes
+    from trainer.instruments.probes import run_probes
 
     with RealServer.start(REAL) as server:
         r = run_probes(server.host, server.agent_port, server.monitor_port,
@@ -295,10 +295,10 @@ def test_a_real_trial_starts_from_a_robot_standing_on_the_ground_not_hanging_whe
     """The move leaves the robot at z 0.4 until a hinge moves; the settle's nudge wakes it, so the walk
     starts standing (torso about 0.375 m), as on the stub, and not with a 2.5 cm drop."""
     from agent.gait.gait_file import gait_to_dict, load_gait
-    from trainer.session import TrialSession
-    from trainer.training import DEFAULT_TEMPLATE
-    from trainer.trial_spec import PAPER_TRIAL
-    from trainer.worker import ServerAddress, WorkerSpec
+    from trainer.engines.session import TrialSession
+    from trainer.runs.training import DEFAULT_TEMPLATE
+    from trainer.trials.trial_spec import PAPER_TRIAL
+    from trainer.workers.worker import ServerAddress, WorkerSpec
 
     with RealServer.start(REAL) as server:
         gait = load_gait(DEFAULT_TEMPLATE)
@@ -341,10 +341,10 @@ def _logged(run: Path) -> list[dict]:
 @needs_real
 def test_an_own_real_server_that_dies_is_reaped_and_replaced_and_the_trial_walked_there(tmp_path: Path) -> None:
     from agent.gait.gait_file import gait_to_dict, load_gait
-    from trainer.session import TrialSession
-    from trainer.training import DEFAULT_TEMPLATE
-    from trainer.trial_spec import PAPER_TRIAL
-    from trainer.worker import WorkerSpec
+    from trainer.engines.session import TrialSession
+    from trainer.runs.training import DEFAULT_TEMPLATE
+    from trainer.trials.trial_spec import PAPER_TRIAL
+    from trainer.workers.worker import WorkerSpec
 
     gait = load_gait(DEFAULT_TEMPLATE)
     session = TrialSession(WorkerSpec(trial=PAPER_TRIAL.with_duration(1.0), gait_template=gait_to_dict(gait),

@@ -1,4 +1,4 @@
-"""Offscreen rendering (server_stub/render.py, trainer/render.py, ``tfswalk render``, ``stub --render-dir``).
+"""Offscreen rendering (server_stub/render.py, trainer/extras/render.py, ``tfswalk render``, ``stub --render-dir``).
 
 GL tests skip with the reason when no offscreen backend (EGL/OSMesa) works here; the video test
 also skips without the ``render`` extra (imageio + Pillow).
@@ -28,7 +28,7 @@ from server_stub.render import (
     part_colour,
     write_png,
 )
-from trainer.trial_spec import RUN_TRIAL
+from trainer.trials.trial_spec import RUN_TRIAL
 
 W, H = 160, 120
 
@@ -202,7 +202,7 @@ def test_render_trial_writes_a_gif_at_sim_speed(gl_backend: str, tmp_path: Path)
     pytest.importorskip("PIL", reason="the 'render' extra (Pillow) is not installed")
     import imageio.v3 as iio
 
-    from trainer.render import PREROLL_S, render_trial
+    from trainer.extras.render import PREROLL_S, render_trial
 
     out = tmp_path / "walk.gif"
     s = render_trial(load_gait(starter_gait_path()), out, RUN_TRIAL, duration_s=0.4, fps=10, width=W, height=H)
@@ -216,7 +216,7 @@ def test_a_gif_stores_the_real_frame_interval(tmp_path: Path) -> None:
     """Every 3rd cycle is 60 ms of sim time: a GIF must store 6/100 s (round(1000 / 17) = 59 ms became 5)."""
     pytest.importorskip("imageio", reason="the 'render' extra (imageio) is not installed")
     pytest.importorskip("PIL", reason="the 'render' extra (Pillow) is not installed")
-    from trainer.render import _Writer
+    from trainer.extras.render import _Writer
 
     out = tmp_path / "t.gif"
     writer = _Writer(out, "gif", 50 / 3, frame_ms=60)

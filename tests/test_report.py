@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from trainer.checkpoint import EvaluationRecord
-from trainer.ga import GenerationStats
-from trainer.report import (
+from trainer.optimisers.ga import GenerationStats
+from trainer.runs.checkpoint import EvaluationRecord
+from trainer.runs.report import (
     ProgressBar,
     ProgressGroup,
     format_generation_line,

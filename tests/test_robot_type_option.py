@@ -167,7 +167,7 @@ def test_compare_walks_the_given_type_on_both_servers(tmp_path: Path) -> None:
 
 
 def test_the_probes_run_a_robot_of_the_given_type(monkeypatch: pytest.MonkeyPatch) -> None:
-    from trainer import probes
+    from trainer.instruments import probes
 
     seen: list[int] = []
 
@@ -202,7 +202,7 @@ def test_play_takes_a_robot_type() -> None:
 
 # --------------------------------------------------------------------------- the real server
 def _has_rcssserver3d() -> bool:
-    from trainer.rcssserver3d import Rcssserver3dError, find_rcssserver3d
+    from trainer.engines.rcssserver3d import Rcssserver3dError, find_rcssserver3d
 
     try:
         inst = find_rcssserver3d()
@@ -227,7 +227,7 @@ def test_training_on_dask_walks_the_configured_type_as_the_local_pool_does(tmp_p
     pytest.importorskip("distributed")
     import io
 
-    from trainer.training import TrainConfig, run_training
+    from trainer.runs.training import TrainConfig, run_training
 
     def evaluations(robot_type: int, backend: str) -> list[tuple[list[float], float]]:
         out = tmp_path / f"{backend}{robot_type}"

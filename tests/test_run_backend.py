@@ -18,9 +18,9 @@ import yaml
 from click.testing import CliRunner
 
 from agent.cli import main
-from trainer.checkpoint import ResultsDir, ResultsDirError
-from trainer.training import TrainConfig, backends_report, run_training
-from trainer.worker import EvalTask, WorkerSpec
+from trainer.runs.checkpoint import ResultsDir, ResultsDirError
+from trainer.runs.training import TrainConfig, backends_report, run_training
+from trainer.workers.worker import EvalTask, WorkerSpec
 
 TINY = dict(population=4, generations=2, trial_duration_s=1.0, final_candidates=2, final_repeats=3, seed=5)
 
@@ -66,10 +66,11 @@ class FakePool:
 
 @pytest.fixture()
 def fake_pool(monkeypatch: pytest.MonkeyPatch) -> type[FakePool]:
-    import trainer.cluster
+    import trainer.workers.cluster
 
     FakePool.made, FakePool.answered, FakePool.stop_after = [], 0, None
-    monkeypatch.setattr(trainer.cluster, "make_pool", lambda backend, specs, address, timeout_s: FakePool(specs))
+    monkeypatch.setattr(trainer.workers.cluster, "make_pool",
+                        lambda backend, specs, address, timeout_s: FakePool(specs))
     return FakePool
 
 

@@ -1,4 +1,4 @@
-"""The real server's 32-bit clock (server_stub.clock) and how the agent counts cycles on it."""
+"""The real server's 32-bit clock (server_stub.rules.clock) and how the agent counts cycles on it."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import pytest
 from stub_client import printed_clock_after
 
 from agent.protocol.timing import cycles_between
-from server_stub.clock import ServerClock, uneven_steps
+from server_stub.rules.clock import ServerClock, uneven_steps
 
 
 def test_the_clock_prints_the_uneven_steps_rcssserver3d_prints() -> None:
@@ -34,7 +34,7 @@ def test_the_stubs_agent_port_prints_the_32_bit_clock() -> None:
     """An agent on the stub reads the real server's stamps (test_rcssserver3d checks those on
     rcssserver3d 0.7.3): 101.36, 101.38, 101.39 after 5070 cycles."""
     from server_stub.launcher import StubProcess
-    from trainer.training import stub_args
+    from trainer.runs.training import stub_args
 
     with StubProcess.start(extra_args=stub_args()) as stub:
         seen = printed_clock_after(stub.host, stub.agent_port, 101.45)

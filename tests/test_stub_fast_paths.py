@@ -18,10 +18,9 @@ import pytest
 from agent.protocol.perception_text import template_for_type
 from agent.protocol.scene_graph.writer import AgentSceneInfo, SceneGraphWriter, _format_rows
 from agent.robot_types import joint_by_effector, joints_for_type
-from server_stub.agent_port import AgentConnection
-from server_stub.agent_record import AgentRecord
-from server_stub.physics.world import NaoWorld
-from server_stub.vision import (
+from server_stub.network.agent_port import AgentConnection
+from server_stub.network.agent_record import AgentRecord
+from server_stub.perception.vision import (
     BALL_NAME,
     FIELD_LINES_M,
     LANDMARKS_M,
@@ -32,6 +31,7 @@ from server_stub.vision import (
     clip_segments,
     see_text,
 )
+from server_stub.physics.world import NaoWorld
 
 
 # --------------------------------------------------------------------------- foot forces
@@ -316,7 +316,7 @@ def test_delta_in_one_format_matches_row_by_row_formatting() -> None:
 def test_vision_sensor_on_pose_arrays_gives_the_text_of_the_pose_dicts() -> None:
     from types import SimpleNamespace
 
-    from server_stub.vision import VisionSensor
+    from server_stub.perception.vision import VisionSensor
 
     w = NaoWorld()
     rids = [w.add_robot(0, (0.0, 0.0, 0.4), -90.0), w.add_robot(4, (1.0, 0.5, 0.4), 30.0)]

@@ -7,13 +7,13 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pytest
 
-from server_stub.agent_port import BeamRequest
-from server_stub.agent_record import AgentRecord
 from server_stub.config import StubConfig
-from server_stub.game_state import StubGameState
-from server_stub.hearing import HEAR_DISTANCE_M, hears_for
-from server_stub.placement import beam_pose, init_yaw_deg
-from server_stub.teams import MAX_UNUM, claim_unum, init_position, release_team
+from server_stub.network.agent_port import BeamRequest
+from server_stub.network.agent_record import AgentRecord
+from server_stub.perception.hearing import HEAR_DISTANCE_M, hears_for
+from server_stub.rules.game_state import StubGameState
+from server_stub.rules.placement import beam_pose, init_yaw_deg
+from server_stub.rules.teams import MAX_UNUM, claim_unum, init_position, release_team
 
 
 def _rec(aid: int, side: str | None, unum: int | None, team: str | None = "T", robot: int | None = 0) -> AgentRecord:

@@ -12,7 +12,7 @@ from agent.behaviours.walk import WalkBehaviour
 from agent.gait.gait_file import load_gait
 from agent.loop import AgentConfig, AgentSession
 from server_stub.launcher import StubProcess
-from trainer.monitor_client import MonitorClient
+from trainer.engines.monitor_client import MonitorClient
 
 
 @pytest.fixture()

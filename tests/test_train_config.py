@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from trainer.cli import evaluate, train
-from trainer.training import TRAINING_STUB_PHYSICS, TrainConfig, load_template, stub_args, worker_specs
+from trainer.commands.train_evaluate import evaluate, train
+from trainer.runs.training import TRAINING_STUB_PHYSICS, TrainConfig, load_template, stub_args, worker_specs
 
 GAIT = str(Path(__file__).resolve().parent.parent / "gaits" / "paper-ga.yaml")
 
@@ -95,9 +95,9 @@ def test_evaluate_walks_on_a_stub_with_the_step_asked_for() -> None:
 
 
 def test_the_engines_have_one_list_and_one_default_everywhere() -> None:
-    from trainer.compare import SideSpec
-    from trainer.trial_spec import PAPER_TRIAL
-    from trainer.worker_spec import DEFAULT_ENGINE, ENGINES, WorkerSpec
+    from trainer.instruments.compare import SideSpec
+    from trainer.trials.trial_spec import PAPER_TRIAL
+    from trainer.workers.worker_spec import DEFAULT_ENGINE, ENGINES, WorkerSpec
 
     assert DEFAULT_ENGINE in ENGINES
     assert TrainConfig().engine == SideSpec(server="stub").engine == DEFAULT_ENGINE

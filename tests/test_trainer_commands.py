@@ -8,8 +8,8 @@ import logging
 import numpy as np
 import pytest
 
-from server_stub.game_state import StubGameState
-from server_stub.trainer_commands import TrainerCommands
+from server_stub.rules.game_state import StubGameState
+from server_stub.rules.trainer_commands import TrainerCommands
 
 
 class _Rec:

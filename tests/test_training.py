@@ -14,10 +14,10 @@ from pathlib import Path
 import pytest
 
 from agent.gait.gait_file import gait_to_dict, load_gait
-from trainer.pool import WorkerPool
-from trainer.training import TrainConfig, run_training
-from trainer.trial_spec import PAPER_TRIAL
-from trainer.worker import EvalTask, WorkerSpec
+from trainer.runs.training import TrainConfig, run_training
+from trainer.trials.trial_spec import PAPER_TRIAL
+from trainer.workers.pool import WorkerPool
+from trainer.workers.worker import EvalTask, WorkerSpec
 
 SMALL = dict(population=6, generations=3, trial_duration_s=1.0, workers=2, final_repeats=2, seed=7)
 
@@ -57,7 +57,7 @@ def test_a_small_run_writes_every_result_a_person_wants(uninterrupted: Path) -> 
 
 
 def _record(generation: int, individual: int, genes: tuple[float, ...], fitness: float):  # type: ignore[no-untyped-def]
-    from trainer.checkpoint import EvaluationRecord
+    from trainer.runs.checkpoint import EvaluationRecord
 
     return EvaluationRecord(generation=generation, individual=individual, repeat=0, genes=genes, fitness=fitness,
                             distance_m=0.0, deviation_m=0.0, fell=False, fall_time_s=None, sim_time_s=1.0,
@@ -65,7 +65,7 @@ def _record(generation: int, individual: int, genes: tuple[float, ...], fitness:
 
 
 def test_the_final_candidates_are_the_optimisers_best_then_the_last_generation_by_mean_fitness() -> None:
-    from trainer.training import final_candidates
+    from trainer.runs.training import final_candidates
 
     a, b, c, d = (1.0,) * 6, (2.0,) * 6, (3.0,) * 6, (4.0,) * 6
     records = [_record(0, 0, d, 99.0),  # an earlier generation: not a candidate (unless the best)
@@ -76,7 +76,7 @@ def test_the_final_candidates_are_the_optimisers_best_then_the_last_generation_b
 
 
 def test_the_final_pick_is_the_best_mean_not_the_luckiest_trial() -> None:
-    from trainer.training import pick_final
+    from trainer.runs.training import pick_final
 
     lucky = [{"fitness": 40.0}, {"fitness": 2.0}, {"fitness": 3.0}]
     steady = [{"fitness": 30.0}, {"fitness": 31.0}, {"fitness": 29.0}]
@@ -86,7 +86,7 @@ def test_the_final_pick_is_the_best_mean_not_the_luckiest_trial() -> None:
 
 
 def test_the_final_pick_prefers_a_gait_that_never_fell_to_a_better_mean_that_sometimes_did() -> None:
-    from trainer.training import pick_final
+    from trainer.runs.training import pick_final
 
     fast_but_falls = [{"fitness": 52.0, "fell": False}, {"fitness": 50.0, "fell": False},
                       {"fitness": 20.0, "fell": True}]
@@ -165,7 +165,7 @@ def test_genes_walked_before_from_the_same_start_are_not_walked_again(uninterrup
 # 32-bit clock, agent.protocol.timing.cycles_between), the stop rule got its 3-degree allowance and impratio 0.15;
 # again when the contacts got their damping ratio 1.1 and impratio 0.12 (the contact timing of a walk) and
 # the training template its heading hold (agent/gait/train-template.yaml); again when training went back to the
-# open-loop starter template on ODE's friction rows (trainer.training.TRAINING_STUB_PHYSICS, contact_law=fds).
+# open-loop starter template on ODE's friction rows (trainer.runs.training.TRAINING_STUB_PHYSICS, contact_law=fds).
 PAPER_GA_BEFORE_SHA256 = "f833c7d14bcd5700dc036af50405430c081fc314cf0936af47d681cbb9218d26"
 PAPER_GA_BEFORE_FITNESS = [0.32558731739734437, 0.28966629291306983, 0.16252849365572977, -0.005409366876078299,
                            0.32558731739734437, 0.28966629291306983, 0.31911729034948755, 0.28966629291306983]

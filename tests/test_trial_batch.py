@@ -1,4 +1,4 @@
-"""A batch of trials (trainer/trial_batch.py) and the commands on it: the same results, bit for bit,
+"""A batch of trials (trainer/workers/trial_batch.py) and the commands on it: the same results, bit for bit,
 whatever the engine and however many workers walk them, in task order."""
 
 from __future__ import annotations
@@ -10,10 +10,10 @@ from click.testing import CliRunner
 
 from agent.cli import main
 from agent.gait.gait_file import gait_to_dict, load_gait, starter_gait_path
-from trainer.training import jitter_for, stub_args
-from trainer.trial_batch import batch_workers, walk_batch
-from trainer.trial_spec import PAPER_TRIAL
-from trainer.worker import EvalTask, ServerAddress, WorkerSpec
+from trainer.runs.training import jitter_for, stub_args
+from trainer.trials.trial_spec import PAPER_TRIAL
+from trainer.workers.trial_batch import batch_workers, walk_batch
+from trainer.workers.worker import EvalTask, ServerAddress, WorkerSpec
 
 STARTER = load_gait(starter_gait_path())
 WILD = (0.0, -10.0, 40.0, -40.0, -30.0, 0.9)  # falls within a second or two

@@ -8,9 +8,9 @@ from __future__ import annotations
 import pytest
 
 from agent.gait.gait_file import gait_to_dict, load_gait
-from trainer.session import TrialSession
-from trainer.trial_spec import PAPER_TRIAL, RUN_TRIAL
-from trainer.worker import WorkerSpec
+from trainer.engines.session import TrialSession
+from trainer.trials.trial_spec import PAPER_TRIAL, RUN_TRIAL
+from trainer.workers.worker import WorkerSpec
 
 STARTER = load_gait("gaits/starter.yaml")
 WILD = (0.0, -10.0, 40.0, -40.0, -30.0, 0.9)  # falls within a second or two
@@ -98,7 +98,7 @@ def test_the_run_challenge_trial_scores_speed_from_the_start_line() -> None:
 
 def test_the_run_challenge_counts_feet_off_the_ground_over_every_perception_of_the_run(monkeypatch) -> None:
     """One FRP sample per agent cycle up to the last judged frame, however monitor frames interleave."""
-    import trainer.judges as judges_module
+    import trainer.trials.judges as judges_module
 
     counted: list[int] = []
     real = judges_module.feet_off_ground_fraction
@@ -126,7 +126,7 @@ def _served_stub(*args: str):
 
 
 def test_the_real_server_path_places_checks_and_walks_on_a_server_given_by_address() -> None:
-    from trainer.worker import ServerAddress
+    from trainer.workers.worker import ServerAddress
 
     with _served_stub() as stub:  # used as if it were an rcssserver3d: move + settle, no extensions
         spec = WorkerSpec(trial=PAPER_TRIAL.with_duration(1.0), gait_template=gait_to_dict(STARTER),
@@ -140,8 +140,8 @@ def test_the_real_server_path_places_checks_and_walks_on_a_server_given_by_addre
 
 
 def test_a_server_in_real_time_mode_is_refused_with_the_setting_to_change() -> None:
-    from trainer.session import ServerSettingsError
-    from trainer.worker import ServerAddress
+    from trainer.engines.session import ServerSettingsError
+    from trainer.workers.worker import ServerAddress
 
     with _served_stub("--realtime") as stub:
         spec = WorkerSpec(trial=PAPER_TRIAL.with_duration(1.0), gait_template=gait_to_dict(STARTER),
@@ -208,8 +208,8 @@ class _SettleScript:
 
 @pytest.mark.parametrize(("downs", "placements"), [(0, 1), (1, 2), (2, 3), (5, 3)])
 def test_a_real_server_robot_down_after_its_settle_is_placed_again(downs: int, placements: int) -> None:
-    from trainer.session import SETTLE_ATTEMPTS
-    from trainer.worker import ServerAddress
+    from trainer.engines.session import SETTLE_ATTEMPTS
+    from trainer.workers.worker import ServerAddress
 
     spec = WorkerSpec(trial=PAPER_TRIAL, gait_template=gait_to_dict(STARTER),
                       server=ServerAddress("127.0.0.1", 3100, 3200))
@@ -226,8 +226,8 @@ def test_a_real_server_robot_down_after_its_settle_is_placed_again(downs: int, p
                                                            (False, None, False)])
 def test_a_real_server_trial_that_falls_before_the_gait_could_fell_it_counts_as_a_bad_start(
         fell: bool, fall_time_s: float | None, down: bool) -> None:
-    from trainer.fitness import TrialResult
-    from trainer.session import _down_at_start
+    from trainer.engines.session import _down_at_start
+    from trainer.trials.fitness import TrialResult
 
     r = TrialResult.from_dict({"fitness": 0.0, "distance_m": 0.0, "deviation_m": 0.0, "fell": fell,
                                "fall_time_s": fall_time_s, "sim_time_s": fall_time_s or 77.0})

@@ -12,7 +12,7 @@ import pytest
 
 from agent.protocol.scene_graph.writer import body_part_names
 from agent.protocol.sexp import parse
-from server_stub.vision import LANDMARKS_M, VisionSensor, clip_segments, see_text
+from server_stub.perception.vision import LANDMARKS_M, VisionSensor, clip_segments, see_text
 
 FIXTURES = Path(__file__).parent / "fixtures"
 

@@ -351,7 +351,7 @@ def test_the_gait_clock_steps_one_cycle_per_perception_on_the_real_servers_uneve
     0.01, the 32-bit clock) 21 s in; the gait phase still advances by exactly omega each cycle.
     (Timed by ``round((t - t0) / 0.02)`` it stalled and skipped a cycle in turn from there on,
     which shook the robot until it fell, 20-40 s into the first trial on a new server.)"""
-    from server_stub.clock import ServerClock
+    from server_stub.rules.clock import ServerClock
 
     g = _gait()
     clock = ServerClock()

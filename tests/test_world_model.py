@@ -29,7 +29,7 @@ def test_rates_are_finite_differences_over_sim_time() -> None:
 def test_the_real_servers_uneven_clock_steps_count_as_whole_cycles() -> None:
     """rcssserver3d's 32-bit clock prints 101.36, 101.38, 101.39 (a step of 0.01) where 101.40 is
     due; a joint turning 1 deg per cycle still turns at 50 deg/s, and the cycle count goes on by one."""
-    from server_stub.clock import ServerClock
+    from server_stub.rules.clock import ServerClock
 
     clock, w = ServerClock(), WorldModel()
     for _ in range(5060):

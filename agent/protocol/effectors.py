@@ -128,7 +128,7 @@ def written_speed_limit(max_speed_rad_s: float) -> float:
 def clamp_hinge_speed(speed_rad_s: float, limit_rad_s: float) -> float:
     """``speed_rad_s`` clamped to +-``limit_rad_s`` (a :func:`written_speed_limit`); +-inf clamps,
     nan -> :class:`EffectorError`. The one clamp of a hinge command: :func:`hinge_commands` writes
-    it and the trainer's in-process engine (``trainer.inprocess.wire_speeds``) applies it."""
+    it and the trainer's in-process engine (``trainer.engines.inprocess.wire_speeds``) applies it."""
     if speed_rad_s > limit_rad_s:
         return limit_rad_s
     if speed_rad_s < -limit_rad_s:

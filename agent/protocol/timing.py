@@ -24,7 +24,7 @@ def cycles_between(earlier_s: float, later_s: float, cycle_s: float = CYCLE_S) -
     The real server keeps its clock in a 32-bit float (``SimulationServer::mSimTime +=
     0.02f``) and prints it with 2 decimals, so after about 100 s of server time a printed step
     is sometimes 0.01 or 0.03 s instead of 0.02 (first at 101.39 s, then 148.96, 195.79, ...:
-    ``server_stub.clock``). A step counts as ``floor(dt / cycle + 1/4)`` cycles (0.01 and 0.03
+    ``server_stub.rules.clock``). A step counts as ``floor(dt / cycle + 1/4)`` cycles (0.01 and 0.03
     are one, 0.04 two), never as half a cycle: clocks and rates built on cycles do not jitter
     where the printed times do.
     """

@@ -12,7 +12,7 @@ World coordinates in metres, angles in degrees.
 name wherever they stand, the agent command's parts are read in the fixed order pos, move,
 battery, temperature, and a malformed command raises :class:`TrainerCommandSyntaxError` (the
 server ignores it). What a command does to the game is the server's business
-(``server_stub.trainer_commands``); this module knows only the wire format.
+(``server_stub.rules.trainer_commands``); this module knows only the wire format.
 
 Yaw conventions: the ``move`` ROT sets the torso rotation to Rz(ROT): **ROT = 0 faces world +y,
 ROT = -90 faces +x**. Headings (``heading_deg``, the monitor snapshots' ``yaw_deg``) use 0 = facing

@@ -257,7 +257,7 @@ def _format_rows(rows: np.ndarray) -> list[str]:
 
 
 class GameStateLike(Protocol):
-    """The part of :class:`server_stub.game_state.StubGameState` the predicate writer reads."""
+    """The part of :class:`server_stub.rules.game_state.StubGameState` the predicate writer reads."""
 
     game_time_s: float
     half: int

@@ -1,0 +1,1 @@
+"""The stub's sockets and ports: listeners, agent-port connections, the monitor port."""

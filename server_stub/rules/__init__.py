@@ -1,0 +1,1 @@
+"""rcssserver3d's world rules around the physics: clock, game state, teams, placement, trainer commands."""

@@ -1,0 +1,1 @@
+"""The trainer's command-line commands (``tfswalk train``, ``evaluate``, ``compare``, ``play``, ``render``)."""

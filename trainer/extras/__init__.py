@@ -1,0 +1,1 @@
+"""Beside training: the Gymnasium environment and video rendering of a trial."""
