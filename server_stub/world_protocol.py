@@ -1,7 +1,7 @@
 """``World``: what the stub's server, monitor port, vision and trainer commands need from the world.
 
 Two implementations: :class:`server_stub.physics.world.NaoWorld` (MuJoCo) and the kinematic
-test fake ``tests/stub_fake_world.py``; ``tests/test_world_protocol.py`` checks that both have
+test fake ``tests/stub_fake_world.py``; ``tests/server_stub/test_world_protocol.py`` checks that both have
 every member with the same parameters. Code that takes a world takes a ``World`` and calls it
 directly (no ``hasattr`` probing).
 

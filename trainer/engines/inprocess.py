@@ -25,7 +25,7 @@ and any in-process training path. What it reproduces of a trial on the trainer's
   more than 5 mm, 6 significant digits; the game time written the same way).
 
 So a trial here is the trial ``TrialSession`` walks on the trainer's own stub, bit for bit
-(``tests/test_inprocess.py``; the committed paper run's trials included). One thing differs
+(``tests/trainer/test_inprocess.py``; the committed paper run's trials included). One thing differs
 and does not show: the stub's sim clock counts every cycle the server ran before the trial,
 this one counts from the first :meth:`InProcessTrial.start`; the joint rates (finite
 differences over the 2-decimal times) then differ in the last bits, which the commands'

@@ -4,7 +4,7 @@
 (``evaluate(genes, jitter)``, ``use_physics(variant)``, ``restart()``, ``close()``, ``spec``) and
 walks each trial with :class:`trainer.engines.inprocess.InProcessTrial`: the same NaoWorld, walk behaviour,
 start, one-cycle delay and judge as the socket trial on the trainer's own stub, bit for bit
-(``tests/test_inprocess.py``, ``tests/test_inprocess_session.py``), without the sockets, the
+(``tests/trainer/test_inprocess.py``, ``tests/trainer/test_inprocess_session.py``), without the sockets, the
 perception text and the monitor frames. ``tfswalk train`` uses it for its own stubs by default
 (``--engine socket`` walks over sockets; given servers always do).
 

@@ -4,7 +4,7 @@ The one place the commands that walk a known list of trials (``tfswalk evaluate`
 of ``tfswalk compare``) run them: trials on the trainer's own stub go to a
 :class:`trainer.workers.pool.WorkerPool` of up to ``workers`` processes (default one per core), each a
 worker as in training (``spec.engine`` ``inprocess``: the trial in the worker's own process,
-the same results bit for bit as over sockets on a stub: ``tests/test_inprocess.py``); a
+the same results bit for bit as over sockets on a stub: ``tests/trainer/test_inprocess.py``); a
 given server takes one agent at a time, so its trials run one after the other in this
 process. A batch of one trial, or ``workers`` 1, runs in this process too (no process start).
 

@@ -12,7 +12,7 @@ from click.testing import CliRunner
 from trainer.commands.train_evaluate import evaluate, train
 from trainer.runs.training import TRAINING_STUB_PHYSICS, TrainConfig, load_template, stub_args, worker_specs
 
-GAIT = str(Path(__file__).resolve().parent.parent / "gaits" / "paper-ga.yaml")
+GAIT = str(Path(__file__).resolve().parents[2] / "gaits" / "paper-ga.yaml")
 
 
 def test_a_config_takes_each_setting_with_its_own_type() -> None:

@@ -15,7 +15,7 @@ from server_stub.config import StubConfig
 from server_stub.launcher import InProcessStub, StubProcess
 from trainer.instruments.handshake_probe import PATTERNS, pattern_digest, run_pattern, summarise
 
-FIXTURES = Path(__file__).parent / "fixtures" / "handshake"
+FIXTURES = Path(__file__).parents[1] / "fixtures" / "handshake"
 
 
 def recorded(name: str) -> dict:

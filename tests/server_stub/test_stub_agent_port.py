@@ -13,7 +13,7 @@ from stub_client import NUMBER, Client, Harness, fake_stub, hj, now_of, top_name
 from agent.protocol import sexp
 from agent.protocol.effectors import parse_effector_frame as parse_agent_frame
 
-FIXTURES = Path(__file__).parent / "fixtures"
+FIXTURES = Path(__file__).parents[1] / "fixtures"
 
 
 def captured(name: str = "agent_perceptors.txt") -> list[str]:

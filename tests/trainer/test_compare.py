@@ -91,11 +91,11 @@ def test_bad_gait_set_files_are_named(tmp_path: Path) -> None:
 
 
 def test_a_gait_file_is_a_set_of_one() -> None:
-    s = load_gait_set(Path(__file__).resolve().parent.parent / "gaits" / "starter.yaml")
+    s = load_gait_set(Path(__file__).resolve().parents[2] / "gaits" / "starter.yaml")
     assert isinstance(s, GaitSet) and len(s.gaits) == 1 and isinstance(s.gaits[0], NamedGenes)
 
 
 def test_committed_gait_sets_load() -> None:
-    folder = Path(__file__).resolve().parent.parent / "gaits" / "sets"
+    folder = Path(__file__).resolve().parents[2] / "gaits" / "sets"
     sets = [load_gait_set(p) for p in sorted(folder.glob("*.yaml"))]
     assert len(sets) >= 4 and all(len(s.gaits) >= 10 for s in sets)

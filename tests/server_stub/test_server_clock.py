@@ -6,6 +6,7 @@ import pytest
 from stub_client import printed_clock_after
 
 from agent.protocol.timing import cycles_between
+from server_stub.launcher import StubProcess
 from server_stub.rules.clock import ServerClock, uneven_steps
 
 
@@ -30,14 +31,10 @@ def test_cycles_between_printed_stamps_are_whole_cycles(earlier: float, later: f
     assert cycles_between(earlier, later) == cycles
 
 
-def test_the_stubs_agent_port_prints_the_32_bit_clock() -> None:
+def test_the_stubs_agent_port_prints_the_32_bit_clock(quiet_stub: StubProcess) -> None:
     """An agent on the stub reads the real server's stamps (test_rcssserver3d checks those on
     rcssserver3d 0.7.3): 101.36, 101.38, 101.39 after 5070 cycles."""
-    from server_stub.launcher import StubProcess
-    from trainer.runs.training import stub_args
-
-    with StubProcess.start(extra_args=stub_args()) as stub:
-        seen = printed_clock_after(stub.host, stub.agent_port, 101.45)
+    seen = printed_clock_after(quiet_stub.host, quiet_stub.agent_port, 101.45)
     assert [101.36, 101.38, 101.39, 101.41] == [t for t in seen if 101.355 < t < 101.415]
     steps = {round(b - a, 2) for a, b in zip(seen, seen[1:], strict=False) if a >= 100.0}
     assert steps == {0.01, 0.02}

@@ -21,7 +21,7 @@ from trainer.runs.training import stub_args
 from trainer.trials.trial_spec import PAPER_TRIAL
 from trainer.workers.worker import WorkerSpec
 
-RUN = Path(__file__).resolve().parent.parent / "docs" / "paper-ga-calibrated" / "evaluations.jsonl.gz"
+RUN = Path(__file__).resolve().parents[2] / "docs" / "paper-ga-calibrated" / "evaluations.jsonl.gz"
 RUN_TEMPLATE = RUN.parent / "template.yaml"  # the template the run filled with its genes
 
 pytestmark = pytest.mark.skipif(

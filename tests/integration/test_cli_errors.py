@@ -20,7 +20,7 @@ from trainer.runs.checkpoint import ResultsDir
 from trainer.runs.training import TrainConfig
 from trainer.workers.worker import ServerAddress
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 STARTER = ROOT / "gaits" / "starter.yaml"
 TINY = ["--generations", "2", "--population", "2", "--trial-duration", "0.2", "--workers", "1",
         "--final-repeats", "1"]

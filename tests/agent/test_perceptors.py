@@ -18,7 +18,7 @@ from agent.protocol.perceptors import (
     play_mode_index,
 )
 
-FIXTURES = Path(__file__).parent / "fixtures"
+FIXTURES = Path(__file__).parents[1] / "fixtures"
 FRAMES = (FIXTURES / "agent_perceptors.txt").read_text().splitlines()
 HETERO4 = [ln for ln in (FIXTURES / "agent_perceptors_hetero4.txt").read_text().splitlines() if ln.startswith("(")]
 
@@ -204,7 +204,7 @@ def test_random_bytes_raise_only_protocol_errors(data: bytes) -> None:
 def test_a_lazily_parsed_see_block_gives_the_same_vision_on_demand() -> None:
     from agent.protocol.perceptors import parse_perception as parse_p
 
-    frames = [ln for ln in (Path(__file__).parent / "fixtures" / "agent_perceptors.txt").read_text().splitlines()
+    frames = [ln for ln in (Path(__file__).parents[1] / "fixtures" / "agent_perceptors.txt").read_text().splitlines()
               if "(See" in ln]
     assert frames
     for frame in frames:
@@ -219,7 +219,7 @@ def test_the_world_model_builds_a_lazy_see_block_when_read() -> None:
     from agent.protocol.perceptors import parse_perception as parse_p
     from agent.world_model import WorldModel
 
-    frame = next(ln for ln in (Path(__file__).parent / "fixtures" / "agent_perceptors.txt").read_text().splitlines()
+    frame = next(ln for ln in (Path(__file__).parents[1] / "fixtures" / "agent_perceptors.txt").read_text().splitlines()
                  if "(See" in ln)
     world = WorldModel(0)
     world.update(parse_p(frame, vision=False))

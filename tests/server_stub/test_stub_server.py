@@ -13,7 +13,7 @@ from server_stub.config import StubConfig
 from server_stub.launcher import InProcessStub, find_free_port
 from server_stub.server import init_position
 
-FIXTURES = Path(__file__).parent / "fixtures"
+FIXTURES = Path(__file__).parents[1] / "fixtures"
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,7 @@ import pytest
 from agent.protocol.perceptors import parse_perception
 from agent.world_model import WorldModel
 
-FRAMES = (Path(__file__).parent / "fixtures" / "agent_perceptors.txt").read_text().splitlines()
+FRAMES = (Path(__file__).parents[1] / "fixtures" / "agent_perceptors.txt").read_text().splitlines()
 
 
 def _frame(t: float, angle: float) -> str:

@@ -18,7 +18,7 @@ from agent.protocol.framing import ConnectionClosed, FramedConnection, encode_fr
 from agent.protocol.sexp import parse
 from agent.world_model import WorldModel
 
-FRAMES = (Path(__file__).parent / "fixtures" / "agent_perceptors.txt").read_text().splitlines()
+FRAMES = (Path(__file__).parents[1] / "fixtures" / "agent_perceptors.txt").read_text().splitlines()
 _NOW_RE = re.compile(r"\(now [^)]+\)")
 
 

@@ -24,7 +24,7 @@ from agent.gait.gait_file import (
 from agent.robot_types import ROBOT_TYPES, place_height_m
 from server_stub.physics.world import NaoWorld
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 PAPER_GA = REPO / "gaits" / "paper-ga.yaml"
 
 

@@ -17,7 +17,7 @@ from trainer.workers.worker import EvalTask, ServerAddress, WorkerSpec
 
 STARTER = load_gait(starter_gait_path())
 WILD = (0.0, -10.0, 40.0, -40.0, -30.0, 0.9)  # falls within a second or two
-GAIT_FILE = str(Path(__file__).resolve().parent.parent / "gaits" / "starter.yaml")
+GAIT_FILE = str(Path(__file__).resolve().parents[2] / "gaits" / "starter.yaml")
 
 
 def _spec(engine: str) -> WorkerSpec:

@@ -28,7 +28,7 @@ from trainer.runs.training import stub_args
 from trainer.trials.trial_spec import PAPER_TRIAL, RUN_TRIAL
 
 STARTER = load_gait(starter_gait_path())
-PAPER_RUN = Path(__file__).resolve().parent.parent / "docs" / "paper-ga-calibrated" / "evaluations.jsonl.gz"
+PAPER_RUN = Path(__file__).resolve().parents[2] / "docs" / "paper-ga-calibrated" / "evaluations.jsonl.gz"
 WILD = (0.0, -10.0, 40.0, -40.0, -30.0, 0.9)  # falls within a second or two
 NAMES = tuple(j.perceptor for j in joints_for_type(0))
 
@@ -162,7 +162,7 @@ def test_the_monitor_view_resends_the_torso_only_when_it_moved_and_with_six_digi
 @pytest.mark.skipif(mujoco.__version__ != "4.1.0" or platform.machine() != "x86_64",
                     reason="the committed run's numbers were produced with MuJoCo 4.1.0 on x86_64")
 def test_the_in_process_loop_reproduces_the_committed_paper_run_bit_for_bit() -> None:
-    """The trials of tests/test_paper_run_reproduces.py (walked on stubs over sockets), in process."""
+    """The trials of tests/integration/test_paper_run_reproduces.py (walked on stubs over sockets), in process."""
     with gzip.open(PAPER_RUN, "rt", encoding="utf-8") as fh:
         rows = [json.loads(line) for line in fh]
     walked = [r for r in rows if r.get("worker") != "repeat"]

@@ -23,7 +23,7 @@ from trainer.trials.trial_spec import PAPER_TRIAL
 from trainer.workers.pool import WorkerPool
 from trainer.workers.worker import EvalTask, ServerAddress, WorkerSpec
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 STARTER = load_gait(ROOT / "gaits" / "starter.yaml")
 #: what Python's default logging format looks like ("WARNING:trainer.engines.session:...")
 DEFAULT_LOG_FORMAT = re.compile(r"^(DEBUG|INFO|WARNING|ERROR):[\w.]+:")

@@ -16,7 +16,7 @@ from agent.protocol.perceptors import (
 )
 from agent.protocol.sexp import parse
 
-FIXTURES = Path(__file__).parent / "fixtures"
+FIXTURES = Path(__file__).parents[1] / "fixtures"
 FRAMES = [*(FIXTURES / "agent_perceptors.txt").read_text().splitlines(),
           *(FIXTURES / "agent_perceptors_hetero4.txt").read_text().splitlines()]
 SEE_FRAMES = [f for f in FRAMES if "(See" in f]

@@ -198,7 +198,7 @@ def test_real_server_options_refuse_an_address_too() -> None:
 
     from agent.cli import main
 
-    gait = str(Path(__file__).resolve().parent.parent / "gaits" / "starter.yaml")
+    gait = str(Path(__file__).resolve().parents[2] / "gaits" / "starter.yaml")
     res = CliRunner().invoke(main, ["evaluate", gait, "--real-server", "--server", "127.0.0.1:3100:3200"])
     assert res.exit_code == 2 and "cannot go with --server" in res.output and "Traceback" not in res.output
     res = CliRunner().invoke(main, ["train", "--real-servers", "2", "--server", "127.0.0.1:3100:3200"])
@@ -212,7 +212,7 @@ def test_no_rcssserver3d_is_one_line(monkeypatch: pytest.MonkeyPatch, tmp_path: 
 
     monkeypatch.delenv("RCSSSERVER3D", raising=False)
     monkeypatch.setenv("PATH", str(tmp_path))
-    gait = str(Path(__file__).resolve().parent.parent / "gaits" / "starter.yaml")
+    gait = str(Path(__file__).resolve().parents[2] / "gaits" / "starter.yaml")
     res = CliRunner().invoke(main, ["evaluate", gait, "--real-server", "--trial-duration", "1"])
     assert res.exit_code == 1 and "no rcssserver3d found" in res.output and "Traceback" not in res.output
 
@@ -223,7 +223,7 @@ def test_evaluate_and_train_start_their_own_real_servers(tmp_path: Path) -> None
 
     from agent.cli import main
 
-    gait = str(Path(__file__).resolve().parent.parent / "gaits" / "starter.yaml")
+    gait = str(Path(__file__).resolve().parents[2] / "gaits" / "starter.yaml")
     res = CliRunner().invoke(main, ["evaluate", gait, "--real-server", "--trial-duration", "2", "--json"])
     assert res.exit_code == 0, res.output
     assert '"fell": false' in res.output
@@ -253,7 +253,7 @@ def test_the_real_server_prints_the_32_bit_clock_the_stub_prints() -> None:
 @needs_real
 def test_a_joint_pushed_into_its_stop_comes_back_on_the_real_server_as_on_the_stub() -> None:
     """The 0.7.3 stop rule ignores a command while the joint is at or past its stop, yet ODE's hard
-    stop (bounce 1) keeps putting it back inside: the arm comes back at once (tests/test_probes.py
+    stop (bounce 1) keeps putting it back inside: the arm comes back at once (tests/trainer/test_probes.py
     checks the stub against the same figure)."""
     from trainer.instruments.probes import run_probes
 
@@ -265,7 +265,7 @@ def test_a_joint_pushed_into_its_stop_comes_back_on_the_real_server_as_on_the_st
 @needs_real
 def test_a_rolled_and_a_dropped_ball_on_the_real_server_as_the_stub_is_checked_against() -> None:
     """SimSpark's ball drag stops a ball rolled at 1 m/s after 0.68 m and its bouncy contact sends a
-    ball dropped from 1 m back up 0.345 m (tests/test_probes.py checks the stub against them)."""
+    ball dropped from 1 m back up 0.345 m (tests/trainer/test_probes.py checks the stub against them)."""
     from trainer.instruments.probes import run_probes
 
     with RealServer.start(REAL) as server:
@@ -278,7 +278,7 @@ def test_a_rolled_and_a_dropped_ball_on_the_real_server_as_the_stub_is_checked_a
 @needs_real
 def test_a_quick_shuffle_lets_each_foot_go_on_the_real_server_as_on_the_stub() -> None:
     """ODE's stiff contacts let a lifting foot go at once: in the quick shuffle both feet touch in
-    8-11 % of the cycles and a foot's contact lasts about 3.5 cycles (tests/test_probes.py checks
+    8-11 % of the cycles and a foot's contact lasts about 3.5 cycles (tests/trainer/test_probes.py checks
     the stub against the same figures)."""
     from trainer.instruments.probes import run_probes
 
@@ -432,7 +432,7 @@ def test_an_interrupted_real_server_run_resumes_on_real_servers_with_its_stored_
 def test_ctrl_c_of_evaluate_on_a_real_server_prints_the_finished_trials_mean(tmp_path: Path) -> None:
     from interrupts import interrupt_when
 
-    gait = str(Path(__file__).resolve().parent.parent / "gaits" / "starter.yaml")
+    gait = str(Path(__file__).resolve().parents[2] / "gaits" / "starter.yaml")
     res = interrupt_when(["evaluate", gait, "--real-server", "--repeats", "30", "--trial-duration", "2"],
                          lambda: "trial 1:" in (tmp_path / "stdout.txt").read_text(), tmp_path, limit_s=300)
     assert res.returncode == 130 and "Traceback" not in res.stderr and "Aborted!" not in res.stderr

@@ -213,7 +213,7 @@ def test_the_example_of_docs_gym_md_runs_and_its_starter_genes_walk() -> None:
     import re
     from pathlib import Path
 
-    doc = (Path(__file__).resolve().parent.parent / "docs" / "gym.md").read_text(encoding="utf-8")
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "gym.md").read_text(encoding="utf-8")
     code = re.search(r"```python\n(.*?)```", doc, re.S).group(1).replace("print(", "_ = (")
     scope: dict = {}
     exec(compile(code, "docs/gym.md", "exec"), scope)  # noqa: S102 - the repository's own example

@@ -21,7 +21,7 @@ from server_stub.perception.vision import LANDMARKS_M
 from server_stub.physics.model import RobotPlacement, build_scene
 from trainer.trials.fitness import STANDARD_ARENA
 
-FIXTURE = Path(__file__).parent / "fixtures" / "monitor_stream.txt"
+FIXTURE = Path(__file__).parents[1] / "fixtures" / "monitor_stream.txt"
 _NUM = r"(-?[0-9.e+-]+)"
 
 

@@ -14,7 +14,7 @@ from agent.protocol.scene_graph.writer import body_part_names
 from agent.protocol.sexp import parse
 from server_stub.perception.vision import LANDMARKS_M, VisionSensor, clip_segments, see_text
 
-FIXTURES = Path(__file__).parent / "fixtures"
+FIXTURES = Path(__file__).parents[1] / "fixtures"
 
 
 def _head_pose(pos: tuple[float, float, float], yaw_deg: float) -> np.ndarray:

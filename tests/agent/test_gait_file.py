@@ -24,7 +24,7 @@ from agent.gait.gait_file import (
     train_template_path,
 )
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 
 
 def _doc() -> dict:

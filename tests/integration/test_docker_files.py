@@ -22,7 +22,7 @@ from click.testing import CliRunner
 
 from agent.cli import main as tfswalk
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 DOCKERFILE = ROOT / "docker" / "Dockerfile"
 RCSS_DOCKERFILE = ROOT / "docker" / "rcssserver3d.Dockerfile"
 ENTRYPOINT = ROOT / "docker" / "rcssserver3d-entrypoint.sh"
