@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 from agent.gait.gait_file import gait_to_dict, load_gait
+from server_stub.config import StubSettings
 from trainer.runs.training import TrainConfig, jitter_for
 from trainer.trials.trial_spec import PAPER_TRIAL
 from trainer.workers.worker import WorkerSpec, make_session
@@ -41,7 +42,7 @@ def main() -> None:
     summary = json.loads((RUN / "summary.json").read_text(encoding="utf-8"))
     cfg = TrainConfig()
     spec = WorkerSpec(trial=PAPER_TRIAL, gait_template=gait_to_dict(load_gait(RUN / "template.yaml")),
-                      stub_args=("--no-vision-noise", "--no-vision"), engine="inprocess")
+                      stub=StubSettings(), engine="inprocess")
     session = make_session(spec)
     sample = walked[:: args.every]
     session.evaluate(sample[0]["genes"])  # build the world before timing

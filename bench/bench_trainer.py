@@ -24,6 +24,7 @@ import time
 import numpy as np
 
 from agent.gait.gait_file import gait_to_dict, load_gait
+from server_stub.config import StubSettings
 from trainer.optimisers.ga import GAConfig, initial_population
 from trainer.trials.trial_spec import PAPER_TRIAL
 from trainer.workers.pool import WorkerPool
@@ -56,7 +57,7 @@ def main() -> None:
 
     template = load_gait("gaits/starter.yaml")
     spec = WorkerSpec(trial=PAPER_TRIAL.with_duration(args.duration), gait_template=gait_to_dict(template),
-                      stub_args=("--no-vision-noise",))
+                      stub=StubSettings(vision=True))
     genes = initial_population(GAConfig(population_size=args.trials), np.random.default_rng(args.seed))
     tasks = [EvalTask(i, 0, i, 0, tuple(float(g) for g in row)) for i, row in enumerate(genes)]
     warm = [EvalTask(10_000 + i, 0, 0, 0, tuple(template.genes)) for i in range(args.workers)]

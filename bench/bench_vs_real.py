@@ -26,8 +26,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from agent.gait.gait_file import gait_to_dict, load_gait  # noqa: E402
+from server_stub.config import StubSettings  # noqa: E402
 from trainer.instruments.gait_set import load_gait_set, random_table1  # noqa: E402
-from trainer.runs.training import stub_args  # noqa: E402
 from trainer.trials.trial_spec import PAPER_TRIAL  # noqa: E402
 from trainer.workers.pool import WorkerPool  # noqa: E402
 from trainer.workers.worker import EvalTask, ServerAddress, WorkerSpec  # noqa: E402
@@ -75,7 +75,7 @@ def main() -> int:
     template = gait_to_dict(load_gait(ROOT / "gaits" / "starter.yaml"))
     genes = gait_set()
     durations = tuple(a.durations)
-    engines = {e: [WorkerSpec(trial=PAPER_TRIAL, gait_template=template, stub_args=stub_args(), engine=e)
+    engines = {e: [WorkerSpec(trial=PAPER_TRIAL, gait_template=template, stub=StubSettings(), engine=e)
                    for _ in range(a.workers)] for e in ("inprocess", "socket")}
     try:
         from trainer.engines.rcssserver3d import RealServerGroup, find_rcssserver3d

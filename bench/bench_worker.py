@@ -27,6 +27,7 @@ import time
 from bench_physics import run_gait  # this folder (run as a script)
 
 from agent.gait.gait_file import gait_to_dict, load_gait
+from server_stub.config import StubSettings
 from server_stub.physics.world import NaoWorld
 from trainer.runs.training import jitter_for
 from trainer.trials.trial_spec import PAPER_TRIAL
@@ -64,7 +65,7 @@ def main() -> None:
     template = load_gait("agent/gait/train-template.yaml")
     genes = tuple(float(g) for g in load_gait(args.gait).genes)
     spec = WorkerSpec(trial=PAPER_TRIAL.with_duration(args.duration), gait_template=gait_to_dict(template),
-                      stub_args=("--no-vision",), engine="inprocess")
+                      stub=StubSettings(vision_noise=True), engine="inprocess")
     session = make_session(spec)
     jitters = [jitter_for(1, 0, 0, i, 5.0, 0.5) for i in range(args.trials)]  # the trainer's default starts
     session.evaluate(genes, jitters[0])  # build the world before timing

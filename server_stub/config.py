@@ -16,7 +16,7 @@ from agent.protocol.timing import CYCLE_S, MONITOR_EVERY_CYCLES, VISION_EVERY_PE
 from server_stub.physics.model import DEFAULT_TIMESTEP_S
 from server_stub.physics.params import DEFAULT_PHYSICS, PhysicsParams
 
-__all__ = ["CYCLE_S", "MONITOR_EVERY_CYCLES", "VISION_EVERY_PERCEPTIONS", "StubConfig", "check_substep"]
+__all__ = ["CYCLE_S", "MONITOR_EVERY_CYCLES", "VISION_EVERY_PERCEPTIONS", "StubConfig", "StubSettings", "check_substep"]
 
 
 #: Examples of valid MuJoCo steps (s) for messages: 0.02 s / N for N = 1, 2, 4, 5, 8, 10, 20.
@@ -96,3 +96,78 @@ class StubConfig:
     def with_changes(self, **changes: object) -> StubConfig:
         """A copy with some fields replaced (validated again)."""
         return replace(self, **changes)  # type: ignore[arg-type]
+
+
+#: the stub options :class:`StubSettings` reads back (``tfswalk stub`` flags and their negations)
+_SETTING_FLAGS = {"--vision": ("vision", True), "--no-vision": ("vision", False),
+                  "--vision-noise": ("vision_noise", True), "--no-vision-noise": ("vision_noise", False)}
+
+
+@dataclass(frozen=True, slots=True)
+class StubSettings:
+    """The settings of a stub that a trainer walks trials on: a ``tfswalk stub`` process started
+    with :meth:`args`, or the in-process engine's world built from the same fields.
+
+    The defaults are the trainer's own stubs: no See perceptor and no vision noise (a walk never
+    looks; the trials are the same bits, with less work per cycle), the MuJoCo step of the stub
+    (``timestep_s`` None: ``DEFAULT_TIMESTEP_S``) and ``physics``, ``KEY=VALUE`` settings of
+    :class:`~server_stub.physics.params.PhysicsParams` applied in order. ``extra_args``: other
+    ``tfswalk stub`` options, passed to a stub process as they are (the in-process engine, which
+    builds its world from the fields, cannot follow them).
+    """
+
+    vision: bool = False
+    vision_noise: bool = False
+    timestep_s: float | None = None
+    physics: tuple[str, ...] = ()
+    extra_args: tuple[str, ...] = ()
+
+    @property
+    def substep_s(self) -> float:
+        """The MuJoCo step, s."""
+        return DEFAULT_TIMESTEP_S if self.timestep_s is None else self.timestep_s
+
+    def args(self) -> tuple[str, ...]:
+        """The ``tfswalk stub`` options of these settings."""
+        out: tuple[str, ...] = () if self.vision_noise else ("--no-vision-noise",)
+        out += () if self.vision else ("--no-vision",)
+        if self.timestep_s is not None:
+            out += ("--timestep", repr(float(self.timestep_s)))
+        for item in self.physics:
+            out += ("--physics", item)
+        return out + self.extra_args
+
+    def with_physics(self, items: tuple[str, ...] | list[str]) -> StubSettings:
+        """These settings with ``items`` appended to ``physics``."""
+        return replace(self, physics=(*self.physics, *items))
+
+    @classmethod
+    def from_args(cls, args: tuple[str, ...] | list[str], base: StubSettings | None = None) -> StubSettings:
+        """``base`` (default: the trainer's) with the stub options ``args`` applied (``--[no-]vision``,
+        ``--[no-]vision-noise``, ``--timestep S``, ``--physics K=V``, values also as ``--opt=V``);
+        ``ValueError`` naming any other option."""
+        out = base if base is not None else cls()
+        rest = list(args)
+        while rest:
+            arg = rest.pop(0)
+            if arg in _SETTING_FLAGS:
+                name, value = _SETTING_FLAGS[arg]
+                out = replace(out, **{name: value})
+                continue
+            name, eq, inline = arg.partition("=")
+            if name not in ("--timestep", "--physics"):
+                raise ValueError(f"stub option {arg!r} is not a trial setting (--[no-]vision, --[no-]vision-noise, "
+                                 "--timestep S, --physics KEY=VALUE)")
+            value = inline if eq else (rest.pop(0) if rest else None)
+            if value is None:
+                raise ValueError(f"stub option {name} needs a value")
+            if name == "--timestep":
+                try:
+                    timestep = float(value)
+                except ValueError:
+                    raise ValueError(f"stub option --timestep: {value!r} is not a number of seconds") from None
+                check_substep(timestep, "--timestep")
+                out = replace(out, timestep_s=timestep)
+            else:
+                out = out.with_physics((value,))
+        return out

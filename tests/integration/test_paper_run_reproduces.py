@@ -16,8 +16,8 @@ import mujoco
 import pytest
 
 from agent.gait.gait_file import gait_to_dict, load_gait
+from server_stub.config import StubSettings
 from trainer.engines.session import TrialSession
-from trainer.runs.training import stub_args
 from trainer.trials.trial_spec import PAPER_TRIAL
 from trainer.workers.worker import WorkerSpec
 
@@ -39,7 +39,7 @@ def _walked(generation: int, count: int) -> list[dict]:
 def test_committed_paper_run_trials_give_the_same_fitness_today() -> None:
     picks = _walked(0, 3) + _walked(5, 1)  # three random gaits (they fall) and one that walks 77 s
     session = TrialSession(WorkerSpec(trial=PAPER_TRIAL, gait_template=gait_to_dict(load_gait(RUN_TEMPLATE)),
-                                      stub_args=stub_args()))
+                                      stub=StubSettings()))
     try:
         got = [session.evaluate(r["genes"]).fitness for r in picks]
     finally:

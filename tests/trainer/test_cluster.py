@@ -167,7 +167,7 @@ class _WorkerKiller(threading.Thread):
 def test_killing_a_worker_mid_generation_loses_no_evaluation(cluster: Any) -> None:
     spec = _spec(2.0)
     make_spec = functools.partial(WorkerSpec, trial=spec.trial, gait_template=spec.gait_template,
-                                  stub_args=spec.stub_args)  # a callable run on each worker
+                                  stub=spec.stub)  # a callable run on each worker
     tasks: list[EvalTask] = []
     for t in _tasks(6):
         tasks += [EvalTask(len(tasks) + r, 0, t.individual, r, t.genes) for r in range(2)]

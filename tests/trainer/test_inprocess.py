@@ -22,9 +22,9 @@ from agent.protocol.perceptors import parse_perception
 from agent.protocol.sexp import parse
 from agent.protocol.timing import CYCLE_S
 from agent.robot_types import AGENT_RADIUS_M, ROBOT_TYPES, joint_by_perceptor, joints_for_type
+from server_stub.config import StubSettings
 from server_stub.physics.world import NaoWorld
 from trainer.engines.inprocess import InProcessTrial, MonitorTorsoView, perception_of, wire_speeds
-from trainer.runs.training import stub_args
 from trainer.trials.trial_spec import PAPER_TRIAL, RUN_TRIAL
 
 STARTER = load_gait(starter_gait_path())
@@ -203,7 +203,7 @@ def _assert_in_process_equals_socket(trial_spec, robot_type: int) -> None:  # ty
     from trainer.workers.worker import WorkerSpec
 
     session = TrialSession(WorkerSpec(trial=trial_spec, gait_template=gait_to_dict(STARTER), robot_type=robot_type,
-                                      stub_args=stub_args()))
+                                      stub=StubSettings()))
     in_process = InProcessTrial(STARTER, trial_spec, robot_type=robot_type)
     try:
         for genes in (STARTER.genes, WILD):

@@ -12,10 +12,11 @@ from pathlib import Path
 import pytest
 
 from agent.gait.gait_file import gait_to_dict, load_gait
+from server_stub.config import StubSettings
 from server_stub.physics.model import DEFAULT_TIMESTEP_S
-from trainer.engines.inprocess_session import InProcessSession, world_settings
+from trainer.engines.inprocess_session import InProcessSession
 from trainer.engines.session import TrialSession
-from trainer.runs.training import TrainConfig, run_training, stub_args
+from trainer.runs.training import TrainConfig, run_training
 from trainer.trials.trial_spec import PAPER_TRIAL
 from trainer.workers.worker import ServerAddress, WorkerSpec, make_session
 
@@ -27,15 +28,26 @@ RANDOM = (22.1, -12.3, 31.0, -20.5, -8.8, 0.31)
 
 def _spec(engine: str, duration_s: float = 4.0) -> WorkerSpec:
     return WorkerSpec(trial=PAPER_TRIAL.with_duration(duration_s), gait_template=gait_to_dict(STARTER),
-                      stub_args=stub_args(), engine=engine)
+                      stub=StubSettings(), engine=engine)
 
 
-def test_the_trainers_stub_options_map_to_the_in_process_world() -> None:
-    assert world_settings(stub_args()) == (DEFAULT_TIMESTEP_S, ())
-    assert world_settings(("--timestep", "0.01", "--physics", "impratio=0.1", "--physics=contact_friction=2")) == (
-        0.01, ("impratio=0.1", "contact_friction=2"))
+def test_stub_settings_are_the_stub_options_both_ways_and_other_options_are_named() -> None:
+    assert StubSettings().substep_s == DEFAULT_TIMESTEP_S and StubSettings().args() == ("--no-vision-noise",
+                                                                                        "--no-vision")
+    read = StubSettings.from_args(("--timestep", "0.01", "--physics", "impratio=0.1", "--physics=contact_friction=2"))
+    assert read == StubSettings(timestep_s=0.01, physics=("impratio=0.1", "contact_friction=2"))
+    assert StubSettings.from_args(read.args()) == read
+    assert StubSettings.from_args(("--vision",)).args() == ("--no-vision-noise",)
+    with pytest.raises(ValueError, match="not a trial setting"):
+        StubSettings.from_args(("--referee",))
+    with pytest.raises(ValueError, match="whole steps"):
+        StubSettings.from_args(("--timestep", "0.003"))
+
+
+def test_the_in_process_engine_refuses_stub_options_it_cannot_follow() -> None:
+    spec = dataclasses.replace(_spec("inprocess"), stub=StubSettings(extra_args=("--referee",)))
     with pytest.raises(ValueError, match="no in-process equivalent"):
-        world_settings(("--referee",))
+        InProcessSession(spec)
 
 
 def test_a_worker_gets_the_engine_its_spec_names() -> None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import pytest
 
 from agent.gait.gait_file import gait_to_dict, load_gait
+from server_stub.config import StubSettings
 from server_stub.physics.params import physics_variant_items
 from trainer.engines.session import TrialSession
 from trainer.runs.training import TrainConfig
@@ -42,15 +43,15 @@ def test_bad_variants_and_variants_with_servers_are_refused() -> None:
         TrainConfig.from_dict({"physics_variants": ["impratio=0.1"], "servers": ["127.0.0.1:3100:3200"]})
 
 
-def _spec(stub_args: tuple[str, ...] = ()) -> WorkerSpec:
+def _spec(physics: tuple[str, ...] = ()) -> WorkerSpec:
     return WorkerSpec(trial=PAPER_TRIAL.with_duration(3.0), gait_template=gait_to_dict(STARTER),
-                      stub_args=("--no-vision-noise", "--no-vision") + stub_args, engine="socket")
+                      stub=StubSettings(physics=physics), engine="socket")
 
 
 @pytest.mark.slow
 def test_a_variant_trial_is_the_trial_of_a_stub_started_with_that_physics() -> None:
     switching, fixed = TrialSession(_spec()), TrialSession(
-        _spec(("--physics", "contact_friction=1", "--physics", "contact_solref=0.04 3")))
+        _spec(("contact_friction=1", "contact_solref=0.04 3")))
     try:
         nominal = switching.evaluate(STARTER.genes).as_dict() | {"wall_time_s": 0}
         switching.use_physics(LOW_FRICTION)

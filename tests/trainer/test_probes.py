@@ -10,14 +10,14 @@ import math
 
 import pytest
 
+from server_stub.config import StubSettings
 from server_stub.launcher import StubProcess
 from trainer.instruments.probes import SteeredWalk, contact_runs, run_probes, yaw_rate_deg_s
-from trainer.runs.training import stub_args
 
 
 @pytest.fixture(scope="module")
 def probes() -> dict[str, dict[str, float]]:
-    with StubProcess.start(extra_args=stub_args()) as stub:
+    with StubProcess.start(extra_args=StubSettings().args()) as stub:
         return run_probes(stub.host, stub.agent_port, stub.monitor_port,
                           ("stop_release", "hip_twist", "hip_pitch_hold", "step_contact_quick", "ball_roll",
                            "ball_bounce"))

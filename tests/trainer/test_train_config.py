@@ -9,8 +9,9 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
+from server_stub.config import StubSettings
 from trainer.commands.train_evaluate import evaluate, train
-from trainer.runs.training import TRAINING_STUB_PHYSICS, TrainConfig, load_template, stub_args, worker_specs
+from trainer.runs.training import TRAINING_STUB_PHYSICS, TrainConfig, load_template, stub_settings, worker_specs
 
 GAIT = str(Path(__file__).resolve().parents[2] / "gaits" / "paper-ga.yaml")
 
@@ -42,21 +43,21 @@ def test_a_setting_of_the_wrong_type_or_name_is_refused_by_name(settings: dict, 
 
 def test_the_own_stubs_get_the_mujoco_step_asked_for() -> None:
     template = load_template(TrainConfig())
-    own = ("--no-vision-noise", "--no-vision")
-    fds = ("--physics", "contact_law=fds")  # the training default: ODE's friction rows
-    assert all(s.stub_args == (*own, *fds) for s in worker_specs(TrainConfig(workers=2), template))
+    fds = ("contact_law=fds",)  # the training default: ODE's friction rows
+    assert all(s.stub == StubSettings(physics=fds) for s in worker_specs(TrainConfig(workers=2), template))
     specs = worker_specs(TrainConfig(workers=2, stub_timestep_s=0.004), template)
-    assert [s.stub_args for s in specs] == [(*own, "--timestep", "0.004", *fds)] * 2
-    assert stub_args(0.005) == (*own, "--timestep", "0.005")
+    assert [s.stub for s in specs] == [StubSettings(timestep_s=0.004, physics=fds)] * 2
+    own = ("--no-vision-noise", "--no-vision")  # a stub process of the trainer: no See
+    assert specs[0].stub.args() == (*own, "--timestep", "0.004", "--physics", "contact_law=fds")
+    assert stub_settings(0.005).args() == (*own, "--timestep", "0.005")
 
 
 def test_the_own_stubs_get_the_physics_settings_asked_for_and_a_bad_one_is_named() -> None:
     template = load_template(TrainConfig())
-    own = ("--no-vision-noise", "--no-vision")
     specs = worker_specs(TrainConfig(workers=1, stub_physics=["contact_law=fds", "impratio=0.2"]), template)
-    assert specs[0].stub_args == (*own, "--physics", "contact_law=fds", "--physics", "impratio=0.2")
+    assert specs[0].stub.physics == ("contact_law=fds", "impratio=0.2")
     # settings given replace the default; none at all is the calibrated model alone
-    assert worker_specs(TrainConfig(workers=1, stub_physics=[]), template)[0].stub_args == own
+    assert worker_specs(TrainConfig(workers=1, stub_physics=[]), template)[0].stub == StubSettings()
     assert TrainConfig().own_stub_physics == list(TRAINING_STUB_PHYSICS) == ["contact_law=fds"]
     with pytest.raises(ValueError, match="unknown physics setting 'frcition'"):
         TrainConfig.from_dict({"stub_physics": ["frcition=1"]})

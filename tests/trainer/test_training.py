@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from agent.gait.gait_file import gait_to_dict, load_gait
+from server_stub.config import StubSettings
 from trainer.runs.training import TrainConfig, run_training
 from trainer.trials.trial_spec import PAPER_TRIAL
 from trainer.workers.pool import WorkerPool
@@ -129,7 +130,7 @@ def test_a_killed_run_resumed_gives_the_results_of_an_uninterrupted_one(uninterr
 def test_a_worker_killed_mid_run_loses_no_evaluation() -> None:
     starter = load_gait("gaits/starter.yaml")
     spec = WorkerSpec(trial=PAPER_TRIAL.with_duration(1.0), gait_template=gait_to_dict(starter),
-                      stub_args=("--no-vision-noise",))
+                      stub=StubSettings(vision=True))
     tasks = [EvalTask(i, 0, i, 0, tuple(starter.genes), (0.0, 0.0, 0.1 * i)) for i in range(8)]
     results: dict[int, dict] = {}
     with WorkerPool([spec, spec]) as pool:

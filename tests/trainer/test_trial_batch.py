@@ -10,7 +10,8 @@ from click.testing import CliRunner
 
 from agent.cli import main
 from agent.gait.gait_file import gait_to_dict, load_gait, starter_gait_path
-from trainer.runs.training import jitter_for, stub_args
+from server_stub.config import StubSettings
+from trainer.runs.training import jitter_for
 from trainer.trials.trial_spec import PAPER_TRIAL
 from trainer.workers.trial_batch import batch_workers, walk_batch
 from trainer.workers.worker import EvalTask, ServerAddress, WorkerSpec
@@ -22,7 +23,7 @@ GAIT_FILE = str(Path(__file__).resolve().parents[2] / "gaits" / "starter.yaml")
 
 def _spec(engine: str) -> WorkerSpec:
     return WorkerSpec(trial=PAPER_TRIAL.with_duration(2.0), gait_template=gait_to_dict(STARTER),
-                      stub_args=stub_args(), engine=engine)
+                      stub=StubSettings(), engine=engine)
 
 
 def _scored(payload: dict) -> dict:

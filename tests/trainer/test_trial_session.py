@@ -8,6 +8,7 @@ from __future__ import annotations
 import pytest
 
 from agent.gait.gait_file import gait_to_dict, load_gait
+from server_stub.config import StubSettings
 from trainer.engines.session import TrialSession
 from trainer.trials.trial_spec import PAPER_TRIAL, RUN_TRIAL
 from trainer.workers.worker import WorkerSpec
@@ -18,7 +19,7 @@ WILD = (0.0, -10.0, 40.0, -40.0, -30.0, 0.9)  # falls within a second or two
 
 def _spec(duration_s: float, trial=PAPER_TRIAL) -> WorkerSpec:
     return WorkerSpec(trial=trial.with_duration(duration_s), gait_template=gait_to_dict(STARTER),
-                      stub_args=("--no-vision-noise",))
+                      stub=StubSettings(vision=True))
 
 
 @pytest.fixture(scope="module")

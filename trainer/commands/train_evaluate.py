@@ -286,7 +286,7 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
     from server_stub.config import check_substep
     from trainer.engines.rcssserver3d import Rcssserver3dError
     from trainer.engines.session import ServerSettingsError, TrialSession
-    from trainer.runs.training import jitter_for, stub_args
+    from trainer.runs.training import jitter_for, stub_settings
     from trainer.trials.trial_spec import trial_by_name
     from trainer.workers.worker import ServerAddress, WorkerSpec
 
@@ -316,7 +316,7 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
     executable = str(_find_install(rcssserver3d).executable) if real_server else None
     spec = WorkerSpec(trial=spec_trial, gait_template=gait_to_dict(gait),
                       server=ServerAddress.parse(address) if address else None,
-                      stub_args=stub_args(stub_timestep_s, physics), rcssserver3d=executable, engine=engine,
+                      stub=stub_settings(stub_timestep_s, physics), rcssserver3d=executable, engine=engine,
                       robot_type=robot_type)
     if record_path is None and spec.server is None and spec.rcssserver3d is None:  # the own stub: on all cores
         jitters = [jitter_for(seed, 0, 0, r, 5.0, 0.5) for r in range(repeats)]

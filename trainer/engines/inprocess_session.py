@@ -8,48 +8,19 @@ start, one-cycle delay and judge as the socket trial on the trainer's own stub, 
 perception text and the monitor frames. ``tfswalk train`` uses it for its own stubs by default
 (``--engine socket`` walks over sockets; given servers always do).
 
-The own stub's options (``WorkerSpec.stub_args``) it understands are those the trainer gives its
-stubs: ``--no-vision``/``--no-vision-noise`` (no See: nothing to do here), ``--timestep S`` and
-``--physics K=V``; any other raises ``ValueError``.
+The own stub's settings (``WorkerSpec.stub``, a :class:`server_stub.config.StubSettings`) give the
+world's MuJoCo step and physics; See is never sent here (a walk never looks).
 """
 
 from __future__ import annotations
 
 from agent.gait.gait_file import Gait, gait_from_dict
-from server_stub.physics.model import DEFAULT_TIMESTEP_S
 from server_stub.physics.params import parse_physics_overrides, physics_variant_items
 from trainer.engines.inprocess import InProcessTrial
 from trainer.trials.fitness import TrialResult
 from trainer.workers.worker_spec import ENGINES, WorkerSpec
 
-__all__ = ["ENGINES", "InProcessSession", "world_settings"]
-
-
-_IGNORED_FLAGS = frozenset({"--no-vision", "--no-vision-noise"})
-
-
-def world_settings(stub_args: tuple[str, ...]) -> tuple[float, tuple[str, ...]]:
-    """The MuJoCo step (s) and the ``--physics`` items of a trainer stub's options; ``ValueError``
-    for an option an in-process trial cannot follow."""
-    substep_s = DEFAULT_TIMESTEP_S
-    physics: list[str] = []
-    args = list(stub_args)
-    while args:
-        arg = args.pop(0)
-        if arg in _IGNORED_FLAGS:
-            continue
-        name, eq, inline = arg.partition("=")
-        if name in ("--timestep", "--physics"):
-            value = inline if eq else (args.pop(0) if args else None)
-            if value is None:
-                raise ValueError(f"stub option {name} needs a value")
-            if name == "--timestep":
-                substep_s = float(value)
-            else:
-                physics.append(value)
-            continue
-        raise ValueError(f"stub option {arg!r} has no in-process equivalent (use --engine socket)")
-    return substep_s, tuple(physics)
+__all__ = ["ENGINES", "InProcessSession"]
 
 
 class InProcessSession:
@@ -58,9 +29,12 @@ class InProcessSession:
     def __init__(self, spec: WorkerSpec) -> None:
         if spec.server is not None:
             raise ValueError("the in-process engine walks the trainer's own stubs, not a given server")
+        if spec.stub.extra_args:
+            raise ValueError(f"stub options {' '.join(spec.stub.extra_args)} have no in-process equivalent "
+                             "(use --engine socket)")
         self.spec = spec
         self.template: Gait = gait_from_dict(spec.gait_template, where="gait template")
-        self._substep_s, self._base_physics = world_settings(spec.stub_args)
+        self._substep_s, self._base_physics = spec.stub.substep_s, spec.stub.physics
         self._physics: tuple[str, ...] = ()
         self._trial: InProcessTrial | None = None
         self.trials_run = 0

@@ -198,7 +198,7 @@ class TrialSession:
             if self.spec.log_dir:
                 log_path = f"{self.spec.log_dir}/stub-{id(self):x}-{self.server_restarts}.log"
             physics_args = tuple(arg for item in self._physics for arg in ("--physics", item))
-            self._stub = StubProcess.start(extra_args=self.spec.stub_args + physics_args, log_path=log_path)
+            self._stub = StubProcess.start(extra_args=self.spec.stub.args() + physics_args, log_path=log_path)
             self._address = ServerAddress(self._stub.host, self._stub.agent_port, self._stub.monitor_port)
         elif self.owns_real_server and self._real is None:
             self._real = self._start_real_server()

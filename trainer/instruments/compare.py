@@ -208,8 +208,8 @@ def side_worker_spec(spec: SideSpec, gait_set: GaitSet, address: Any = None) -> 
     """The :class:`trainer.workers.worker.WorkerSpec` the trials of ``spec`` run with (``address``: the
     server of a ``real`` / ``HOST:AP:MP`` side)."""
     from agent.gait.gait_file import gait_to_dict, load_gait
-    from trainer.engines.inprocess_session import world_settings
-    from trainer.runs.training import DEFAULT_TEMPLATE, stub_args
+    from server_stub.config import StubSettings
+    from trainer.runs.training import DEFAULT_TEMPLATE
     from trainer.trials.trial_spec import trial_by_name
     from trainer.workers.worker import ServerAddress, WorkerSpec
 
@@ -220,15 +220,14 @@ def side_worker_spec(spec: SideSpec, gait_set: GaitSet, address: Any = None) -> 
     template = spec.template or gait_to_dict(load_gait(gait_set.template or DEFAULT_TEMPLATE))
     if kind == "address":
         address = ServerAddress.parse(args[0])
-    engine = spec.engine
-    if kind == "stub" and engine == "inprocess":
+    engine, stub = spec.engine, StubSettings()
+    if kind == "stub":
         try:
-            world_settings((*stub_args(), *args))
+            stub = StubSettings.from_args(args)
         except ValueError:
-            engine = "socket"  # a stub option only a stub process follows
+            stub, engine = StubSettings(extra_args=tuple(args)), "socket"  # options only a stub process follows
     return WorkerSpec(trial=trial, gait_template=template, server=address if kind != "stub" else None,
-                      stub_args=(*stub_args(), *args) if kind == "stub" else (), engine=engine,
-                      robot_type=spec.robot_type)
+                      stub=stub, engine=engine, robot_type=spec.robot_type)
 
 
 def run_side(spec: SideSpec, gait_set: GaitSet, on_trial: Callable[[], None] | None = None) -> list[GaitOutcome]:

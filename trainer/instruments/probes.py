@@ -624,15 +624,15 @@ def run_probes_on(server: str, rcssserver3d: str | None = None, robot_type: int 
                   names: tuple[str, ...] | None = None) -> dict[str, dict[str, float]]:
     """:func:`run_probes` (every probe, or ``names``) on a server named as in
     ``trainer.instruments.compare.parse_side``."""
+    from server_stub.config import StubSettings
     from server_stub.launcher import StubProcess
     from trainer.engines.rcssserver3d import RealServer, find_rcssserver3d
     from trainer.instruments.compare import parse_side
-    from trainer.runs.training import stub_args
     from trainer.workers.worker import ServerAddress
 
     kind, args = parse_side(server)
     if kind == "stub":
-        with StubProcess.start(extra_args=(*stub_args(), *args)) as stub:
+        with StubProcess.start(extra_args=(*StubSettings().args(), *args)) as stub:
             return run_probes(stub.host, stub.agent_port, stub.monitor_port, names, robot_type)
     if kind == "real":
         with RealServer.start(find_rcssserver3d(rcssserver3d)) as real:

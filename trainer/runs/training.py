@@ -32,7 +32,7 @@ from typing import IO, Any
 import numpy as np
 
 from agent.gait.gait_file import Gait, gait_to_dict, load_gait, save_gait, starter_gait_path, train_template_path
-from server_stub.config import check_substep
+from server_stub.config import StubSettings, check_substep
 from trainer.runs.checkpoint import EvaluationRecord, ResultsDir, ResultsDirError
 from trainer.trials.fitness import TrialResult
 from trainer.optimisers.ga import GAConfig
@@ -314,19 +314,14 @@ def worker_specs(cfg: TrainConfig, template: Gait, log_dir: str | None = None) -
                            log_dir=log_dir) for _ in range(cfg.real_servers)]
     n = cfg.workers or default_workers()
     return [WorkerSpec(trial=trial, gait_template=tdict, robot_type=cfg.robot_type, log_dir=log_dir,
-                       stub_args=stub_args(cfg.stub_timestep_s, cfg.own_stub_physics), engine=cfg.engine)
+                       stub=stub_settings(cfg.stub_timestep_s, cfg.own_stub_physics), engine=cfg.engine)
             for _ in range(n)]
 
 
-def stub_args(timestep_s: float | None = None, physics: Sequence[str] = ()) -> tuple[str, ...]:
-    """The ``tfswalk stub`` options of a trainer's own stubs: no See (the walk never looks; the same results,
-    less work per cycle), the MuJoCo step if given, each ``physics`` setting (``K=V``)."""
-    args: tuple[str, ...] = ("--no-vision-noise", "--no-vision")
-    if timestep_s is not None:
-        args += ("--timestep", repr(float(timestep_s)))
-    for item in physics:
-        args += ("--physics", item)
-    return args
+def stub_settings(timestep_s: float | None = None, physics: Sequence[str] = ()) -> StubSettings:
+    """The settings of a trainer's own stubs: no See (the walk never looks; the same results, less work
+    per cycle), the MuJoCo step if given, each ``physics`` setting (``K=V``)."""
+    return StubSettings(timestep_s=timestep_s, physics=tuple(physics))
 
 
 def load_template(cfg: TrainConfig) -> Gait:

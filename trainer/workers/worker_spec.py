@@ -8,6 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from server_stub.config import StubSettings
 from trainer.trials.trial_spec import TrialSpec
 
 __all__ = ["DEFAULT_ENGINE", "ENGINES", "EvalTask", "ServerAddress", "WorkerSpec"]
@@ -72,12 +73,12 @@ class ServerAddress:
 
 @dataclass(frozen=True, slots=True)
 class WorkerSpec:
-    """What a worker needs. ``server`` None: start an own stub (``stub_args`` passed on)."""
+    """What a worker needs. ``server`` None: walk on an own stub with the settings ``stub``."""
 
     trial: TrialSpec
     gait_template: dict[str, Any]
     server: ServerAddress | None = None
-    stub_args: tuple[str, ...] = ()
+    stub: StubSettings = StubSettings()
     robot_type: int = 0
     team: str = "tfswalk"
     max_attempts: int = 3
