@@ -14,11 +14,13 @@ from __future__ import annotations
 import logging
 import os
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from distributed import Worker, WorkerPlugin, get_worker
 
+from trainer.engines.engine import TrialEngine
+from trainer.trials.fitness import TrialResult
 from trainer.workers.worker import EvalTask, WorkerSpec, _evaluate_with_retries
 
 log = logging.getLogger(__name__)
@@ -33,7 +35,7 @@ class TrialSessions(WorkerPlugin):
     def __init__(self, name: str, spec: SpecSource) -> None:
         self.name = name
         self._spec = spec
-        self._sessions: dict[int, Any] = {}
+        self._sessions: dict[int, TrialEngine] = {}
         self._lock: threading.Lock | None = None
         self.closed = False
 
@@ -56,7 +58,7 @@ class TrialSessions(WorkerPlugin):
             except Exception as exc:  # a session that cannot close must not stop the others closing
                 log.warning("closing a trial session failed: %s", exc)
 
-    def session_for_this_thread(self) -> Any:
+    def session_for_this_thread(self) -> TrialEngine:
         """The calling thread's session; the first call on a thread creates it (no server started yet)."""
         from trainer.engines.session import TrialSession  # imported here: MuJoCo loads only where trials run
 
@@ -95,12 +97,12 @@ def _plugin(name: str, worker: Worker | None = None) -> TrialSessions:
 class _GuardedSession:
     """A session that refuses trials once its plugin is removed, and closes what a trial opened meanwhile."""
 
-    def __init__(self, plugin: TrialSessions, session: Any) -> None:
+    def __init__(self, plugin: TrialSessions, session: TrialEngine) -> None:
         self._plugin = plugin
         self._session = session
         self.spec: WorkerSpec = session.spec
 
-    def evaluate(self, genes: tuple[float, ...], jitter: tuple[float, float, float]) -> Any:
+    def evaluate(self, genes: Sequence[float], jitter: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> TrialResult:
         if self._plugin.closed:
             raise RuntimeError("the pool was closed")
         try:
@@ -117,6 +119,9 @@ class _GuardedSession:
 
     def use_physics(self, variant: str) -> None:
         self._session.use_physics(variant)
+
+    def close(self) -> None:
+        """Nothing: the plugin keeps its sessions (one per worker thread) and closes them when it is removed."""
 
 
 def run_task(plugin_name: str, task: EvalTask) -> dict[str, Any]:

@@ -19,16 +19,19 @@ import os
 import signal
 import time
 from multiprocessing.connection import Connection
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from trainer.workers.worker_spec import EvalTask, ServerAddress, WorkerSpec
+
+if TYPE_CHECKING:
+    from trainer.engines.engine import TrialEngine
 
 __all__ = ["LOG_FORMAT", "EvalTask", "ServerAddress", "WorkerSpec", "evaluate_task", "make_session", "worker_main"]
 
 log = logging.getLogger(__name__)
 
 
-def make_session(spec: WorkerSpec) -> Any:
+def make_session(spec: WorkerSpec) -> TrialEngine:
     """The trial session of a worker: :class:`trainer.engines.inprocess_session.InProcessSession` for own stubs
     with ``engine`` ``inprocess``, else a :class:`trainer.engines.session.TrialSession` (imported here: the
     parent process needs no MuJoCo)."""
@@ -87,7 +90,7 @@ def worker_main(conn: Connection, spec: WorkerSpec) -> None:
         session.close()
 
 
-def _evaluate_with_retries(session: Any, task: EvalTask, max_attempts: int) -> dict[str, Any]:
+def _evaluate_with_retries(session: TrialEngine, task: EvalTask, max_attempts: int) -> dict[str, Any]:
     """One task to a result dict (``error`` after ``max_attempts`` failed trials). A failed trial is
     logged once at WARNING with its cause and what ``session.recover`` did about it (a given server
     that is gone raises ``trainer.engines.session.ServerLost`` from there)."""
@@ -113,6 +116,6 @@ def _evaluate_with_retries(session: Any, task: EvalTask, max_attempts: int) -> d
     return {"error": "; ".join(errors), "fitness": float("nan"), "attempts": max_attempts, "worker_pid": os.getpid()}
 
 
-def evaluate_task(session: Any, task: EvalTask, max_attempts: int) -> dict[str, Any]:
+def evaluate_task(session: TrialEngine, task: EvalTask, max_attempts: int) -> dict[str, Any]:
     """One task on ``session`` as a worker walks it (retries, restarts, the error result); the payload."""
     return _evaluate_with_retries(session, task, max_attempts)
