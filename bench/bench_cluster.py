@@ -38,7 +38,7 @@ def bench(backend: str, workers: int, trials: int, trial_s: float) -> dict[str, 
         t_warm = time.perf_counter()
         done = list(pool.evaluate(tasks_for(trials, seed=7, first_id=workers)))
         t_end = time.perf_counter()
-    errors = sum(1 for _, r in warm + done if "error" in r)
+    errors = sum(1 for _, r in warm + done if r.error is not None)
     return {"start_s": t_started - t0, "cold_trials_per_s": (trials + workers) / (t_end - t0),
             "warm_trials_per_s": trials / (t_end - t_warm), "errors": errors}
 

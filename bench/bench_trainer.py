@@ -64,11 +64,11 @@ def main() -> None:
     with WorkerPool([spec] * args.workers) as pool:
         list(pool.evaluate(warm))  # start the stubs and connect before timing
         t0 = time.perf_counter()
-        results = [payload for _, payload in pool.evaluate(tasks)]
+        results = [answer.result for _, answer in pool.evaluate(tasks) if answer.result is not None]
         wall = time.perf_counter() - t0
-    sim = [r["sim_time_s"] for r in results]
-    per_trial_wall = [r["wall_time_s"] for r in results]
-    fell = sum(1 for r in results if r.get("fell"))
+    sim = [r.sim_time_s for r in results]
+    per_trial_wall = [r.wall_time_s for r in results]
+    fell = sum(1 for r in results if r.fell)
     total_sim = sum(sim)
     rate = total_sim / wall
     print(f"trainer, {args.workers} workers, {len(results)} random Table-I gaits, trials up to {args.duration:g} s:")

@@ -60,9 +60,10 @@ def walk(specs: list[WorkerSpec], genes: list[tuple[float, ...]], durations: tup
         dspecs = [WorkerSpec(**{**{f: getattr(s, f) for f in s.__dataclass_fields__},
                                 "trial": PAPER_TRIAL.with_duration(d)}) for s in specs]
         with WorkerPool(dspecs) as pool:
-            for _task, res in pool.evaluate(batch):
-                sim += float(res.get("sim_time_s", 0.0))
-                falls += bool(res.get("fell"))
+            for _task, answer in pool.evaluate(batch):
+                if answer.result is not None:
+                    sim += answer.result.sim_time_s
+                falls += answer.fell
     return sim, time.perf_counter() - t0, falls
 
 

@@ -84,7 +84,7 @@ def test_a_given_server_that_comes_back_is_reconnected_and_the_trial_repeated(
             second = [payload for _, payload in pool.evaluate(_tasks(1))]
     finally:
         stub.stop()
-    assert "error" not in first[0] and "error" not in second[0] and second[0]["attempts"] == 2
+    assert first[0].error is None and second[0].error is None and second[0].attempts == 2
     err = capfd.readouterr().err
     warnings = [line for line in err.splitlines() if "trial 0 failed" in line]
     assert len(warnings) == 1
@@ -107,7 +107,7 @@ def test_a_given_server_that_is_gone_is_dropped_and_the_others_walk_its_trials(
     finally:
         a.stop()
         b.stop()
-    assert sorted(results) == list(range(6)) and all("error" not in r for r in results.values())
+    assert sorted(results) == list(range(6)) and all(r.error is None for r in results.values())
     assert len(lost) == 1 and f"server {a.host}:{a.agent_port}:{a.monitor_port} dropped" in lost[0]
     dropped = [r for r in caplog.records if "dropped" in r.getMessage()]
     assert len(dropped) == 1 and dropped[0].levelname == "WARNING"

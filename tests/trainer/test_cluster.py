@@ -25,6 +25,7 @@ psutil = pytest.importorskip("psutil")
 
 from trainer.optimisers.ga import GAConfig, GeneticAlgorithm  # noqa: E402
 from trainer.runs.training import TrainConfig, load_template, run_training, worker_specs  # noqa: E402
+from trainer.trials.fitness import TrialResult  # noqa: E402
 from trainer.workers.cluster import LOCAL_SCHEDULER_KWARGS, ClusterError, DaskPool, make_pool  # noqa: E402
 from trainer.workers.cluster_worker import stub_pids, worker_pid  # noqa: E402
 from trainer.workers.pool import WorkerPool  # noqa: E402
@@ -113,9 +114,8 @@ def test_dask_results_have_the_local_pools_format_and_their_stubs_stop_on_close(
         workers = set(pool.client.run(worker_pid).values())
     assert sorted(dask_out) == sorted(local_out) == [0, 1, 2, 3]
     for i in dask_out:
-        assert set(dask_out[i]) == set(local_out[i])
-        assert "error" not in dask_out[i]
-    assert {r["worker_pid"] for r in dask_out.values()} <= workers
+        assert type(dask_out[i].outcome) is type(local_out[i].outcome) is TrialResult
+    assert {r.worker_pid for r in dask_out.values()} <= workers
     assert pool.stats.evaluations == 4 and pool.stats.resubmitted == 0
     assert len(stubs) == 2
     assert not [pid for pid in stubs if _alive(pid)]
@@ -129,8 +129,8 @@ def test_a_failing_future_is_resubmitted_then_answered_with_an_error_result(clus
         out = list(pool.evaluate(tasks))
     assert sorted(t.task_id for t, _ in out) == [0, 1]
     for _, result in out:
-        assert "error" in result and math.isnan(result["fitness"])
-        assert result["attempts"] == 3
+        assert result.error is not None and math.isnan(result.fitness)
+        assert result.attempts == 3
     assert pool.stats.resubmitted == 4
     assert pool.stats.failed == 2
 
@@ -195,7 +195,7 @@ def test_killing_a_worker_mid_generation_loses_no_evaluation(cluster: Any) -> No
     assert not left_behind
     keys = sorted((t.individual, t.repeat) for t, _ in results)
     assert keys == sorted((t.individual, t.repeat) for t in tasks)
-    assert not [r for _, r in results if "error" in r]
+    assert not [r for _, r in results if r.error is not None]
 
 
 # -- the training loop and the CLI ----------------------------------------------------------------

@@ -32,6 +32,8 @@ from trainer.optimisers.registry import (
 )
 from trainer.runs.checkpoint import CHECKPOINT_FILE, ResultsDir, ResultsDirError
 from trainer.runs.training import TrainConfig, run_training
+from trainer.trials.fitness import TrialResult
+from trainer.workers.answer import TaskAnswer
 from trainer.workers.worker import EvalTask
 
 LOWER = np.asarray(TABLE_I_LOWER)
@@ -263,11 +265,11 @@ class _FakePool:
     def __exit__(self, *exc: object) -> None:
         pass
 
-    def evaluate(self, tasks: Sequence[EvalTask]) -> Iterator[tuple[EvalTask, dict[str, Any]]]:
+    def evaluate(self, tasks: Sequence[EvalTask]) -> Iterator[tuple[EvalTask, TaskAnswer]]:
         for task in reversed(list(tasks)):  # out of order, like a real pool
             f = float(_toy_fitness(np.asarray([task.genes]))[0]) + 0.001 * task.jitter[2]
-            yield task, {"fitness": f, "distance_m": f, "deviation_m": 0.0, "fell": False, "fall_time_s": None,
-                         "sim_time_s": 1.0, "wall_time_s": 0.0, "mean_speed_m_s": f, "worker_pid": 1}
+            yield task, TaskAnswer(TrialResult(fitness=f, distance_m=f, deviation_m=0.0, fell=False, fall_time_s=None,
+                                               sim_time_s=1.0, mean_speed_m_s=f), attempts=1, worker_pid=1)
 
 
 @pytest.mark.parametrize("repeats", [1, 2])

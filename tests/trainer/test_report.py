@@ -19,6 +19,7 @@ from trainer.runs.report import (
     summarize_generation,
     text_report,
 )
+from trainer.trials.fitness import TrialResult
 
 
 class _Clock:
@@ -30,9 +31,9 @@ class _Clock:
 
 
 def _rec(gen: int, ind: int, fitness: float, fell: bool) -> EvaluationRecord:
-    return EvaluationRecord(generation=gen, individual=ind, repeat=0, genes=(0.0,) * 6, fitness=fitness,
-                            distance_m=fitness + 1.0, deviation_m=0.5, fell=fell, fall_time_s=1.0 if fell else None,
-                            sim_time_s=77.0, wall_time_s=2.0)
+    return EvaluationRecord(generation=gen, individual=ind, repeat=0, genes=(0.0,) * 6,
+                            result=TrialResult(fitness=fitness, distance_m=fitness + 1.0, deviation_m=0.5, fell=fell,
+                                               fall_time_s=1.0 if fell else None, sim_time_s=77.0, wall_time_s=2.0))
 
 
 def test_progress_bar_redraws_in_place_on_a_tty() -> None:

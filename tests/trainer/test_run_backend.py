@@ -20,6 +20,8 @@ from click.testing import CliRunner
 from agent.cli import main
 from trainer.runs.checkpoint import ResultsDir, ResultsDirError
 from trainer.runs.training import TrainConfig, backends_report, run_training
+from trainer.trials.fitness import TrialResult
+from trainer.workers.answer import TaskAnswer
 from trainer.workers.worker import EvalTask, WorkerSpec
 
 TINY = dict(population=4, generations=2, trial_duration_s=1.0, final_candidates=2, final_repeats=3, seed=5)
@@ -54,14 +56,15 @@ class FakePool:
     def __exit__(self, *exc: object) -> None:
         pass
 
-    def evaluate(self, tasks: Iterable[EvalTask]) -> Iterator[tuple[EvalTask, dict[str, Any]]]:
+    def evaluate(self, tasks: Iterable[EvalTask]) -> Iterator[tuple[EvalTask, TaskAnswer]]:
         for task in tasks:
             if FakePool.stop_after is not None and FakePool.answered >= FakePool.stop_after:
                 raise KeyboardInterrupt
             FakePool.answered += 1
             fitness = float(sum(task.genes))
-            yield task, {"fitness": fitness, "distance_m": fitness, "deviation_m": 0.0, "fell": False,
-                         "fall_time_s": None, "sim_time_s": 1.0, "mean_speed_m_s": 1.0, "worker_pid": 1}
+            yield task, TaskAnswer(TrialResult(fitness=fitness, distance_m=fitness, deviation_m=0.0, fell=False,
+                                               fall_time_s=None, sim_time_s=1.0, mean_speed_m_s=1.0),
+                                   attempts=1, worker_pid=1)
 
 
 @pytest.fixture()

@@ -16,7 +16,9 @@ import pytest
 from agent.gait.gait_file import gait_to_dict, load_gait
 from server_stub.config import StubSettings
 from trainer.runs.training import TrainConfig, run_training
+from trainer.trials.fitness import TrialResult
 from trainer.trials.trial_spec import PAPER_TRIAL
+from trainer.workers.answer import TaskAnswer
 from trainer.workers.pool import WorkerPool
 from trainer.workers.worker import EvalTask, WorkerSpec
 
@@ -60,9 +62,9 @@ def test_a_small_run_writes_every_result_a_person_wants(uninterrupted: Path) -> 
 def _record(generation: int, individual: int, genes: tuple[float, ...], fitness: float):  # type: ignore[no-untyped-def]
     from trainer.runs.checkpoint import EvaluationRecord
 
-    return EvaluationRecord(generation=generation, individual=individual, repeat=0, genes=genes, fitness=fitness,
-                            distance_m=0.0, deviation_m=0.0, fell=False, fall_time_s=None, sim_time_s=1.0,
-                            wall_time_s=0.0)
+    return EvaluationRecord(generation=generation, individual=individual, repeat=0, genes=genes,
+                            result=TrialResult(fitness=fitness, distance_m=0.0, deviation_m=0.0, fell=False,
+                                               fall_time_s=None, sim_time_s=1.0))
 
 
 def test_the_final_candidates_are_the_optimisers_best_then_the_last_generation_by_mean_fitness() -> None:
@@ -76,26 +78,33 @@ def test_the_final_candidates_are_the_optimisers_best_then_the_last_generation_b
     assert final_candidates(b, records, 1) == [b]
 
 
+def _walked(fitness: float, fell: bool = False) -> TaskAnswer:
+    return TaskAnswer(TrialResult(fitness=fitness, distance_m=fitness, deviation_m=0.0, fell=fell,
+                                  fall_time_s=1.0 if fell else None, sim_time_s=77.0), attempts=1)
+
+
+LOST = TaskAnswer.failed("worker lost", attempts=3)
+
+
 def test_the_final_pick_is_the_best_mean_not_the_luckiest_trial() -> None:
     from trainer.runs.training import pick_final
 
-    lucky = [{"fitness": 40.0}, {"fitness": 2.0}, {"fitness": 3.0}]
-    steady = [{"fitness": 30.0}, {"fitness": 31.0}, {"fitness": 29.0}]
-    broken = [{"error": "worker lost"}] * 3
+    lucky = [_walked(40.0), _walked(2.0), _walked(3.0)]
+    steady = [_walked(30.0), _walked(31.0), _walked(29.0)]
+    broken = [LOST] * 3
     assert pick_final([lucky, steady, broken]) == 1
-    assert pick_final([steady, [{"fitness": 30.0}, {"fitness": 31.0}, {"fitness": 29.0}]]) == 0  # ties: the first
+    assert pick_final([steady, [_walked(30.0), _walked(31.0), _walked(29.0)]]) == 0  # ties: the first
 
 
 def test_the_final_pick_prefers_a_gait_that_never_fell_to_a_better_mean_that_sometimes_did() -> None:
     from trainer.runs.training import pick_final
 
-    fast_but_falls = [{"fitness": 52.0, "fell": False}, {"fitness": 50.0, "fell": False},
-                      {"fitness": 20.0, "fell": True}]
-    slower_never = [{"fitness": 40.0, "fell": False}] * 3
-    falls_twice = [{"fitness": 45.0, "fell": True}] * 2 + [{"fitness": 45.0, "fell": False}]
+    fast_but_falls = [_walked(52.0), _walked(50.0), _walked(20.0, fell=True)]
+    slower_never = [_walked(40.0)] * 3
+    falls_twice = [_walked(45.0, fell=True)] * 2 + [_walked(45.0)]
     assert pick_final([fast_but_falls, slower_never, falls_twice]) == 1
     assert pick_final([falls_twice, fast_but_falls]) == 1  # fewer falls first, however the means compare
-    assert pick_final([[{"error": "worker lost"}] * 3, falls_twice]) == 1  # no walk at all is never better
+    assert pick_final([[LOST] * 3, falls_twice]) == 1  # no walk at all is never better
 
 
 def test_the_best_gait_never_gets_worse_from_generation_to_generation(uninterrupted: Path) -> None:
@@ -140,7 +149,7 @@ def test_a_worker_killed_mid_run_loses_no_evaluation() -> None:
                 pool.kill_worker(0)
         assert pool.stats.worker_restarts >= 1
     assert sorted(results) == list(range(8))
-    assert all("error" not in r for r in results.values())
+    assert all(r.error is None for r in results.values())
 
 
 def test_genes_walked_before_from_the_same_start_are_not_walked_again(uninterrupted: Path) -> None:

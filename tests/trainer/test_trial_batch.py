@@ -3,6 +3,7 @@ whatever the engine and however many workers walk them, in task order."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -12,7 +13,9 @@ from agent.cli import main
 from agent.gait.gait_file import gait_to_dict, load_gait, starter_gait_path
 from server_stub.config import StubSettings
 from trainer.runs.training import jitter_for
+from trainer.trials.fitness import TrialResult
 from trainer.trials.trial_spec import PAPER_TRIAL
+from trainer.workers.answer import TaskAnswer
 from trainer.workers.trial_batch import batch_workers, walk_batch
 from trainer.workers.worker import EvalTask, ServerAddress, WorkerSpec
 
@@ -26,8 +29,9 @@ def _spec(engine: str) -> WorkerSpec:
                       stub=StubSettings(), engine=engine)
 
 
-def _scored(payload: dict) -> dict:
-    return {k: v for k, v in payload.items() if k not in ("wall_time_s", "worker_pid", "attempts")}
+def _scored(answer: TaskAnswer) -> TrialResult:
+    assert answer.result is not None, answer.error
+    return dataclasses.replace(answer.result, wall_time_s=0.0)
 
 
 def test_a_batch_gives_each_task_its_own_result_in_task_order_whatever_the_engine_and_workers() -> None:
@@ -38,7 +42,7 @@ def test_a_batch_gives_each_task_its_own_result_in_task_order_whatever_the_engin
     two = walk_batch(_spec("inprocess"), tasks, workers=2)
     sockets = walk_batch(_spec("socket"), tasks, workers=1)
     assert seen == [0, 1, 2]
-    assert [r["fell"] for r in one] == [False, True, False]
+    assert [r.fell for r in one] == [False, True, False]
     assert [_scored(r) for r in two] == [_scored(r) for r in one] == [_scored(r) for r in sockets]
 
 
@@ -57,7 +61,8 @@ def test_evaluate_prints_the_same_trials_on_both_engines() -> None:
     assert fast.exit_code == 0 and slow.exit_code == 0, fast.output + slow.output
 
     def trials(output: str) -> list[dict]:
-        return [_scored(json.loads(line)) for line in output.splitlines() if line.startswith("{")]
+        rows = [json.loads(line) for line in output.splitlines() if line.startswith("{")]
+        return [{k: v for k, v in row.items() if k != "wall_time_s"} for row in rows]
 
     assert len(trials(fast.output)) == 3
     assert trials(fast.output) == trials(slow.output)

@@ -397,6 +397,7 @@ def _evaluate_batch(spec: Any, genes: tuple[float, ...], jitters: list[tuple[flo
     ones), with a progress bar on stderr; a failed trial is a one-line error."""
     from trainer.runs.report import ProgressBar
     from trainer.trials.fitness import TrialResult
+    from trainer.workers.answer import TaskAnswer
     from trainer.workers.trial_batch import walk_batch
     from trainer.workers.worker import EvalTask
 
@@ -406,15 +407,13 @@ def _evaluate_batch(spec: Any, genes: tuple[float, ...], jitters: list[tuple[flo
     errors: list[str] = []
     shown = 0
 
-    def on_result(i: int, payload: dict[str, Any]) -> None:
+    def on_result(i: int, answer: TaskAnswer) -> None:
         nonlocal shown
-        if "error" in payload:
-            errors.append(f"trial {i}: {payload['error']}")
-            res = TrialResult.from_dict({**payload, "fitness": float("nan"), "distance_m": float("nan"),
-                                         "deviation_m": float("nan"), "fell": False, "fall_time_s": None,
-                                         "sim_time_s": 0.0, "end_reason": "error"})
-        else:
-            res = TrialResult.from_dict(payload)
+        res = answer.result
+        if res is None:
+            errors.append(f"trial {i}: {answer.error}")
+            res = TrialResult(fitness=float("nan"), distance_m=float("nan"), deviation_m=float("nan"), fell=False,
+                              fall_time_s=None, sim_time_s=0.0, end_reason="error")
         done[i] = res
         if progress is not None:
             progress.update(best=res.fitness)

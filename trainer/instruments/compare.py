@@ -31,6 +31,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from trainer.instruments.gait_set import GaitSet
+from trainer.trials.fitness import TrialResult
 from trainer.workers.worker_spec import DEFAULT_ENGINE
 
 log = logging.getLogger(__name__)
@@ -239,7 +240,6 @@ def run_side(spec: SideSpec, gait_set: GaitSet, on_trial: Callable[[], None] | N
     (its errors raised at once, as before). ``on_trial`` runs after each trial."""
     from trainer.engines.rcssserver3d import RealServer, find_rcssserver3d
     from trainer.runs.training import jitter_for
-    from trainer.trials.fitness import TrialResult
     from trainer.workers.trial_batch import TrialFailed, walk_batch
     from trainer.workers.worker import EvalTask, ServerAddress
 
@@ -254,19 +254,20 @@ def run_side(spec: SideSpec, gait_set: GaitSet, on_trial: Callable[[], None] | N
     try:
         wspec = side_worker_spec(spec, gait_set, address)
         if kind == "stub":
-            payloads = walk_batch(wspec, tasks, spec.workers, None if on_trial is None else lambda i, p: on_trial())
+            answers = walk_batch(wspec, tasks, spec.workers, None if on_trial is None else lambda i, p: on_trial())
+            for i, answer in enumerate(answers):
+                if answer.error is not None:
+                    name = gait_set.gaits[i // spec.repeats].name
+                    raise TrialFailed(f"{spec.label}: a trial of {name} failed: {answer.error}")
+            results = [a.result for a in answers if a.result is not None]
         else:  # a server: one trial after the other, a failure raised at once
-            payloads = _walk_on_server(wspec, tasks, on_trial)
+            results = _walk_on_server(wspec, tasks, on_trial)
     finally:
         if real is not None:
             real.stop()
     out = []
     for gi, g in enumerate(gait_set.gaits):
-        rows = payloads[gi * spec.repeats:(gi + 1) * spec.repeats]
-        failed = [p["error"] for p in rows if "error" in p]
-        if failed:
-            raise TrialFailed(f"{spec.label}: a trial of {g.name} failed: {failed[0]}")
-        res = [TrialResult.from_dict(p) for p in rows]
+        res = results[gi * spec.repeats:(gi + 1) * spec.repeats]
         out.append(GaitOutcome(g.name, g.genes, tuple(x.fitness for x in res), tuple(x.fell for x in res),
                                tuple(x.fall_time_s for x in res), tuple(x.distance_m for x in res),
                                tuple(x.sim_time_s for x in res), tuple(x.deviation_m for x in res)))
@@ -275,7 +276,7 @@ def run_side(spec: SideSpec, gait_set: GaitSet, on_trial: Callable[[], None] | N
     return out
 
 
-def _walk_on_server(wspec: Any, tasks: Sequence[Any], on_trial: Callable[[], None] | None) -> list[dict[str, Any]]:
+def _walk_on_server(wspec: Any, tasks: Sequence[Any], on_trial: Callable[[], None] | None) -> list[TrialResult]:
     """The tasks on one session of a server, in order (its errors propagate)."""
     from trainer.engines.session import TrialSession
 
@@ -283,7 +284,7 @@ def _walk_on_server(wspec: Any, tasks: Sequence[Any], on_trial: Callable[[], Non
     out = []
     try:
         for task in tasks:
-            out.append(session.evaluate(task.genes, task.jitter).as_dict())
+            out.append(session.evaluate(task.genes, task.jitter))
             if on_trial is not None:
                 on_trial()
     finally:

@@ -23,11 +23,12 @@ nothing: re-run trials are simply logged again (the later line wins in
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import IO, Any
@@ -64,35 +65,83 @@ class ResultsDirError(RuntimeError):
 
 @dataclass(frozen=True, slots=True)
 class EvaluationRecord:
-    """One trial of one individual (one line of ``evaluations.jsonl``)."""
+    """One trial of one individual (one line of ``evaluations.jsonl``): which trial it was, the
+    genes walked, the judged ``result`` and the ``worker`` that walked it (a worker process id,
+    ``"repeat"`` for a copy of an identical trial walked before, None when unknown)."""
 
     generation: int
     individual: int
     repeat: int
     genes: tuple[float, ...]
-    fitness: float
-    distance_m: float
-    deviation_m: float
-    fell: bool
-    fall_time_s: float | None
-    sim_time_s: float
-    wall_time_s: float
+    result: TrialResult
     worker: str | int | None = None
-    extrapolated: bool = False
-    end_reason: str = "time"
+
+    # the result's figures, read through (the record holds them once, in ``result``)
+    @property
+    def fitness(self) -> float:
+        return self.result.fitness
+
+    @property
+    def distance_m(self) -> float:
+        return self.result.distance_m
+
+    @property
+    def deviation_m(self) -> float:
+        return self.result.deviation_m
+
+    @property
+    def fell(self) -> bool:
+        return self.result.fell
+
+    @property
+    def fall_time_s(self) -> float | None:
+        return self.result.fall_time_s
+
+    @property
+    def sim_time_s(self) -> float:
+        return self.result.sim_time_s
+
+    @property
+    def wall_time_s(self) -> float:
+        return self.result.wall_time_s
+
+    @property
+    def extrapolated(self) -> bool:
+        return self.result.extrapolated
+
+    @property
+    def end_reason(self) -> str:
+        return self.result.end_reason
 
     @classmethod
-    def from_trial(cls, generation: int, individual: int, repeat: int, genes: np.ndarray | list[float],
+    def from_trial(cls, generation: int, individual: int, repeat: int, genes: np.ndarray | Sequence[float],
                    result: TrialResult, worker: str | int | None = None) -> EvaluationRecord:
         return cls(generation=generation, individual=individual, repeat=repeat,
-                   genes=tuple(float(g) for g in genes), fitness=result.fitness, distance_m=result.distance_m,
-                   deviation_m=result.deviation_m, fell=result.fell, fall_time_s=result.fall_time_s,
-                   sim_time_s=result.sim_time_s, wall_time_s=result.wall_time_s, worker=worker,
-                   extrapolated=result.extrapolated, end_reason=result.end_reason)
+                   genes=tuple(float(g) for g in genes), result=result, worker=worker)
+
+    @classmethod
+    def failed(cls, generation: int, individual: int, repeat: int, genes: Sequence[float],
+               worker: str | int | None = None) -> EvaluationRecord:
+        """The record of a trial no attempt could walk: NaN figures, counted as a fall, ``end_reason`` ``error``."""
+        nan = float("nan")
+        return cls.from_trial(generation, individual, repeat, genes,
+                              TrialResult(fitness=nan, distance_m=nan, deviation_m=nan, fell=True, fall_time_s=None,
+                                          sim_time_s=0.0, end_reason="error"), worker)
+
+    def repeated_as(self, generation: int, individual: int, repeat: int) -> EvaluationRecord:
+        """This trial's copy for another individual that walks the same genes from the same start (on the
+        deterministic stub the same result): marked ``worker`` ``"repeat"``, wall time 0."""
+        return EvaluationRecord(generation, individual, repeat, self.genes,
+                                dataclasses.replace(self.result, wall_time_s=0.0), "repeat")
 
     def to_json(self) -> str:
-        data = asdict(self)
-        data["genes"] = list(self.genes)
+        r = self.result
+        data: dict[str, Any] = {
+            "generation": self.generation, "individual": self.individual, "repeat": self.repeat,
+            "genes": list(self.genes), "fitness": r.fitness, "distance_m": r.distance_m,
+            "deviation_m": r.deviation_m, "fell": r.fell, "fall_time_s": r.fall_time_s, "sim_time_s": r.sim_time_s,
+            "wall_time_s": r.wall_time_s, "worker": self.worker, "extrapolated": r.extrapolated,
+            "end_reason": r.end_reason}
         for key in ("fitness", "distance_m", "deviation_m", "sim_time_s", "wall_time_s"):
             if not math.isfinite(data[key]):
                 data[key] = repr(float(data[key]))  # strict JSON has no NaN
@@ -101,12 +150,14 @@ class EvaluationRecord:
     @classmethod
     def from_json(cls, line: str) -> EvaluationRecord:
         data = json.loads(line)
-        known = set(cls.__dataclass_fields__)
-        values = {k: v for k, v in data.items() if k in known}
-        values["genes"] = tuple(float(g) for g in values["genes"])
-        for key in ("fitness", "distance_m", "deviation_m", "sim_time_s", "wall_time_s"):
-            values[key] = float(values[key])
-        return cls(**values)
+        result = TrialResult(
+            fitness=float(data["fitness"]), distance_m=float(data["distance_m"]),
+            deviation_m=float(data["deviation_m"]), fell=bool(data["fell"]), fall_time_s=data.get("fall_time_s"),
+            sim_time_s=float(data["sim_time_s"]), wall_time_s=float(data["wall_time_s"]),
+            extrapolated=bool(data.get("extrapolated", False)), end_reason=str(data.get("end_reason", "time")))
+        return cls(generation=int(data["generation"]), individual=int(data["individual"]),
+                   repeat=int(data["repeat"]), genes=tuple(float(g) for g in data["genes"]), result=result,
+                   worker=data.get("worker"))
 
 
 def _normalise(value: Any) -> Any:

@@ -47,6 +47,7 @@ from trainer.runs.report import (
 )
 from trainer.trials.trial_spec import TRIALS, trial_by_name
 from trainer.workers.worker import EvalTask, ServerAddress, WorkerSpec
+from trainer.workers.answer import TaskAnswer
 from trainer.workers.worker_spec import DEFAULT_ENGINE, ENGINES
 
 log = logging.getLogger(__name__)
@@ -421,15 +422,11 @@ def finished_summary(results: ResultsDir) -> dict[str, Any] | None:
     return summary
 
 
-def _record(task: EvalTask, payload: dict[str, Any]) -> EvaluationRecord:
-    if "error" in payload:
-        return EvaluationRecord(generation=task.generation, individual=task.individual, repeat=task.repeat,
-                                genes=tuple(task.genes), fitness=float("nan"), distance_m=float("nan"),
-                                deviation_m=float("nan"), fell=True, fall_time_s=None, sim_time_s=0.0,
-                                wall_time_s=0.0, worker=payload.get("worker_pid"), end_reason="error")
-    result = TrialResult.from_dict({k: v for k, v in payload.items() if k in TrialResult.__dataclass_fields__})
-    return EvaluationRecord.from_trial(task.generation, task.individual, task.repeat, list(task.genes), result,
-                                       payload.get("worker_pid"))
+def _record(task: EvalTask, answer: TaskAnswer) -> EvaluationRecord:
+    if answer.result is None:
+        return EvaluationRecord.failed(task.generation, task.individual, task.repeat, task.genes, answer.worker_pid)
+    return EvaluationRecord.from_trial(task.generation, task.individual, task.repeat, task.genes, answer.result,
+                                       answer.worker_pid)
 
 
 #: (genes, start jitter, physics variant)
@@ -479,8 +476,7 @@ def evaluate_generation(pool: Any, population: np.ndarray, generation: int, cfg:
             j = jitter_for(cfg.seed, generation, i, start, cfg.jitter_xy_mm, cfg.jitter_heading_deg)
             key = (g, j, physics)
             if known is not None and key in known:
-                log(dataclasses.replace(known[key], generation=generation, individual=i, repeat=r, wall_time_s=0.0,
-                                        worker="repeat"))
+                log(known[key].repeated_as(generation, i, r))
                 continue
             if known is not None and key in pending:
                 pending[key].append((i, r))
@@ -488,14 +484,14 @@ def evaluate_generation(pool: Any, population: np.ndarray, generation: int, cfg:
             pending[key] = [(i, r)]
             tasks.append(EvalTask(len(tasks), generation, i, r, g, j, {"physics": physics} if physics else {}))
     tasks.sort(key=lambda t: str(t.extra.get("physics", "")))  # one stub restart per variant and worker
-    for task, payload in pool.evaluate(tasks):
-        rec = _record(task, payload)
+    for task, answer in pool.evaluate(tasks):
+        rec = _record(task, answer)
         log(rec)
         key = (task.genes, task.jitter, str(task.extra.get("physics", "")))
         if known is not None and rec.end_reason != "error":
             known[key] = rec
         for i, r in pending.get(key, [])[1:]:
-            log(dataclasses.replace(rec, individual=i, repeat=r, wall_time_s=0.0, worker="repeat"))
+            log(rec.repeated_as(rec.generation, i, r))
     out = np.empty(len(population))
     for i, fits in per_ind.items():
         finite = [f for f in fits if math.isfinite(f)]
@@ -650,13 +646,13 @@ def final_candidates(best_genes: Sequence[float], records: Sequence[EvaluationRe
     return ([first] + [g for g in ranked if g != first])[:max(1, count)]
 
 
-def _mean_of(trials: Sequence[dict[str, Any]], key: str = "fitness") -> float:
-    """Mean of ``key`` over the trials that did not fail and have it; NaN if none."""
-    vals = [float(t[key]) for t in trials if "error" not in t and t.get(key) is not None]
+def _mean_of(trials: Sequence[TaskAnswer], key: str = "fitness") -> float:
+    """Mean of the result field ``key`` over the trials that did not fail; NaN if none."""
+    vals = [float(getattr(t.result, key)) for t in trials if t.result is not None]
     return float(np.mean(vals)) if vals else float("nan")
 
 
-def pick_final(walks: Sequence[Sequence[dict[str, Any]]]) -> int:
+def pick_final(walks: Sequence[Sequence[TaskAnswer]]) -> int:
     """Index of the candidate that fell in the fewest of its final walks, and among those the one with
     the best mean fitness (failed walks count as missing; a candidate with none is never picked
     unless all are such); ties: the earlier.
@@ -666,7 +662,7 @@ def pick_final(walks: Sequence[Sequence[dict[str, Any]]]) -> int:
     that falls from a few stub starts tends to fall from more on the real server (docs/training.md)."""
     scores = [_mean_of(w) for w in walks]
     scores = [-math.inf if math.isnan(x) else x for x in scores]
-    falls = [sum(bool(x.get("fell")) for x in w if "fitness" in x) for w in walks]
+    falls = [sum(x.fell for x in w) for w in walks]
     return max(range(len(walks)), key=lambda i: (scores[i] > -math.inf, -falls[i], scores[i], -i))
 
 
@@ -675,7 +671,7 @@ class FinalChoice:
     """The final re-evaluation: every candidate's genes and walks, and which one was kept."""
 
     candidates: list[tuple[float, ...]]
-    walks: list[list[dict[str, Any]]]
+    walks: list[list[TaskAnswer]]
     kept: int
 
     @property
@@ -683,13 +679,15 @@ class FinalChoice:
         return self.candidates[self.kept]
 
     @property
-    def trials(self) -> list[dict[str, Any]]:
+    def trials(self) -> list[TaskAnswer]:
         return self.walks[self.kept]
 
     def table(self) -> list[dict[str, Any]]:
         """The rows of ``final_candidates.json``."""
-        return [{"genes": list(g), "kept": k == self.kept, "fitness": [w.get("fitness") for w in self.walks[k]],
-                 "fell": [w.get("fell") for w in self.walks[k]]} for k, g in enumerate(self.candidates)]
+        return [{"genes": list(g), "kept": k == self.kept,
+                 "fitness": [w.fitness for w in self.walks[k]],
+                 "fell": [w.result.fell if w.result is not None else None for w in self.walks[k]]}
+                for k, g in enumerate(self.candidates)]
 
     def report_line(self) -> str:
         """How the kept gait compares with the optimiser's best (candidate 1), or "" for one candidate."""
@@ -699,7 +697,7 @@ class FinalChoice:
         return (f"kept candidate {self.kept + 1} of {len(self.candidates)} by fewest falls, then mean fitness, "
                 f"over those starts; "
                 f"the optimiser's best (candidate 1): mean {_mean_of(first):.3f}, "
-                f"{sum(bool(w.get('fell')) for w in first)} fell\n")
+                f"{sum(w.fell for w in first)} fell\n")
 
 
 def final_evaluation(pool: WorkerPool, opt: Optimizer, cfg: TrainConfig, template: Gait,
@@ -724,10 +722,10 @@ def final_evaluation(pool: WorkerPool, opt: Optimizer, cfg: TrainConfig, templat
              for k, genes in enumerate(candidates) for i in range(cfg.final_repeats) for v, p in enumerate(physics)]
     progress = ProgressBar(len(tasks), stream, label="final re-evaluation") if stream is not None else None
     by_id = {}
-    for task, payload in pool.evaluate(tasks):  # in completion order
-        by_id[task.task_id] = payload
+    for task, answer in pool.evaluate(tasks):  # in completion order
+        by_id[task.task_id] = answer
         if progress is not None:
-            progress.update(best=payload.get("fitness"))
+            progress.update(best=answer.fitness)
     walks = [[by_id[k * per + j] for j in range(per)] for k in range(len(candidates))]
     choice = FinalChoice(candidates, walks, pick_final(walks))
     generation = opt.best_generation + 1 if choice.kept == 0 else len(opt.history)
@@ -746,12 +744,12 @@ def write_reports(opt: Optimizer, cfg: TrainConfig, template: Gait, out: Path, c
     trials, and ``fitness.png``. ``backends``: where each generation ran; ``final_backend``: where
     the final re-evaluation did (default ``cfg.backend_text()``); the report names them."""
     final = choice.trials
-    ok = [f for f in final if "error" not in f]
+    ok = [f for f in final if f.result is not None]
     summary = {
         "robot_type": cfg.robot_type,
         "best_genes": [float(g) for g in choice.genes],
         "optimizer_best_genes": [float(g) for g in opt.best_genes] if opt.best_genes is not None else None,
-        "final_trials": len(final), "final_falls": sum(1 for f in ok if f.get("fell")),
+        "final_trials": len(final), "final_falls": sum(1 for f in ok if f.fell),
         "fitness": _mean_of(ok), "distance_m": _mean_of(ok, "distance_m"), "deviation_m": _mean_of(ok, "deviation_m"),
         "speed_m_s": _mean_of(ok, "mean_speed_m_s"), "walked_s": _mean_of(ok, "sim_time_s"),
         "train_wall_s": train_wall_s, "trials": trials,

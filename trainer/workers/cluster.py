@@ -31,6 +31,7 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from trainer.workers.answer import TaskAnswer
 from trainer.workers.pool import DEFAULT_TASK_TIMEOUT_S, WorkerPool
 from trainer.workers.worker import EvalTask, WorkerSpec
 
@@ -191,8 +192,8 @@ class DaskPool:
 
     # -- evaluation ------------------------------------------------------------------
     def evaluate(
-        self, tasks: Iterable[EvalTask], on_result: Callable[[EvalTask, dict[str, Any]], None] | None = None
-    ) -> Iterator[tuple[EvalTask, dict[str, Any]]]:
+        self, tasks: Iterable[EvalTask], on_result: Callable[[EvalTask, TaskAnswer], None] | None = None
+    ) -> Iterator[tuple[EvalTask, TaskAnswer]]:
         """Run every task once to a result; yields in completion order."""
         distributed = import_distributed()
         from trainer.workers.cluster_worker import run_task
@@ -222,8 +223,8 @@ class DaskPool:
                     if payload is None:
                         continue
                     self.stats.evaluations += 1
-                    pid = payload.get("worker_pid")
-                    if isinstance(pid, int):
+                    pid = payload.worker_pid
+                    if pid is not None:
                         self.stats.per_worker[pid] = self.stats.per_worker.get(pid, 0) + 1
                     if on_result is not None:
                         on_result(flight.task, payload)
@@ -233,11 +234,14 @@ class DaskPool:
             if running:
                 client.cancel(list(running))
 
-    def _payload(self, fut: Any, flight: _Flight, queue: deque[tuple[EvalTask, int]]) -> dict[str, Any] | None:
-        """The result of a finished future; None when the task went back on the queue."""
+    def _payload(self, fut: Any, flight: _Flight, queue: deque[tuple[EvalTask, int]]) -> TaskAnswer | None:
+        """The answer of a finished future; None when the task went back on the queue."""
         if fut.status == "finished":
             try:
-                return dict(fut.result())
+                answer = fut.result()
+                if isinstance(answer, TaskAnswer):
+                    return answer
+                error = f"a worker answered {type(answer).__name__}, not a TaskAnswer"
             except Exception as exc:  # the result was lost between completion and fetch (worker died)
                 error = f"{type(exc).__name__}: {exc}"
         else:
@@ -251,8 +255,7 @@ class DaskPool:
         log.error("task %s failed %d times on the cluster; giving up: %s", flight.task.task_id,
                   flight.resubmits + 1, error)
         self.stats.failed += 1
-        return {"error": f"cluster: {error}", "fitness": float("nan"), "attempts": flight.resubmits + 1,
-                "worker_pid": None}
+        return TaskAnswer.failed(f"cluster: {error}", flight.resubmits + 1)
 
     def _restart_hung(self, running: dict[Any, _Flight]) -> None:
         """Restart the worker of every task older than the timeout (the scheduler then re-runs the task)."""

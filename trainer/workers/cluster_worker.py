@@ -21,6 +21,7 @@ from distributed import Worker, WorkerPlugin, get_worker
 
 from trainer.engines.engine import TrialEngine
 from trainer.trials.fitness import TrialResult
+from trainer.workers.answer import TaskAnswer
 from trainer.workers.worker import EvalTask, WorkerSpec, _evaluate_with_retries
 
 log = logging.getLogger(__name__)
@@ -124,8 +125,8 @@ class _GuardedSession:
         """Nothing: the plugin keeps its sessions (one per worker thread) and closes them when it is removed."""
 
 
-def run_task(plugin_name: str, task: EvalTask) -> dict[str, Any]:
-    """Evaluate one task on this worker thread's session; the result dict of the local pool's workers."""
+def run_task(plugin_name: str, task: EvalTask) -> TaskAnswer:
+    """Evaluate one task on this worker thread's session; the answer the local pool's workers give."""
     plugin = _plugin(plugin_name)
     session = _GuardedSession(plugin, plugin.session_for_this_thread())
     return _evaluate_with_retries(session, task, session.spec.max_attempts)

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
+from trainer.workers.answer import TaskAnswer
 from trainer.workers.worker import EvalTask, WorkerSpec, worker_main
 
 log = logging.getLogger(__name__)
@@ -147,8 +148,8 @@ class WorkerPool:
 
     # -- evaluation ------------------------------------------------------------------
     def evaluate(
-        self, tasks: Iterable[EvalTask], on_result: Callable[[EvalTask, dict[str, Any]], None] | None = None
-    ) -> Iterator[tuple[EvalTask, dict[str, Any]]]:
+        self, tasks: Iterable[EvalTask], on_result: Callable[[EvalTask, TaskAnswer], None] | None = None
+    ) -> Iterator[tuple[EvalTask, TaskAnswer]]:
         """Run every task once to a result; yields in completion order."""
         queue: deque[EvalTask] = deque(tasks)
         outstanding = len(queue)
@@ -198,7 +199,7 @@ class WorkerPool:
                     self._replace(w, queue, reason="hung" if hung else f"exit code {w.process.exitcode}")
 
     def _handle(self, w: _Worker, msg: tuple[str, Any], queue: deque[EvalTask]
-                ) -> tuple[EvalTask, dict[str, Any]] | None:
+                ) -> tuple[EvalTask, TaskAnswer] | None:
         """One message of worker ``w``: a finished task (returned), its server lost (retired), a log line."""
         kind, payload = msg
         if kind == "result" and w.task is not None:

@@ -8,16 +8,17 @@ the same results bit for bit as over sockets on a stub: ``tests/trainer/test_inp
 given server takes one agent at a time, so its trials run one after the other in this
 process. A batch of one trial, or ``workers`` 1, runs in this process too (no process start).
 
-Each result is the worker's payload (:func:`trainer.workers.worker.evaluate_task`): the
-:class:`trainer.trials.fitness.TrialResult` fields, or ``error`` after the worker's retries.
+Each result is the worker's :class:`trainer.workers.answer.TaskAnswer`
+(:func:`trainer.workers.worker.evaluate_task`): the judged result, or the error after the worker's
+retries.
 """
 
 from __future__ import annotations
 
 import os
 from collections.abc import Callable, Sequence
-from typing import Any
 
+from trainer.workers.answer import TaskAnswer
 from trainer.workers.worker import EvalTask, WorkerSpec, evaluate_task, make_session
 
 __all__ = ["TrialFailed", "batch_workers", "walk_batch"]
@@ -28,7 +29,7 @@ class TrialFailed(RuntimeError):
 
 
 #: called with (index of the task in the batch, its result) as each trial ends
-OnResult = Callable[[int, dict[str, Any]], None]
+OnResult = Callable[[int, TaskAnswer], None]
 
 
 def batch_workers(spec: WorkerSpec, trials: int, workers: int | None = None) -> int:
@@ -40,19 +41,20 @@ def batch_workers(spec: WorkerSpec, trials: int, workers: int | None = None) -> 
 
 
 def walk_batch(spec: WorkerSpec, tasks: Sequence[EvalTask], workers: int | None = None,
-               on_result: OnResult | None = None) -> list[dict[str, Any]]:
+               on_result: OnResult | None = None) -> list[TaskAnswer]:
     """Walk every task of ``tasks`` with ``spec`` (see the module docstring); the results in task order.
 
     ``on_result`` runs in this process as each trial ends (in completion order)."""
     n = batch_workers(spec, len(tasks), workers)
-    results: list[dict[str, Any] | None] = [None] * len(tasks)
+    results: list[TaskAnswer | None] = [None] * len(tasks)
     if n == 1:
         session = make_session(spec)
         try:
             for i, task in enumerate(tasks):
-                results[i] = evaluate_task(session, task, spec.max_attempts)
+                answer = evaluate_task(session, task, spec.max_attempts)
+                results[i] = answer
                 if on_result is not None:
-                    on_result(i, results[i])  # type: ignore[arg-type]
+                    on_result(i, answer)
         finally:
             session.close()
     else:

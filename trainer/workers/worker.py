@@ -21,6 +21,7 @@ import time
 from multiprocessing.connection import Connection
 from typing import TYPE_CHECKING, Any
 
+from trainer.workers.answer import TaskAnswer
 from trainer.workers.worker_spec import EvalTask, ServerAddress, WorkerSpec
 
 if TYPE_CHECKING:
@@ -60,7 +61,7 @@ def _end_on_sigterm(signum: int, frame: object) -> None:
 def worker_main(conn: Connection, spec: WorkerSpec) -> None:
     """Process entry point: serve tasks from ``conn`` until it sends ``None`` or closes.
 
-    Answers each task with ``("result", dict)``, or ``("lost", reason)`` when its given server is
+    Answers each task with ``("result", TaskAnswer)``, or ``("lost", reason)`` when its given server is
     gone (:class:`trainer.engines.session.ServerLost`) and then ends."""
     signal.signal(signal.SIGINT, _ignore_sigint)
     signal.signal(signal.SIGTERM, _end_on_sigterm)
@@ -90,15 +91,15 @@ def worker_main(conn: Connection, spec: WorkerSpec) -> None:
         session.close()
 
 
-def _evaluate_with_retries(session: TrialEngine, task: EvalTask, max_attempts: int) -> dict[str, Any]:
-    """One task to a result dict (``error`` after ``max_attempts`` failed trials). A failed trial is
+def _evaluate_with_retries(session: TrialEngine, task: EvalTask, max_attempts: int) -> TaskAnswer:
+    """One task to its answer (an error after ``max_attempts`` failed trials). A failed trial is
     logged once at WARNING with its cause and what ``session.recover`` did about it (a given server
     that is gone raises ``trainer.engines.session.ServerLost`` from there)."""
     errors: list[str] = []
     try:
         session.use_physics(str(task.extra.get("physics", "")))
     except ValueError as exc:
-        return {"error": f"physics variant: {exc}", "fitness": float("nan"), "attempts": 0, "worker_pid": os.getpid()}
+        return TaskAnswer.failed(f"physics variant: {exc}", 0, os.getpid())
     for attempt in range(1, max_attempts + 1):
         t0 = time.perf_counter()
         try:
@@ -108,14 +109,10 @@ def _evaluate_with_retries(session: TrialEngine, task: EvalTask, max_attempts: i
             what = session.recover(exc)
             log.warning("trial %s failed: %s", task.task_id, what)
             continue
-        out = result.as_dict()
-        out["wall_time_s"] = time.perf_counter() - t0
-        out["attempts"] = attempt
-        out["worker_pid"] = os.getpid()
-        return out
-    return {"error": "; ".join(errors), "fitness": float("nan"), "attempts": max_attempts, "worker_pid": os.getpid()}
+        return TaskAnswer(result, attempt, os.getpid()).with_wall_time(time.perf_counter() - t0)
+    return TaskAnswer.failed("; ".join(errors), max_attempts, os.getpid())
 
 
-def evaluate_task(session: TrialEngine, task: EvalTask, max_attempts: int) -> dict[str, Any]:
-    """One task on ``session`` as a worker walks it (retries, restarts, the error result); the payload."""
+def evaluate_task(session: TrialEngine, task: EvalTask, max_attempts: int) -> TaskAnswer:
+    """One task on ``session`` as a worker walks it (retries, restarts, the error answer)."""
     return _evaluate_with_retries(session, task, max_attempts)
