@@ -76,9 +76,10 @@ def main() -> int:
     ap.add_argument("--real-servers", type=int, default=2, help="real servers walking the real sides at once")
     ap.add_argument("--doc", default=None,
                     help="write the first variant's per-gait table (Markdown) here, its scatter plot (.png) beside it")
-    ap.add_argument("--write", metavar="README",
-                    help="also write the pooled table (per controller and variant) between the README's "
-                         "<!-- controllers:begin --> and <!-- controllers:end --> lines")
+    ap.add_argument("--write", metavar="FILE.md",
+                    help="also write the pooled table (per controller and variant) between the "
+                         "<!-- controllers:begin --> and <!-- controllers:end --> lines of this file "
+                         "(docs/instrument.md's Pooled section)")
     ap.add_argument("--validation", action="append", default=[], metavar="SET_NAME",
                     help="a set kept out of calibration: pooled apart as the validation figure (repeatable)")
     ap.add_argument("--tables-from", metavar="OUT.json", action="append", default=[],
