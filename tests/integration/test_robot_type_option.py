@@ -168,10 +168,11 @@ def test_compare_walks_the_given_type_on_both_servers(tmp_path: Path) -> None:
 
 def test_the_probes_run_a_robot_of_the_given_type(monkeypatch: pytest.MonkeyPatch) -> None:
     from trainer.instruments import probes
+    from trainer.instruments.probe_rig import ProbeRig
 
     seen: list[int] = []
 
-    def probe(rig: probes.ProbeRig) -> dict[str, float]:
+    def probe(rig: ProbeRig) -> dict[str, float]:
         seen.append(rig.robot_type)
         return {"joints": float(len(rig.world.joint_angles_deg))}
 

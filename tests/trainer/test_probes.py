@@ -1,4 +1,5 @@
-"""The low-level probes on the trainer's own stub, against what rcssserver3d 0.7.3 gave (trainer/instruments/probes.py).
+"""The low-level probes on the trainer's own stub, against what rcssserver3d 0.7.3 gave (trainer/instruments/probes.py
+and the probe modules it registers: probes_standing.py, probes_walking.py, probes_ball.py).
 
 The real server's figures (``tfswalk compare SET --a real --b stub --probes``): a joint pushed into its
 stop comes back +25.8 deg at once; a hip yaw swing twists the planted feet and yaws the torso over
@@ -11,7 +12,8 @@ import math
 import pytest
 
 from server_stub.launcher import StubProcess
-from trainer.instruments.probes import SteeredWalk, contact_runs, run_probes, yaw_rate_deg_s
+from trainer.instruments.probes import run_probes
+from trainer.instruments.probes_walking import SteeredWalk, contact_runs, yaw_rate_deg_s
 from trainer.runs.training import stub_args
 
 
