@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from trainer.optimisers.ga import GAConfig, GeneticAlgorithm
-from trainer.runs.training import TrainConfig, load_template, worker_specs
+from trainer.runs.config import TrainConfig, load_template, worker_specs
 from trainer.workers.cluster import make_pool
 from trainer.workers.worker import EvalTask
 

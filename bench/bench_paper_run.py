@@ -24,7 +24,7 @@ from pathlib import Path
 
 from agent.gait.gait_file import gait_to_dict, load_gait
 from server_stub.config import StubSettings
-from trainer.runs.training import TrainConfig, jitter_for
+from trainer.runs.config import TrainConfig, jitter_for
 from trainer.trials.trial_spec import PAPER_TRIAL
 from trainer.workers.worker import WorkerSpec, make_session
 

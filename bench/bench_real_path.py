@@ -28,7 +28,7 @@ from typing import Any
 from agent.gait.gait_file import gait_to_dict, load_gait
 from trainer.engines.rcssserver3d import RealServer, find_rcssserver3d
 from trainer.engines.session import TrialSession
-from trainer.runs.training import jitter_for
+from trainer.runs.config import jitter_for
 from trainer.trials.trial_spec import PAPER_TRIAL
 from trainer.workers.worker import ServerAddress, WorkerSpec
 

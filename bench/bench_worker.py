@@ -29,7 +29,7 @@ from bench_physics import run_gait  # this folder (run as a script)
 from agent.gait.gait_file import gait_to_dict, load_gait
 from server_stub.config import StubSettings
 from server_stub.physics.world import NaoWorld
-from trainer.runs.training import jitter_for
+from trainer.runs.config import jitter_for
 from trainer.trials.trial_spec import PAPER_TRIAL
 from trainer.workers.worker import WorkerSpec, make_session
 

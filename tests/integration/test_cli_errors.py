@@ -17,7 +17,7 @@ from click.testing import CliRunner, Result
 from agent.cli import LAZY_COMMANDS, main
 from agent.recording import COLUMNS
 from trainer.runs.checkpoint import ResultsDir
-from trainer.runs.training import TrainConfig
+from trainer.runs.config import TrainConfig
 from trainer.workers.worker import ServerAddress
 
 ROOT = Path(__file__).resolve().parents[2]

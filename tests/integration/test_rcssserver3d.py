@@ -140,7 +140,7 @@ def test_trial_on_a_real_server_that_free_ran_and_got_unknown_commands() -> None
     from agent.gait.gait_file import gait_to_dict, load_gait
     from trainer.engines.monitor_client import MonitorClient
     from trainer.engines.session import TrialSession
-    from trainer.runs.training import DEFAULT_TEMPLATE
+    from trainer.runs.config import DEFAULT_TEMPLATE
     from trainer.trials.trial_spec import PAPER_TRIAL
     from trainer.workers.worker import ServerAddress, WorkerSpec
 
@@ -296,7 +296,7 @@ def test_a_real_trial_starts_from_a_robot_standing_on_the_ground_not_hanging_whe
     starts standing (torso about 0.375 m), as on the stub, and not with a 2.5 cm drop."""
     from agent.gait.gait_file import gait_to_dict, load_gait
     from trainer.engines.session import TrialSession
-    from trainer.runs.training import DEFAULT_TEMPLATE
+    from trainer.runs.config import DEFAULT_TEMPLATE
     from trainer.trials.trial_spec import PAPER_TRIAL
     from trainer.workers.worker import ServerAddress, WorkerSpec
 
@@ -342,7 +342,7 @@ def _logged(run: Path) -> list[dict]:
 def test_an_own_real_server_that_dies_is_reaped_and_replaced_and_the_trial_walked_there(tmp_path: Path) -> None:
     from agent.gait.gait_file import gait_to_dict, load_gait
     from trainer.engines.session import TrialSession
-    from trainer.runs.training import DEFAULT_TEMPLATE
+    from trainer.runs.config import DEFAULT_TEMPLATE
     from trainer.trials.trial_spec import PAPER_TRIAL
     from trainer.workers.worker import WorkerSpec
 

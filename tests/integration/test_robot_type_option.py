@@ -228,7 +228,8 @@ def test_training_on_dask_walks_the_configured_type_as_the_local_pool_does(tmp_p
     pytest.importorskip("distributed")
     import io
 
-    from trainer.runs.training import TrainConfig, run_training
+    from trainer.runs.config import TrainConfig
+    from trainer.runs.training import run_training
 
     def evaluations(robot_type: int, backend: str) -> list[tuple[list[float], float]]:
         out = tmp_path / f"{backend}{robot_type}"

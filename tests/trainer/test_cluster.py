@@ -24,7 +24,8 @@ distributed = pytest.importorskip("distributed")
 psutil = pytest.importorskip("psutil")
 
 from trainer.optimisers.ga import GAConfig, GeneticAlgorithm  # noqa: E402
-from trainer.runs.training import TrainConfig, load_template, run_training, worker_specs  # noqa: E402
+from trainer.runs.config import TrainConfig, load_template, worker_specs  # noqa: E402
+from trainer.runs.training import run_training  # noqa: E402
 from trainer.trials.fitness import TrialResult  # noqa: E402
 from trainer.workers.cluster import LOCAL_SCHEDULER_KWARGS, ClusterError, DaskPool, make_pool  # noqa: E402
 from trainer.workers.cluster_worker import stub_pids, worker_pid  # noqa: E402

@@ -16,7 +16,8 @@ from server_stub.config import StubSettings
 from server_stub.physics.model import DEFAULT_TIMESTEP_S
 from trainer.engines.inprocess_session import InProcessSession
 from trainer.engines.session import TrialSession
-from trainer.runs.training import TrainConfig, run_training
+from trainer.runs.config import TrainConfig
+from trainer.runs.training import run_training
 from trainer.trials.trial_spec import PAPER_TRIAL
 from trainer.workers.worker import ServerAddress, WorkerSpec, make_session
 

@@ -31,7 +31,8 @@ from trainer.optimisers.registry import (
     optimizer_from_state,
 )
 from trainer.runs.checkpoint import CHECKPOINT_FILE, ResultsDir, ResultsDirError
-from trainer.runs.training import TrainConfig, run_training
+from trainer.runs.config import TrainConfig
+from trainer.runs.training import run_training
 from trainer.trials.fitness import TrialResult
 from trainer.workers.answer import TaskAnswer
 from trainer.workers.worker import EvalTask

@@ -13,7 +13,7 @@ from agent.gait.gait_file import gait_to_dict, load_gait
 from server_stub.config import StubSettings
 from server_stub.physics.params import physics_variant_items
 from trainer.engines.session import TrialSession
-from trainer.runs.training import TrainConfig
+from trainer.runs.config import TrainConfig
 from trainer.trials.trial_spec import PAPER_TRIAL
 from trainer.workers.worker import ServerAddress, WorkerSpec
 

@@ -19,7 +19,9 @@ from click.testing import CliRunner
 
 from agent.cli import main
 from trainer.runs.checkpoint import ResultsDir, ResultsDirError
-from trainer.runs.training import TrainConfig, backends_report, run_training
+from trainer.runs.config import TrainConfig
+from trainer.runs.final_pick import backends_report
+from trainer.runs.training import run_training
 from trainer.trials.fitness import TrialResult
 from trainer.workers.answer import TaskAnswer
 from trainer.workers.worker import EvalTask, WorkerSpec

@@ -11,7 +11,7 @@ from click.testing import CliRunner
 
 from server_stub.config import StubSettings
 from trainer.commands.train_evaluate import evaluate, train
-from trainer.runs.training import TRAINING_STUB_PHYSICS, TrainConfig, load_template, stub_settings, worker_specs
+from trainer.runs.config import TRAINING_STUB_PHYSICS, TrainConfig, load_template, stub_settings, worker_specs
 
 GAIT = str(Path(__file__).resolve().parents[2] / "gaits" / "paper-ga.yaml")
 

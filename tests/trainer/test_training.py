@@ -15,7 +15,8 @@ import pytest
 
 from agent.gait.gait_file import gait_to_dict, load_gait
 from server_stub.config import StubSettings
-from trainer.runs.training import TrainConfig, run_training
+from trainer.runs.config import TrainConfig
+from trainer.runs.training import run_training
 from trainer.trials.fitness import TrialResult
 from trainer.trials.trial_spec import PAPER_TRIAL
 from trainer.workers.answer import TaskAnswer
@@ -68,7 +69,7 @@ def _record(generation: int, individual: int, genes: tuple[float, ...], fitness:
 
 
 def test_the_final_candidates_are_the_optimisers_best_then_the_last_generation_by_mean_fitness() -> None:
-    from trainer.runs.training import final_candidates
+    from trainer.runs.final_pick import final_candidates
 
     a, b, c, d = (1.0,) * 6, (2.0,) * 6, (3.0,) * 6, (4.0,) * 6
     records = [_record(0, 0, d, 99.0),  # an earlier generation: not a candidate (unless the best)
@@ -87,7 +88,7 @@ LOST = TaskAnswer.failed("worker lost", attempts=3)
 
 
 def test_the_final_pick_is_the_best_mean_not_the_luckiest_trial() -> None:
-    from trainer.runs.training import pick_final
+    from trainer.runs.final_pick import pick_final
 
     lucky = [_walked(40.0), _walked(2.0), _walked(3.0)]
     steady = [_walked(30.0), _walked(31.0), _walked(29.0)]
@@ -97,7 +98,7 @@ def test_the_final_pick_is_the_best_mean_not_the_luckiest_trial() -> None:
 
 
 def test_the_final_pick_prefers_a_gait_that_never_fell_to_a_better_mean_that_sometimes_did() -> None:
-    from trainer.runs.training import pick_final
+    from trainer.runs.final_pick import pick_final
 
     fast_but_falls = [_walked(52.0), _walked(50.0), _walked(20.0, fell=True)]
     slower_never = [_walked(40.0)] * 3
@@ -175,7 +176,7 @@ def test_genes_walked_before_from_the_same_start_are_not_walked_again(uninterrup
 # 32-bit clock, agent.protocol.timing.cycles_between), the stop rule got its 3-degree allowance and impratio 0.15;
 # again when the contacts got their damping ratio 1.1 and impratio 0.12 (the contact timing of a walk) and
 # the training template its heading hold (agent/gait/train-template.yaml); again when training went back to the
-# open-loop starter template on ODE's friction rows (trainer.runs.training.TRAINING_STUB_PHYSICS, contact_law=fds).
+# open-loop starter template on ODE's friction rows (trainer.runs.config.TRAINING_STUB_PHYSICS, contact_law=fds).
 PAPER_GA_BEFORE_SHA256 = "f833c7d14bcd5700dc036af50405430c081fc314cf0936af47d681cbb9218d26"
 PAPER_GA_BEFORE_FITNESS = [0.32558731739734437, 0.28966629291306983, 0.16252849365572977, -0.005409366876078299,
                            0.32558731739734437, 0.28966629291306983, 0.31911729034948755, 0.28966629291306983]

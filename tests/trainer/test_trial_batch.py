@@ -12,7 +12,7 @@ from click.testing import CliRunner
 from agent.cli import main
 from agent.gait.gait_file import gait_to_dict, load_gait, starter_gait_path
 from server_stub.config import StubSettings
-from trainer.runs.training import jitter_for
+from trainer.runs.config import jitter_for
 from trainer.trials.fitness import TrialResult
 from trainer.trials.trial_spec import PAPER_TRIAL
 from trainer.workers.answer import TaskAnswer

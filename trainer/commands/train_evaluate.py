@@ -145,7 +145,8 @@ def train(config_path: str | None, generations: int | None, population: int | No
     logging.basicConfig(level=log_level.upper(), format=LOG_FORMAT)
     from trainer.engines.rcssserver3d import Rcssserver3dError
     from trainer.runs.checkpoint import ResultsDirError
-    from trainer.runs.training import TrainConfig, run_training
+    from trainer.runs.config import TrainConfig
+    from trainer.runs.training import run_training
     from trainer.workers.cluster import ClusterError
     from trainer.workers.pool import NoServerLeft
 
@@ -234,7 +235,7 @@ def _find_install(executable: str | None) -> Any:
 
 def _check_template(cfg: Any) -> None:
     """A bad template is refused before anything is made (no half-made results folder)."""
-    from trainer.runs.training import load_template
+    from trainer.runs.config import load_template
 
     try:
         load_template(cfg)
@@ -286,7 +287,7 @@ def evaluate(gait_path: str, trial: str, trial_duration_s: float | None, server:
     from server_stub.config import check_substep
     from trainer.engines.rcssserver3d import Rcssserver3dError
     from trainer.engines.session import ServerSettingsError, TrialSession
-    from trainer.runs.training import jitter_for, stub_settings
+    from trainer.runs.config import jitter_for, stub_settings
     from trainer.trials.trial_spec import trial_by_name
     from trainer.workers.worker import ServerAddress, WorkerSpec
 

@@ -210,7 +210,7 @@ def side_worker_spec(spec: SideSpec, gait_set: GaitSet, address: Any = None) -> 
     server of a ``real`` / ``HOST:AP:MP`` side)."""
     from agent.gait.gait_file import gait_to_dict, load_gait
     from server_stub.config import StubSettings
-    from trainer.runs.training import DEFAULT_TEMPLATE
+    from trainer.runs.config import DEFAULT_TEMPLATE
     from trainer.trials.trial_spec import trial_by_name
     from trainer.workers.worker import ServerAddress, WorkerSpec
 
@@ -239,7 +239,7 @@ def run_side(spec: SideSpec, gait_set: GaitSet, on_trial: Callable[[], None] | N
     :class:`trainer.workers.trial_batch.TrialFailed`); a server's walk one after the other on one session
     (its errors raised at once, as before). ``on_trial`` runs after each trial."""
     from trainer.engines.rcssserver3d import RealServer, find_rcssserver3d
-    from trainer.runs.training import jitter_for
+    from trainer.runs.config import jitter_for
     from trainer.workers.trial_batch import TrialFailed, walk_batch
     from trainer.workers.worker import EvalTask, ServerAddress
 

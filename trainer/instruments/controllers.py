@@ -33,7 +33,7 @@ def _starter() -> Template:
 
 def _training() -> Template:
     from agent.gait.gait_file import gait_to_dict, load_gait
-    from trainer.runs.training import TRAIN_TEMPLATE
+    from trainer.runs.config import TRAIN_TEMPLATE
 
     return gait_to_dict(load_gait(TRAIN_TEMPLATE))
 

@@ -24,7 +24,7 @@ Two optimisers:
     (base64) in the state, so a run is reproducible from ``--seed`` and resumes exactly. A
     checkpoint is thus a pickle: load only checkpoints you trust (your own runs).
 
-:func:`make_optimizer` builds the optimiser a :class:`~trainer.runs.training.TrainConfig` names
+:func:`make_optimizer` builds the optimiser a :class:`~trainer.runs.config.TrainConfig` names
 (setting ``optimizer``); :func:`optimizer_from_state` restores one from a checkpoint.
 A new optimiser is a class with the members of :class:`Optimizer` plus an entry in
 ``_BUILDERS`` and ``_CLASSES``.
@@ -60,7 +60,7 @@ if TYPE_CHECKING:
 
 
 class OptimizerSettings(Protocol):
-    """The training settings an optimiser is built from (``trainer.runs.training.TrainConfig`` has them;
+    """The training settings an optimiser is built from (``trainer.runs.config.TrainConfig`` has them;
     named here so that this module need not import the training loop that imports it)."""
 
     optimizer: str

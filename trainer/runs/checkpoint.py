@@ -29,16 +29,16 @@ import logging
 import math
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
 import yaml
 
-from trainer.trials.fitness import TrialResult
 from trainer.optimisers.ga import GAStateError, GeneticAlgorithm
 from trainer.optimisers.registry import Optimizer, OptimizerStateError, as_optimizer, optimizer_from_state
+from trainer.trials.fitness import TrialResult
 
 __all__ = [
     "CHECKPOINT_FILE",

@@ -17,8 +17,8 @@ from pathlib import Path
 from typing import IO
 
 from agent.protocol.timing import CYCLE_S
-from trainer.runs.checkpoint import EvaluationRecord
 from trainer.optimisers.ga import GENE_NAMES, GenerationStats
+from trainer.runs.checkpoint import EvaluationRecord
 
 __all__ = [
     "CYCLE_S",
