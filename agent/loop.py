@@ -30,10 +30,10 @@ from agent.protocol.effectors import SYN, beam_command, hinge_commands, init_com
 from agent.protocol.errors import ProtocolError
 from agent.protocol.framing import DEFAULT_MAX_FRAME_BYTES, ConnectionClosed, FramedConnection
 from agent.protocol.perceptors import parse_perception
+from agent.protocol.play_modes import BEAM_PLAY_MODES
 from agent.world_model import WorldModel
 
 __all__ = [
-    "BEAM_PLAY_MODES",
     "AgentConfig",
     "AgentRunResult",
     "AgentSession",
@@ -42,9 +42,6 @@ __all__ = [
 ]
 
 _log = logging.getLogger(__name__)
-
-#: Play modes in which the server obeys ``beam`` (docs/server-facts.md §4.3).
-BEAM_PLAY_MODES = frozenset({"BeforeKickOff", "Goal_Left", "Goal_Right"})
 
 EXIT_SERVER_CLOSED = "server closed connection"
 EXIT_STOPPED = "stopped"

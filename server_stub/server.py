@@ -33,6 +33,7 @@ import numpy as np
 
 from agent.field import BALL_RADIUS_M
 from agent.protocol.errors import FrameError
+from agent.protocol.play_modes import BEAM_PLAY_MODES
 from server_stub.config import CYCLE_S, MONITOR_EVERY_CYCLES, StubConfig
 from server_stub.network.agent_port import AgentConnection, AgentListener, BeamRequest, InitRequest
 from server_stub.network.agent_record import AgentRecord
@@ -43,7 +44,7 @@ from server_stub.perception.perception_assembly import SeeSensor, assemble_perce
 from server_stub.perception.vision import VisionSensor
 from server_stub.rules.clock import ServerClock
 from server_stub.rules.game_state import Referee, RobotView, StubGameState
-from server_stub.rules.placement import BEAM_PLAY_MODES, BUILD_POS_M, FAILED_INIT_POS_M, beam_pose, init_yaw_deg
+from server_stub.rules.placement import BUILD_POS_M, FAILED_INIT_POS_M, beam_pose, init_yaw_deg
 from server_stub.rules.teams import claim_unum, init_position, release_team
 from server_stub.world_protocol import World
 

@@ -23,7 +23,6 @@ from agent.protocol.framing import (
     encode_frame,
 )
 from agent.protocol.perceptors import (
-    PLAY_MODES,
     Acceleration,
     ForceResistance,
     GyroRate,
@@ -37,6 +36,7 @@ from agent.protocol.perceptors import (
     Vision,
     parse_perception,
 )
+from agent.protocol.play_modes import PLAY_MODES
 from agent.protocol.sexp import SExpr, dumps, dumps_all, format_fixed, format_g, format_number, parse
 
 __all__ = [

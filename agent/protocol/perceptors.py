@@ -32,12 +32,12 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 from agent.protocol.errors import ParseError, PerceptorError
+from agent.protocol.play_modes import PLAY_MODE_INDEX
 from agent.protocol.sexp import SExpr, parse
 
 __all__ = [
     "FLAG_NAMES",
     "GOAL_POST_NAMES",
-    "PLAY_MODES",
     "Acceleration",
     "ForceResistance",
     "PerceivedGameState",
@@ -52,28 +52,13 @@ __all__ = [
     "parse_perception",
     "parse_perception_fast",
     "parse_perception_generic",
-    "play_mode_index",
 ]
 
 _log = logging.getLogger(__name__)
 
-#: Play modes of 0.7.3; the index is the monitor's ``play_mode`` number (docs/server-facts.md §3.3).
-PLAY_MODES: tuple[str, ...] = (
-    "BeforeKickOff", "KickOff_Left", "KickOff_Right", "PlayOn", "KickIn_Left", "KickIn_Right",
-    "corner_kick_left", "corner_kick_right", "goal_kick_left", "goal_kick_right", "offside_left",
-    "offside_right", "GameOver", "Goal_Left", "Goal_Right", "free_kick_left", "free_kick_right",
-    "direct_free_kick_left", "direct_free_kick_right", "pass_left", "pass_right",
-)
-_PLAY_MODE_INDEX = {name: i for i, name in enumerate(PLAY_MODES)}
-
 #: Corner flags and goal posts the NAO's vision reports (absolute names, docs/server-facts.md §3.4).
 FLAG_NAMES = frozenset({"F1L", "F2L", "F1R", "F2R"})
 GOAL_POST_NAMES = frozenset({"G1L", "G2L", "G1R", "G2R"})
-
-
-def play_mode_index(play_mode: str) -> int | None:
-    """Monitor index of a play-mode string, None if unknown."""
-    return _PLAY_MODE_INDEX.get(play_mode)
 
 
 class Polar(NamedTuple):
@@ -90,7 +75,7 @@ class PerceivedGameState:
 
     ``unum``/``team`` only in the one GS after init; ``team`` is 'left', 'right' or None.
 
-    ``play_mode`` is the server's string (unknown modes kept verbatim, see ``play_mode_index``).
+    ``play_mode`` is the server's string (unknown modes kept verbatim; ``play_mode_index`` is None for them).
     ``extra`` holds items this parser does not know, as text.
     """
 
@@ -104,7 +89,7 @@ class PerceivedGameState:
 
     @property
     def play_mode_index(self) -> int | None:
-        return None if self.play_mode is None else _PLAY_MODE_INDEX.get(self.play_mode)
+        return None if self.play_mode is None else PLAY_MODE_INDEX.get(self.play_mode)
 
 
 @dataclass(slots=True)

@@ -30,7 +30,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 from agent.field import heading_to_yaw_deg
-from agent.protocol.perceptors import PLAY_MODES
+from agent.protocol.play_modes import PLAY_MODES
 from agent.protocol.sexp import SExpr
 
 __all__ = [

@@ -22,19 +22,14 @@ from agent.field import (
     GOAL_HEIGHT_M,
     GOAL_KICK_DIST_M,
 )
-from agent.protocol.perceptors import PLAY_MODES as _PLAY_MODES
+from agent.protocol.play_modes import PLAY_MODE_INDEX
 
 __all__ = [
-    "PLAY_MODES",
     "StubGameState",
     "Referee",
 ]
 
 log = logging.getLogger(__name__)
-
-#: rcssserver3d 0.7.3 play modes; tuple index = monitor ``play_mode`` index (docs/server-facts.md §3.3).
-PLAY_MODES: tuple[str, ...] = tuple(_PLAY_MODES)
-_PLAY_MODE_INDEX = {name: i for i, name in enumerate(PLAY_MODES)}
 
 #: Play modes in which game time is frozen.
 _TIME_FROZEN = frozenset({"BeforeKickOff", "GameOver"})
@@ -65,7 +60,7 @@ class StubGameState:
 
     def set_play_mode(self, name: str) -> bool:
         """Switch to play mode ``name`` (exact 0.7.3 string). Unknown names: False, nothing changes."""
-        if name not in _PLAY_MODE_INDEX:
+        if name not in PLAY_MODE_INDEX:
             return False
         if name != self.play_mode:
             self.mode_time_s = 0.0
@@ -74,7 +69,7 @@ class StubGameState:
 
     def play_mode_index(self) -> int:
         """Index of the current play mode (the monitor's ``play_mode``)."""
-        return _PLAY_MODE_INDEX[self.play_mode]
+        return PLAY_MODE_INDEX[self.play_mode]
 
     def advance(self, dt_s: float) -> None:
         """Let ``dt_s`` seconds pass: game time runs outside BeforeKickOff/GameOver."""

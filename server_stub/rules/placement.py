@@ -14,14 +14,12 @@ from agent.robot_types import AGENT_RADIUS_M
 from server_stub.config import StubConfig
 from server_stub.network.agent_port import BeamRequest
 
-__all__ = ["BEAM_PLAY_MODES", "BUILD_POS_M", "FAILED_INIT_POS_M", "beam_pose", "init_yaw_deg"]
+__all__ = ["BUILD_POS_M", "FAILED_INIT_POS_M", "beam_pose", "init_yaw_deg"]
 
 #: Torso position where a new robot is built (``nao_hetero.rsg``), m (docs/server-facts.md §6.1).
 BUILD_POS_M = (0.0, -1.0, 1.5)
 #: Where a failed init puts the robot (``RequestInitPosition(TI_NONE)``).
 FAILED_INIT_POS_M = (0.0, 0.0, 10.0)
-#: Play modes in which a beam is realised (silently ignored in every other mode, docs/server-facts.md §4.3).
-BEAM_PLAY_MODES = frozenset({"BeforeKickOff", "Goal_Left", "Goal_Right"})
 
 
 def init_yaw_deg(side: str) -> float:

@@ -11,11 +11,9 @@ from hypothesis import strategies as st
 
 from agent.protocol.errors import PerceptorError, ProtocolError
 from agent.protocol.perceptors import (
-    PLAY_MODES,
     parse_perception,
     parse_perception_fast,
     parse_perception_generic,
-    play_mode_index,
 )
 
 FIXTURES = Path(__file__).parents[1] / "fixtures"
@@ -101,13 +99,6 @@ def test_hetero4_toes() -> None:
     total = sum(f.force_n[2] for f in p.foot_forces.values())
     assert total == pytest.approx(4.607 * 9.81, rel=0.02)
     assert p.vision is not None and parse_perception(HETERO4[1]).vision is None
-
-
-def test_play_modes_table() -> None:
-    assert len(PLAY_MODES) == 21
-    assert play_mode_index("BeforeKickOff") == 0 and play_mode_index("PlayOn") == 3
-    assert play_mode_index("pass_left") == 19 and play_mode_index("pass_right") == 20
-    assert play_mode_index("whatever") is None
 
 
 def test_unknown_play_mode_kept_as_text() -> None:

@@ -8,7 +8,8 @@ import pytest
 from captures import monitor_stream  # noqa: E402
 
 from agent.protocol.errors import ProtocolError
-from agent.protocol.scene_graph.reader import PLAY_MODES_073, SceneGraph, SceneGraphError, SceneNode
+from agent.protocol.play_modes import PLAY_MODES
+from agent.protocol.scene_graph.reader import SceneGraph, SceneGraphError, SceneNode
 
 # README example: torso SLT after (beam -2 1 0) (forward = +x with 3.3 deg of beam noise)
 BEAM_SLT = "-0.05784 -0.9983 0 0 0.9983 -0.05784 4e-05 0 -4e-05 2e-06 1 0 -2.003 0.9571 0.3829 1"
@@ -62,7 +63,7 @@ def test_full_state_0_has_the_ball_at_node_35_and_no_robot() -> None:
     assert sg.agents() == []
     g = sg.game
     assert g.play_mode == "BeforeKickOff" and g.half == 1 and (g.score_left, g.score_right) == (0, 0)
-    assert g.play_modes == PLAY_MODES_073
+    assert g.play_modes == PLAY_MODES
     assert g.field_params["FieldLength"] == 30 and g.field_params["BallRadius"] == pytest.approx(0.042)
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 from captures import FIXTURES, monitor_frames  # noqa: E402
 
-from agent.protocol.perceptors import PLAY_MODES
+from agent.protocol.play_modes import PLAY_MODES
 from agent.protocol.sexp import parse
 from agent.protocol.trainer_commands import (
     DEFAULT_SETTLE_CYCLES,

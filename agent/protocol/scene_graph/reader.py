@@ -42,11 +42,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from agent.protocol.errors import ProtocolError
-from agent.protocol.perceptors import PLAY_MODES
+from agent.protocol.play_modes import PLAY_MODES
 from agent.protocol.sexp import parse
 
 __all__ = [
-    "PLAY_MODES_073",
     "MONITOR_FRAME_S",
     "AgentPose",
     "Foul",
@@ -60,9 +59,6 @@ __all__ = [
 
 _log = logging.getLogger(__name__)
 
-#: Play-mode names by monitor index for rcssserver3d 0.7.3 (docs/server-facts.md §3.3); used when a stream has
-#: not (yet) sent its own ``play_modes`` list.
-PLAY_MODES_073: tuple[str, ...] = tuple(PLAY_MODES)
 #: Simulated time between two monitor frames (every 2nd 0.02 s cycle), s.
 MONITOR_FRAME_S = 0.04
 
@@ -123,9 +119,12 @@ class Foul:
 
 @dataclass(slots=True)
 class MonitorGameState:
-    """The game-state predicates of the monitor stream as last received (mutable; the model updates it in place)."""
+    """The game-state predicates of the monitor stream as last received (mutable; the model updates it in place).
 
-    play_modes: tuple[str, ...] = PLAY_MODES_073
+    ``play_modes``: the stream's own ``play_modes`` list once it sent one, 0.7.3's until then.
+    """
+
+    play_modes: tuple[str, ...] = PLAY_MODES
     play_mode_index: int | None = None
     game_time_s: float = 0.0
     half: int = 1

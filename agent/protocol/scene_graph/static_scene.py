@@ -1,12 +1,13 @@
 """Static part of the real rcssserver3d 0.7.3 monitor scene (data, recorded from the real server).
 
 Facts recorded by this project from the real 0.7.3 monitor stream (``tests/fixtures/monitor_stream.txt``,
-frames 0, 2, 9 and 10; reference section 8): the game-parameter predicates of the full state, the play-mode
-list, the 35 static top-level scene nodes (lights, field, skybox, goals, walls, corner flags, lines and
-centre-circle segments) as written in a full state (``RSG``) and, unchanged, in a partial state (``RDS``),
-the ball mesh, and the per-body-part children of a NAO agent subtree (meshes, joint-marker primitives and
-their material lists). Agent templates hold ``{T}`` (robot type), ``{TEAM}`` (``matTeam`` before init,
-``matLeft``/``matRight`` after) and ``{NUM}`` (``matNum`` before init, ``matNum<unum>`` after) for
+frames 0, 2, 9 and 10; reference section 8): the game-parameter predicates of the full state (its play-mode
+list is :data:`agent.protocol.play_modes.PLAY_MODES_TEXT`), the 35 static top-level scene nodes (lights,
+field, skybox, goals, walls, corner flags, lines and centre-circle segments) as written in a full state
+(``RSG``) and, unchanged, in a partial state (``RDS``), the ball mesh, and the per-body-part children of a
+NAO agent subtree (meshes, joint-marker primitives and their material lists). Agent templates hold ``{T}``
+(robot type), ``{TEAM}`` (``matTeam`` before init, ``matLeft``/``matRight`` after) and ``{NUM}``
+(``matNum`` before init, ``matNum<unum>`` after) for
 :meth:`str.format`.
 """
 
@@ -18,14 +19,6 @@ GAME_PARAMETERS_TEXT = (
     'Size 0)(FreeKickDistance 2)(WaitBeforeKickOff 30)(AgentRadius 0.4)(BallRadius 0.042)(BallMass 0.026)'
     '(RuleGoalPauseTime 3)(RuleKickInPauseTime 1)(RuleHalfTime 300)(PassModeMinOppBallDist 1)(PassModeDur'
     'ation 4)'
-)
-
-#: The play-mode list predicate of the full state (index = monitor ``play_mode`` value).
-PLAY_MODES_TEXT = (
-    '(play_modes BeforeKickOff KickOff_Left KickOff_Right PlayOn KickIn_Left KickIn_Right corner_kick_lef'
-    't corner_kick_right goal_kick_left goal_kick_right offside_left offside_right GameOver Goal_Left Goa'
-    'l_Right free_kick_left free_kick_right direct_free_kick_left direct_free_kick_right pass_left pass_r'
-    'ight)'
 )
 
 #: Number of static top-level nodes before the ball (the ball is top-level node 35).

@@ -25,6 +25,7 @@ from typing import Protocol
 
 import numpy as np
 
+from agent.protocol.play_modes import PLAY_MODES_TEXT
 from agent.protocol.scene_graph import static_scene
 from agent.protocol.sexp import format_g  # C++ default ostream formatting (%g), re-exported
 
@@ -286,7 +287,7 @@ class PredicateWriter:
         parts = [
             "(",
             static_scene.GAME_PARAMETERS_TEXT,
-            static_scene.PLAY_MODES_TEXT,
+            PLAY_MODES_TEXT,
             f"(time {game.game_time_s:g})",
         ]
         if game.team_left is not None:
