@@ -8,7 +8,8 @@ frame (N), vision in the head frame.
 
 from __future__ import annotations
 
-from agent.protocol.perceptors import ForceResistance, Heard, Perception, Vision, build_vision_text
+from agent.protocol.perceptors import ForceResistance, Heard, Perception
+from agent.protocol.see_perceptor import Vision, build_vision_text
 from agent.protocol.timing import CYCLE_S, cycles_between
 
 __all__ = ["WorldModel"]

@@ -1,7 +1,7 @@
 """The rcssserver3d wire layer shared by the agent, the stub server and the trainer.
 
 Re-exports the public names of :mod:`errors`, :mod:`framing`, :mod:`sexp`,
-:mod:`perceptors` and :mod:`effectors`.
+:mod:`perceptors`, :mod:`see_perceptor`, :mod:`play_modes` and :mod:`effectors`.
 """
 
 from __future__ import annotations
@@ -29,14 +29,10 @@ from agent.protocol.perceptors import (
     Heard,
     PerceivedGameState,
     Perception,
-    Polar,
-    SeenLine,
-    SeenObject,
-    SeenPlayer,
-    Vision,
     parse_perception,
 )
 from agent.protocol.play_modes import PLAY_MODES
+from agent.protocol.see_perceptor import Polar, SeenLine, SeenObject, SeenPlayer, Vision
 from agent.protocol.sexp import SExpr, dumps, dumps_all, format_fixed, format_g, format_number, parse
 
 __all__ = [

@@ -1,10 +1,12 @@
 """Typed perception messages of rcssserver3d 0.7.3 (docs/server-facts.md §3).
 
-``parse_perception(frame)`` turns one agent-port frame into a :class:`Perception`.
+``parse_perception(frame)`` turns one agent-port frame into a :class:`Perception`; the
+writing direction is :mod:`agent.protocol.perception_text`.
 
 Frames and units: gyro rates in deg/s and accelerations in m/s^2 in the **torso frame**
 (x = robot's right, y = forward, z = up); joint angles in degrees; foot-force centres in m
-and forces in N in the **foot frame**; vision in the **head frame** as polar coordinates
+and forces in N in the **foot frame**; vision (:class:`~agent.protocol.see_perceptor.Vision`,
+read by :mod:`agent.protocol.see_perceptor`) in the **head frame** as polar coordinates
 (``distance_m``; ``horizontal_deg``: 0 straight ahead, positive to the left;
 ``vertical_deg``: positive up). ``sim_time_s`` is the simulation time (``time now``),
 ``game_time_s`` the game clock of ``GS`` (frozen in BeforeKickOff).
@@ -13,8 +15,8 @@ Two paths give identical results:
 
 * a fast path: when the whole frame consists of the common perceptors in the server's
   canonical spelling (``time``, ``GS``, ``GYR``, ``ACC``, ``HJ``, ``FRP``, plus ``See`` and
-  ``hear``), a handful of compiled regexes extract the values directly; only the ``See``
-  block goes through the S-expression parser;
+  ``hear``), a handful of compiled regexes extract the values directly; the ``See`` block is
+  located and handed to :func:`~agent.protocol.see_perceptor.build_vision_text`;
 * the generic path: :func:`agent.protocol.sexp.parse` and a builder per perceptor, used for
   anything else (other spacing, unknown perceptors, malformed frames).
 
@@ -25,48 +27,29 @@ perceptor with a wrong shape raises :class:`PerceptorError`.
 from __future__ import annotations
 
 import logging
-import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import NamedTuple
 
 from agent.protocol.errors import ParseError, PerceptorError
+from agent.protocol.perceptor_atoms import ATOM_PATTERN, atom_int, atom_number, atom_vec3
 from agent.protocol.play_modes import PLAY_MODE_INDEX
+from agent.protocol.see_perceptor import Vision, build_vision, build_vision_text
 from agent.protocol.sexp import SExpr, parse
 
 __all__ = [
-    "FLAG_NAMES",
-    "GOAL_POST_NAMES",
     "Acceleration",
     "ForceResistance",
     "PerceivedGameState",
     "GyroRate",
     "Heard",
     "Perception",
-    "Polar",
-    "SeenLine",
-    "SeenObject",
-    "SeenPlayer",
-    "Vision",
     "parse_perception",
     "parse_perception_fast",
     "parse_perception_generic",
 ]
 
 _log = logging.getLogger(__name__)
-
-#: Corner flags and goal posts the NAO's vision reports (absolute names, docs/server-facts.md §3.4).
-FLAG_NAMES = frozenset({"F1L", "F2L", "F1R", "F2R"})
-GOAL_POST_NAMES = frozenset({"G1L", "G2L", "G1R", "G2R"})
-
-
-class Polar(NamedTuple):
-    """A seen point in the head frame: distance (m), horizontal angle (deg, + left), vertical (deg, + up)."""
-
-    distance_m: float
-    horizontal_deg: float
-    vertical_deg: float
 
 
 @dataclass(slots=True)
@@ -121,56 +104,6 @@ class ForceResistance:
 
 
 @dataclass(slots=True)
-class SeenObject:
-    """A named landmark or the ball, seen at a polar position in the head frame."""
-
-    name: str
-    distance_m: float
-    horizontal_deg: float
-    vertical_deg: float
-
-    @property
-    def pol(self) -> Polar:
-        return Polar(self.distance_m, self.horizontal_deg, self.vertical_deg)
-
-
-@dataclass(slots=True)
-class SeenPlayer:
-    """A seen robot: its team *name*, its uniform number, and the visible body parts.
-
-    ``parts`` keys: ``head``, ``rlowerarm``, ``llowerarm``, ``rfoot``, ``lfoot`` (each only if in view).
-    """
-
-    team: str | None
-    unum: int | None
-    parts: dict[str, Polar]
-
-
-@dataclass(slots=True)
-class SeenLine:
-    """A field line segment clipped to the view, as two polar endpoints (head frame)."""
-
-    start: Polar
-    end: Polar
-
-
-@dataclass(slots=True)
-class Vision:
-    """``See`` (every 3rd cycle). ``my_pos_m``/``my_orien_deg``/``ball_pos_m`` only if the server enables them."""
-
-    flags: dict[str, SeenObject] = field(default_factory=dict)
-    goal_posts: dict[str, SeenObject] = field(default_factory=dict)
-    ball: SeenObject | None = None
-    players: list[SeenPlayer] = field(default_factory=list)
-    lines: list[SeenLine] = field(default_factory=list)
-    others: dict[str, SeenObject] = field(default_factory=dict)
-    my_pos_m: tuple[float, float, float] | None = None
-    my_orien_deg: float | None = None
-    ball_pos_m: tuple[float, float, float] | None = None
-    unknown: dict[str, list[SExpr]] = field(default_factory=dict)
-
-
-@dataclass(slots=True)
 class Heard:
     """``hear``: speaker's team label (None in the unlabelled form), game time, direction, message.
 
@@ -218,50 +151,21 @@ class Perception:
 # --------------------------------------------------------------------------------------------
 # Builders shared by both paths (they take atoms / S-expressions, never raw text).
 
-def _num(s: object, what: str) -> float:
-    if type(s) is not str:
-        raise PerceptorError(f"{what}: expected a number, got a list")
-    try:
-        return float(s)
-    except ValueError:
-        raise PerceptorError(f"{what}: not a number: {s[:20]!r}") from None
-
-
-def _int(s: object, what: str) -> int:
-    if type(s) is not str:
-        raise PerceptorError(f"{what}: expected an integer, got a list")
-    try:
-        return int(s)
-    except ValueError:
-        pass
-    try:
-        f = float(s)
-    except ValueError:
-        raise PerceptorError(f"{what}: not an integer: {s[:20]!r}") from None
-    if not math.isfinite(f) or f != int(f):
-        raise PerceptorError(f"{what}: not an integer: {s[:20]!r}")
-    return int(f)
-
-
-def _vec3(a: object, b: object, c: object, what: str) -> tuple[float, float, float]:
-    return (_num(a, what), _num(b, what), _num(c, what))
-
-
 def _build_game_state(pairs: Sequence[tuple[object, object]]) -> PerceivedGameState:
     gs = PerceivedGameState()
     for key, value in pairs:
         if type(value) is not str:
             raise PerceptorError(f"GS item {key!r}: value must be an atom")
         if key == "unum":
-            gs.unum = _int(value, "GS unum")
+            gs.unum = atom_int(value, "GS unum")
         elif key == "team":
             gs.team = value if value in ("left", "right") else None
         elif key == "sl":
-            gs.score_left = _int(value, "GS sl")
+            gs.score_left = atom_int(value, "GS sl")
         elif key == "sr":
-            gs.score_right = _int(value, "GS sr")
+            gs.score_right = atom_int(value, "GS sr")
         elif key == "t":
-            gs.game_time_s = _num(value, "GS t")
+            gs.game_time_s = atom_number(value, "GS t")
         elif key == "pm":
             gs.play_mode = value
         else:
@@ -281,72 +185,10 @@ def _build_heard(atoms: Sequence[object]) -> Heard:
         t, d, msg = atoms
     else:
         raise PerceptorError(f"hear: expected 3 or 4 items, got {len(atoms)}")
-    game_time_s = _num(t, "hear time")
+    game_time_s = atom_number(t, "hear time")
     if d == "self":
         return Heard(team, game_time_s, True, None, str(msg))
-    return Heard(team, game_time_s, False, _num(d, "hear direction"), str(msg))
-
-
-def _pol(expr: object, what: str) -> Polar:
-    if type(expr) is not list or len(expr) != 4 or expr[0] != "pol":
-        raise PerceptorError(f"{what}: expected (pol d h v)")
-    return Polar(_num(expr[1], what), _num(expr[2], what), _num(expr[3], what))
-
-
-def _build_vision(items: Sequence[SExpr]) -> Vision:
-    """``items`` = the See expression without its name."""
-    vision = Vision()
-    for item in items:
-        if type(item) is not list or not item or type(item[0]) is not str:
-            raise PerceptorError("See: every item must be a named list")
-        name = item[0]
-        if name == "L":
-            if len(item) != 3:
-                raise PerceptorError("See L: expected two (pol ...) endpoints")
-            vision.lines.append(SeenLine(_pol(item[1], "See L"), _pol(item[2], "See L")))
-        elif name == "P":
-            team: str | None = None
-            unum: int | None = None
-            parts: dict[str, Polar] = {}
-            for sub in item[1:]:
-                if type(sub) is not list or len(sub) != 2 or type(sub[0]) is not str:
-                    raise PerceptorError("See P: items must be (name value)")
-                key, val = sub
-                if key == "team":
-                    if type(val) is not str:
-                        raise PerceptorError("See P team: expected a name")
-                    team = val
-                elif key == "id":
-                    unum = _int(val, "See P id")
-                else:
-                    parts[key] = _pol(val, f"See P {key}")
-            vision.players.append(SeenPlayer(team, unum, parts))
-        elif name in ("mypos", "ballpos"):
-            if len(item) != 4:
-                raise PerceptorError(f"See {name}: expected 3 numbers")
-            vec = _vec3(item[1], item[2], item[3], f"See {name}")
-            if name == "mypos":
-                vision.my_pos_m = vec
-            else:
-                vision.ball_pos_m = vec
-        elif name == "myorien":
-            if len(item) != 2:
-                raise PerceptorError("See myorien: expected 1 number")
-            vision.my_orien_deg = _num(item[1], "See myorien")
-        elif len(item) == 2 and type(item[1]) is list and item[1] and item[1][0] == "pol":
-            p = _pol(item[1], f"See {name}")
-            obj = SeenObject(name, p[0], p[1], p[2])
-            if name == "B":
-                vision.ball = obj
-            elif name in FLAG_NAMES:
-                vision.flags[name] = obj
-            elif name in GOAL_POST_NAMES:
-                vision.goal_posts[name] = obj
-            else:
-                vision.others[name] = obj
-        else:
-            vision.unknown.setdefault(name, []).append(item)
-    return vision
+    return Heard(team, game_time_s, False, atom_number(d, "hear direction"), str(msg))
 
 
 _logged_unknown: set[str] = set()
@@ -378,7 +220,7 @@ def _triple(expr: list[SExpr], key: str, what: str) -> tuple[float, float, float
     sub = _named(expr, key, what)
     if len(sub) != 4:
         raise PerceptorError(f"{what}: ({key} x y z) expected")
-    return _vec3(sub[1], sub[2], sub[3], what)
+    return atom_vec3(sub[1], sub[2], sub[3], what)
 
 
 def _perception_from_exprs(exprs: list[SExpr]) -> Perception:
@@ -391,12 +233,12 @@ def _perception_from_exprs(exprs: list[SExpr]) -> Perception:
             sub = _named(expr, "ax", "HJ")
             if len(sub) != 2:
                 raise PerceptorError("HJ: (ax ANGLE) expected")
-            p.joint_angles_deg[_name_of(expr, "HJ")] = _num(sub[1], "HJ ax")
+            p.joint_angles_deg[_name_of(expr, "HJ")] = atom_number(sub[1], "HJ ax")
         elif name == "time":
             sub = _named(expr, "now", "time")
             if len(sub) != 2:
                 raise PerceptorError("time: (now T) expected")
-            p.sim_time_s = _num(sub[1], "time now")
+            p.sim_time_s = atom_number(sub[1], "time now")
         elif name == "GS":
             pairs = []
             for sub in expr[1:]:
@@ -412,7 +254,7 @@ def _perception_from_exprs(exprs: list[SExpr]) -> Perception:
             frp_name = _name_of(expr, "FRP")
             p.foot_forces[frp_name] = ForceResistance(frp_name, _triple(expr, "c", "FRP"), _triple(expr, "f", "FRP"))
         elif name == "See":
-            p.vision = _build_vision(expr[1:])
+            p.vision = build_vision(expr[1:])
         elif name == "hear":
             p.heard.append(_build_heard(expr[1:]))
         else:
@@ -423,7 +265,7 @@ def _perception_from_exprs(exprs: list[SExpr]) -> Perception:
 # --------------------------------------------------------------------------------------------
 # Fast path: canonical server spelling only (single spaces, no separators between perceptors).
 
-_A = r"[^\s()]+"
+_A = ATOM_PATTERN
 
 
 def _fast_patterns(capture: bool) -> dict[str, str]:
@@ -467,69 +309,6 @@ _HJ_RE = re.compile(_HJ)
 _FRP_RE = re.compile(_FRP)
 _HEAR_RE = re.compile(_HEAR)
 _SEE_RE = re.compile(_SEE)
-# See blocks of landmarks, the ball, lines and players in canonical spelling: read by regex.
-_POL_TEXT = rf"\(pol ({_A}) ({_A}) ({_A})\)"
-_POL_PLAIN = rf"\(pol {_A} {_A} {_A}\)"
-_SEE_OBJ_RE = re.compile(rf" \(({_A}) {_POL_TEXT}\)")
-# one item: (NAME (pol ..)) or (L (pol ..) (pol ..)) [groups 1-7], or a player [groups 8-10]
-_SEE_ITEM_RE = re.compile(
-    rf" \(({_A}) {_POL_TEXT}(?: {_POL_TEXT})?\)"
-    rf"| \(P \(team ({_A})\) \(id ({_A})\)((?: \({_A} {_POL_PLAIN}\))*)\)"
-)
-# names whose one-(pol) form the generic builder treats differently (errors): never fast
-_SEE_SPECIAL = frozenset({"L", "P", "mypos", "ballpos", "myorien"})
-_P_SPECIAL = frozenset({"team", "id"})
-
-
-def _simple_vision(see_text: str) -> Vision | None:
-    """:func:`_build_vision` of a See block of ``(NAME (pol d h v))``, ``(L (pol ..) (pol ..))`` and
-    ``(P (team T) (id N) (PART (pol ..))..)`` items in canonical spelling (same result); None for
-    anything else (the generic builder then decides, errors included)."""
-    end = len(see_text) - 1
-    if not see_text.startswith("(See") or see_text[end] != ")":
-        return None
-    vision = Vision()
-    flags = vision.flags
-    goal_posts = vision.goal_posts
-    others = vision.others
-    lines = vision.lines
-    pos = 4
-    try:
-        for m in _SEE_ITEM_RE.finditer(see_text, 4, end):
-            if m.start() != pos:
-                return None
-            pos = m.end()
-            name, d, h, v, d2, h2, v2, team, unum, parts_text = m.groups()
-            if name is None:
-                parts: dict[str, Polar] = {}
-                for key, pd, ph, pv in _SEE_OBJ_RE.findall(parts_text):
-                    if key in _P_SPECIAL:
-                        return None
-                    parts[key] = Polar(float(pd), float(ph), float(pv))
-                vision.players.append(SeenPlayer(team, _int(unum, "See P id"), parts))
-            elif d2 is not None:
-                if name != "L":
-                    return None
-                lines.append(SeenLine(Polar(float(d), float(h), float(v)), Polar(float(d2), float(h2), float(v2))))
-            elif name in _SEE_SPECIAL:
-                return None
-            else:
-                obj = SeenObject(name, float(d), float(h), float(v))
-                if name == "B":
-                    vision.ball = obj
-                elif name in FLAG_NAMES:
-                    flags[name] = obj
-                elif name in GOAL_POST_NAMES:
-                    goal_posts[name] = obj
-                else:
-                    others[name] = obj
-    except (ValueError, PerceptorError):
-        return None
-    if pos != end:
-        return None
-    return vision
-
-
 def _text_of(frame: bytes | bytearray | memoryview | str) -> str:
     if isinstance(frame, str):
         return frame
@@ -538,17 +317,6 @@ def _text_of(frame: bytes | bytearray | memoryview | str) -> str:
         return raw.decode("ascii")
     except UnicodeDecodeError as exc:
         raise ParseError(f"non-ASCII byte 0x{raw[exc.start]:02x}", exc.start) from None
-
-
-def build_vision_text(see_text: str) -> Vision:
-    """The ``Vision`` of one canonical ``(See ...)`` expression's text."""
-    vision = _simple_vision(see_text)
-    if vision is not None:
-        return vision
-    see = parse(see_text)[0]
-    if type(see) is not list:  # cannot happen for text the See regex matched
-        raise PerceptorError("See: not a list")
-    return _build_vision(see[1:])
 
 
 def parse_perception_fast(frame: bytes | bytearray | memoryview | str, *, vision: bool = True) -> Perception | None:
@@ -574,7 +342,7 @@ def parse_perception_fast(frame: bytes | bytearray | memoryview | str, *, vision
             return None
         see_text = m.group()
     p = Perception()
-    num = _num
+    num = atom_number
     try:
         p.joint_angles_deg = {n: float(v) for n, v in _HJ_RE.findall(text)}
     except ValueError:
@@ -596,7 +364,7 @@ def parse_perception_fast(frame: bytes | bytearray | memoryview | str, *, vision
         p.accel = Acceleration(n, (num(x, "ACC"), num(y, "ACC"), num(z, "ACC")))
     if "(FRP" in text:
         for n, cx, cy, cz, fx, fy, fz in _FRP_RE.findall(text):
-            p.foot_forces[n] = ForceResistance(n, _vec3(cx, cy, cz, "FRP"), _vec3(fx, fy, fz, "FRP"))
+            p.foot_forces[n] = ForceResistance(n, atom_vec3(cx, cy, cz, "FRP"), atom_vec3(fx, fy, fz, "FRP"))
     if "(hear" in text:
         p.heard = [_build_heard(atoms.split()) for atoms in _HEAR_RE.findall(text)]
     if see_text is not None:

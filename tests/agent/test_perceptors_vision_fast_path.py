@@ -8,12 +8,11 @@ import pytest
 
 from agent.protocol.errors import ProtocolError
 from agent.protocol.perceptors import (
-    _build_vision,
-    _simple_vision,
     parse_perception,
     parse_perception_fast,
     parse_perception_generic,
 )
+from agent.protocol.see_perceptor import _simple_vision, build_vision
 from agent.protocol.sexp import parse
 
 FIXTURES = Path(__file__).parents[1] / "fixtures"
@@ -38,7 +37,7 @@ def test_every_captured_see_block_is_read_by_regex_with_the_generic_result() -> 
         see = _see_text(frame)
         fast = _simple_vision(see)
         assert fast is not None
-        assert repr(fast) == repr(_build_vision(parse(see)[0][1:]))  # type: ignore[index]
+        assert repr(fast) == repr(build_vision(parse(see)[0][1:]))  # type: ignore[index]
         assert repr(parse_perception(frame)) == repr(parse_perception_generic(frame))
 
 
