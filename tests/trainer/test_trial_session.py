@@ -159,7 +159,7 @@ def test_a_placement_counts_any_frame_since_the_move_that_shows_the_robot_uprigh
     in the same burst, by one where its stand pose has already toppled it."""
     import numpy as np
 
-    from agent.protocol.scene_graph.reader import AgentPose, MonitorSnapshot
+    from agent.protocol.scene_graph.snapshot import AgentPose, MonitorSnapshot
 
     def snap(i: int, xy: tuple[float, float], yaw: float, up_z: float) -> MonitorSnapshot:
         pose = AgentPose("Left", 1, 0, (*xy, 0.35), yaw, (0.0, (1 - up_z ** 2) ** 0.5, up_z), np.eye(4))
@@ -192,7 +192,7 @@ class _SettleScript:
     def __init__(self, session: TrialSession, downs: int) -> None:
         import numpy as np
 
-        from agent.protocol.scene_graph.reader import AgentPose
+        from agent.protocol.scene_graph.snapshot import AgentPose
 
         self.placements = 0
         self.downs = downs

@@ -57,7 +57,7 @@ def play(host: str, monitor_port: int, mode: str, places: tuple[tuple[int, str, 
     """Start play (and place robots) on a running stub or rcssserver3d, over its monitor port."""
     logging.basicConfig(level=log_level.upper(), stream=sys.stderr,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
-    from agent.protocol.scene_graph.reader import MONITOR_FRAME_S
+    from agent.protocol.scene_graph.snapshot import MONITOR_FRAME_S
     from agent.protocol.trainer_commands import (
         TrainerCommandError,
         agent_move_command,

@@ -3,7 +3,7 @@
 Reference: ``docs/server-facts.md`` §8 (stream) and §9 (trainer commands). Frames use
 the 4-byte big-endian length prefix (:mod:`agent.protocol.framing`). The client keeps a
 :class:`agent.protocol.scene_graph.reader.SceneGraph` up to date, produces one
-:class:`~agent.protocol.scene_graph.reader.MonitorSnapshot` per frame and sends ``(reqfullstate)`` by
+:class:`~agent.protocol.scene_graph.snapshot.MonitorSnapshot` per frame and sends ``(reqfullstate)`` by
 itself when a partial update does not fit the model.
 
 Timing facts that matter to callers (docs/server-facts.md §7.1, §15; tests/fixtures/README.txt): the server sends a
@@ -27,7 +27,8 @@ from collections.abc import Callable, Iterable, Sequence
 
 from agent.protocol.errors import ParseError, ProtocolError
 from agent.protocol.framing import DEFAULT_MAX_FRAME_BYTES, ConnectionClosed, FramedConnection
-from agent.protocol.scene_graph.reader import MONITOR_FRAME_S, AgentPose, MonitorSnapshot, SceneGraph
+from agent.protocol.scene_graph.reader import SceneGraph
+from agent.protocol.scene_graph.snapshot import MONITOR_FRAME_S, AgentPose, MonitorSnapshot
 from agent.protocol.sexp import parse
 from agent.protocol.trainer_commands import (
     DROP_BALL,

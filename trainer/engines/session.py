@@ -43,7 +43,7 @@ from agent.behaviours.walk import WalkBehaviour
 from agent.gait.gait_file import Gait, gait_from_dict
 from agent.loop import AgentConfig, AgentSession
 from agent.protocol.framing import ConnectionClosed
-from agent.protocol.scene_graph.reader import AgentPose, MonitorSnapshot
+from agent.protocol.scene_graph.snapshot import AgentPose, MonitorSnapshot
 from agent.protocol.timing import CYCLE_S
 from agent.protocol.trainer_commands import (
     agent_move_command,

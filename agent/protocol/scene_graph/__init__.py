@@ -6,7 +6,11 @@
 * :mod:`~agent.protocol.scene_graph.writer`: writes full (``RSG``) and partial (``RDS``) scene
   expressions and the game-state predicate lists (used by the stub's monitor port);
 * :mod:`~agent.protocol.scene_graph.reader`: the model a monitor keeps from those frames, with
-  the ball and the agents found by content (used by the trainer's monitor client).
+  the ball and the agents found by content (used by the trainer's monitor client);
+* :mod:`~agent.protocol.scene_graph.delta_text`: the reader's fast path for partial frames of a
+  known shape, on their text;
+* :mod:`~agent.protocol.scene_graph.snapshot`: what the reader gives out (game state, agent poses,
+  one frame's snapshot).
 
 The modules are imported by name; this package re-exports nothing, so ``import agent.protocol``
 stays light for the agent.

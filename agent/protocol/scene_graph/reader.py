@@ -7,7 +7,14 @@ transform's ``(SLT m0 … m15)`` replaces the stored local matrix when present a
 ``(setVisible 0|1)`` toggles a mesh. A partial update whose shape differs from the model
 (other child count, a mesh where the model has a transform, …) is not applied: the model
 sets :attr:`SceneGraph.needs_full_state` and ignores scene deltas until the next full state
-(the client then sends ``(reqfullstate)``). It never raises for that.
+(the client then sends ``(reqfullstate)``). It never raises for that. A partial frame of a
+shape the model has matched before is applied from its text, without a parse tree
+(:mod:`agent.protocol.scene_graph.delta_text`); the result is the same.
+
+What the model gives out (:class:`~agent.protocol.scene_graph.snapshot.MonitorSnapshot`,
+:class:`~agent.protocol.scene_graph.snapshot.AgentPose`,
+:class:`~agent.protocol.scene_graph.snapshot.MonitorGameState`) is defined in
+:mod:`agent.protocol.scene_graph.snapshot`.
 
 Objects are found by content, not by index (lesson 4 of ``docs/server-facts.md`` (Trials and peers)):
 
@@ -37,41 +44,28 @@ import logging
 import math
 import re
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from agent.protocol.errors import ProtocolError
-from agent.protocol.play_modes import PLAY_MODES
+from agent.protocol.scene_graph.delta_text import DeltaSkeletons, ascii_text, slt_values, split_delta
+from agent.protocol.scene_graph.snapshot import AgentPose, Foul, MonitorGameState, MonitorSnapshot, yaw_deg_from_matrix
 from agent.protocol.sexp import parse
 
 __all__ = [
-    "MONITOR_FRAME_S",
-    "AgentPose",
-    "Foul",
-    "MonitorGameState",
-    "MonitorSnapshot",
     "SceneGraph",
     "SceneGraphError",
     "SceneNode",
-    "yaw_deg_from_matrix",
 ]
 
 _log = logging.getLogger(__name__)
-
-#: Simulated time between two monitor frames (every 2nd 0.02 s cycle), s.
-MONITOR_FRAME_S = 0.04
 
 _IDENTITY16: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 _NAOBODY_RE = re.compile(r"(?:^|/)naobody(\d+)\.obj$")
 _MATNUM_RE = re.compile(r"^matNum(\d+)$")
 _MESH_KINDS = frozenset({"StaticMesh", "SMN"})
 _FOUL_TEAMS = {1: "Left", 2: "Right"}
-# Fast path for partial updates (see SceneGraph._apply_delta_fast).
-_DELTA_ITEM_RE = re.compile(r"\((SLT|setVisible) ([^()]*)\)")
-_RDS_HEADER_RE = re.compile(r"\(RDS(?: [^()]*)?\)")
-_SKELETON_TOKEN_RE = re.compile(r"\(|\)|[^\s()]+")
-_MAX_SKELETONS = 16
 
 
 class SceneGraphError(ProtocolError):
@@ -105,107 +99,6 @@ class SceneNode:
     def __repr__(self) -> str:
         extra = f" mesh={self.mesh!r}" if self.mesh else ""
         return f"SceneNode({self.kind}{extra}, {len(self.children)} children)"
-
-
-@dataclass(frozen=True, slots=True)
-class Foul:
-    """``(foul INDEX TYPE TEAM UNUM)``: TYPE 0 crowding … 7 self-collision (docs/server-facts.md §8.2)."""
-
-    index: int
-    foul_type: int
-    team: str | None
-    unum: int
-
-
-@dataclass(slots=True)
-class MonitorGameState:
-    """The game-state predicates of the monitor stream as last received (mutable; the model updates it in place).
-
-    ``play_modes``: the stream's own ``play_modes`` list once it sent one, 0.7.3's until then.
-    """
-
-    play_modes: tuple[str, ...] = PLAY_MODES
-    play_mode_index: int | None = None
-    game_time_s: float = 0.0
-    half: int = 1
-    score_left: int = 0
-    score_right: int = 0
-    team_left: str | None = None
-    team_right: str | None = None
-    field_params: dict[str, float] = field(default_factory=dict)
-    fouls: list[Foul] = field(default_factory=list)
-    pass_mode_wait_s: dict[str, float] = field(default_factory=dict)
-
-    @property
-    def play_mode(self) -> str | None:
-        """Play-mode name (``unknown`` for an index outside the list, None before any)."""
-        idx = self.play_mode_index
-        if idx is None:
-            return None
-        if 0 <= idx < len(self.play_modes):
-            return self.play_modes[idx]
-        return "unknown"
-
-
-@dataclass(frozen=True, slots=True)
-class AgentPose:
-    """World pose of one agent's torso (world frame, metres/degrees).
-
-    ``yaw_deg``: heading of the torso's forward axis, 0 = world +x, counter-clockwise.
-    ``up``: the torso's z axis in world coordinates (``up[2]`` = 1 upright).
-    ``matrix``: full 4x4 world pose (column vectors: right, forward, up, position).
-    ``team`` / ``unum`` are None until the server has recoloured the robot after ``init``.
-    """
-
-    team: str | None
-    unum: int | None
-    robot_type: int
-    pos_m: tuple[float, float, float]
-    yaw_deg: float
-    up: tuple[float, float, float]
-    matrix: np.ndarray = field(compare=False, repr=False)
-    top_index: int = -1
-
-    @property
-    def up_z(self) -> float:
-        return self.up[2]
-
-    @property
-    def forward(self) -> tuple[float, float, float]:
-        m = self.matrix
-        return (float(m[0, 1]), float(m[1, 1]), float(m[2, 1]))
-
-
-@dataclass(frozen=True, slots=True)
-class MonitorSnapshot:
-    """Everything a trainer needs from one monitor frame.
-
-    ``frame_index``: 0-based count of frames received since connecting (the monitor has no
-    sim-time field; frames are :data:`MONITOR_FRAME_S` apart). ``agents`` is keyed by
-    ``(team, unum)`` with team ``Left``/``Right``; robots not yet initialised are in
-    ``unassigned_agents``. ``stale``: the scene is waiting for a full state after a
-    structure mismatch (poses are those of the last good frame).
-    """
-
-    frame_index: int
-    game_time_s: float
-    play_mode: str | None
-    ball_pos_m: tuple[float, float, float] | None
-    agents: dict[tuple[str, int], AgentPose]
-    half: int = 1
-    score_left: int = 0
-    score_right: int = 0
-    full_state: bool = False
-    stale: bool = False
-    unassigned_agents: tuple[AgentPose, ...] = ()
-
-    def agent(self, team: str, unum: int) -> AgentPose | None:
-        return self.agents.get((team, unum))
-
-
-def yaw_deg_from_matrix(matrix: np.ndarray) -> float:
-    """Heading of the local +y (forward) axis of a 4x4 world pose: atan2(m5, m4) in degrees, 0 = +x."""
-    return math.degrees(math.atan2(float(matrix[1, 1]), float(matrix[0, 1])))
 
 
 @dataclass(slots=True)
@@ -251,10 +144,10 @@ class SceneGraph:
         self.last_frame_full = False
         self._ball_chain: list[SceneNode] | None = None
         self._agents: list[_AgentIndex] = []
-        # fast partial-update path: the model's nodes in pre-order, and per known delta
-        # skeleton (delta text without its SLT/setVisible items) the node owning each position
+        # fast partial-update path: the model's nodes in pre-order, and the known delta skeletons
+        # (delta text without its SLT/setVisible items) with the node owning each position
         self._flat_nodes: list[SceneNode] = []
-        self._skeletons: dict[str, list[int]] = {}
+        self._skeletons = DeltaSkeletons()
 
     # ------------------------------------------------------------------ input
     def apply_frame(self, data: bytes | str) -> str:
@@ -265,14 +158,14 @@ class SceneGraph:
         """
         text: str | None = None
         if self.root is not None and not self.needs_full_state:
-            text = _ascii_text(data)
+            text = ascii_text(data)
             if text is not None:
                 result = self._apply_delta_fast(text)
                 if result is not None:
                     return result
         result = self.apply_parsed(parse(data))
         if result == "partial" and text is not None:
-            self._learn_skeleton(text)
+            self._skeletons.learn(text, len(self._flat_nodes))
         return result
 
     def apply_parsed(self, exprs: Sequence[object]) -> str:
@@ -309,38 +202,6 @@ class SceneGraph:
         return "partial"
 
     # ------------------------------------------------------- fast partial path
-    def _split_delta(self, text: str) -> tuple[int, list[tuple[int, str, str]], str] | None:
-        """Header start, items ``(skeleton position, "SLT"|"setVisible", content)`` and skeleton
-        (the node text without those items) of an RDS frame text, or None when not canonical."""
-        h = text.find("(RDS")
-        if h < 0:
-            return None
-        m = _RDS_HEADER_RE.match(text, h)
-        if m is None:
-            return None
-        body = text[m.end():]
-        items: list[tuple[int, str, str]] = []
-        if "(setVisible" in body:
-            parts = _DELTA_ITEM_RE.split(body)
-            pos = len(parts[0])
-            for k in range(1, len(parts), 3):
-                items.append((pos, parts[k], parts[k + 1]))
-                pos += len(parts[k + 2])
-            skeleton = "".join(parts[0::3])
-        else:
-            pieces = body.split("(SLT ")
-            rests = [pieces[0]]
-            pos = len(pieces[0])
-            for piece in pieces[1:]:
-                content, close, rest = piece.partition(")")
-                if not close or "(" in content:
-                    return None
-                items.append((pos, "SLT", content))
-                rests.append(rest)
-                pos += len(rest)
-            skeleton = "".join(rests)
-        return h, items, skeleton
-
     def _apply_delta_fast(self, text: str) -> str | None:
         """Apply a partial frame whose node skeleton is known (same result as the generic path).
 
@@ -351,11 +212,11 @@ class SceneGraph:
         """
         if not self._skeletons:
             return None
-        split = self._split_delta(text)
+        split = split_delta(text)
         if split is None:
             return None
         h, items, skeleton = split
-        owners = self._skeletons.get(skeleton)
+        owners = self._skeletons.owners(skeleton)
         if owners is None:
             return None
         nodes = self._flat_nodes
@@ -389,7 +250,7 @@ class SceneGraph:
         self._apply_predicates(head[0])
         self.frames_applied += 1
         self.last_frame_full = False
-        values = _slt_values(contents, slt_texts)
+        values = slt_values(contents, slt_texts)
         if values is not None:
             new_slts = [values[i:i + 16] for i in range(0, len(values), 16)]
         else:
@@ -402,23 +263,6 @@ class SceneGraph:
             setattr(node, attr, value)
         self.partial_updates_applied += 1
         return "partial"
-
-    def _learn_skeleton(self, text: str) -> None:
-        """Remember the skeleton of a partial frame the generic path has just matched."""
-        if not text.isprintable():
-            return
-        split = self._split_delta(text)
-        if split is None:
-            return
-        skeleton = split[2]
-        if skeleton in self._skeletons:
-            return
-        owners = _skeleton_owners(skeleton, len(self._flat_nodes))
-        if owners is None:
-            return
-        if len(self._skeletons) >= _MAX_SKELETONS:
-            self._skeletons.clear()
-        self._skeletons[skeleton] = owners
 
     # ------------------------------------------------------------ predicates
     def _apply_predicates(self, predicates: list[object]) -> None:
@@ -527,7 +371,7 @@ class SceneGraph:
             root.children.append(self._build(expr, old))  # type: ignore[arg-type]
         self.root = root
         self._flat_nodes = list(_iter_preorder(root))
-        self._skeletons = {}
+        self._skeletons.clear()
         self.needs_full_state = False
         self.full_states_applied += 1
         self._index_objects()
@@ -687,32 +531,6 @@ def _find_mesh_chain(node: SceneNode, chain: list[SceneNode],
     return None
 
 
-def _slt_values(contents: str, slt_texts: list[str]) -> list[float] | None:
-    """All SLT numbers at once when every SLT is 16 single-spaced finite numbers, else None."""
-    for c in slt_texts:
-        if c.count(" ") != 15:
-            return None
-    atoms = contents.split(" ")
-    if "" in atoms:
-        return None
-    try:
-        values = list(map(float, atoms))
-    except ValueError:
-        return None
-    total = sum(values)
-    if total - total != 0.0:  # a nan/inf somewhere (or an overflow): the per-SLT rules decide
-        return None
-    return values
-
-
-def _ascii_text(data: bytes | bytearray | memoryview | str) -> str | None:
-    """The frame as text if it is pure ASCII, else None (the generic parser reports the error)."""
-    if isinstance(data, str):
-        return data if data.isascii() else None
-    raw = bytes(data)
-    return raw.decode("ascii") if raw.isascii() else None
-
-
 def _iter_preorder(root: SceneNode) -> Iterator[SceneNode]:
     """Every node under ``root`` (root excluded) in pre-order."""
     stack = list(reversed(root.children))
@@ -720,61 +538,6 @@ def _iter_preorder(root: SceneNode) -> Iterator[SceneNode]:
         node = stack.pop()
         yield node
         stack.extend(reversed(node.children))
-
-
-def _skeleton_owners(skeleton: str, node_count: int) -> list[int] | None:
-    """Per position of a delta skeleton, the pre-order index of the node an item put there belongs to.
-
-    -1 where an item would not be a direct item of a node (inside an atom, before a list's
-    head, in the outer list). None unless the skeleton is the canonical shape: one outer list
-    holding only ``(nd …)`` lists, which hold atoms and ``(nd …)`` lists, ``node_count`` in all.
-    """
-    owners = [-1] * (len(skeleton) + 1)
-    stack: list[int] = []
-    pending = False  # a list was opened and its head not read yet
-    outer_done = False
-    next_id = 0
-    state = -1
-    last_end = 0
-    for m in _SKELETON_TOKEN_RE.finditer(skeleton):
-        start, end = m.span()
-        for p in range(last_end, start + 1):
-            owners[p] = state
-        tok = m.group()
-        if tok == "(":
-            if not stack:
-                if outer_done:
-                    return None
-                stack.append(-1)
-            else:
-                if pending:
-                    return None
-                stack.append(-1)
-                pending = True
-            state = -1
-        elif tok == ")":
-            if pending:
-                return None
-            stack.pop()
-            if not stack:
-                outer_done = True
-            state = stack[-1] if len(stack) > 1 else -1
-        else:
-            if pending:
-                if tok != "nd":
-                    return None
-                stack[-1] = next_id
-                next_id += 1
-                pending = False
-                state = stack[-1]
-            elif len(stack) <= 1:
-                return None
-        last_end = end
-    if stack or not outer_done or next_id != node_count:
-        return None
-    for p in range(last_end, len(skeleton) + 1):
-        owners[p] = -1
-    return owners
 
 
 def _iter_meshes(node: SceneNode) -> Iterator[SceneNode]:
