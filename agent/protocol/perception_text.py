@@ -12,7 +12,9 @@ negatives, Python's ``%`` formatting rounds identically). Per robot type the con
 pre-computed into a few ``%``-format segments, so one frame is a handful of format operations.
 
 Units: ``now``/``t`` s, GYR deg/s (torso frame), ACC m/s^2 (torso frame), HJ deg, FRP centre m
-and force N in the foot frame.
+and force N in the foot frame; See (:func:`format_see`) polar coordinates in the head frame:
+distance m, horizontal and vertical angle deg. What is seen, and where, is the server's to decide
+(the stub's vision); this module only writes it.
 """
 
 from __future__ import annotations
@@ -22,10 +24,26 @@ from functools import cache
 
 from agent.robot_types import joints_for_type
 
-__all__ = ["PerceptionTemplate", "format_gs", "format_hear", "template_for_type"]
+__all__ = ["PerceptionTemplate", "format_gs", "format_hear", "format_see", "template_for_type"]
 
 _FRP = "(FRP (n %s) (c %%.2f %%.2f %%.2f) (f %%.2f %%.2f %%.2f))"
 _GYR_ACC = "(GYR (n torso) (rt %.2f %.2f %.2f))(ACC (n torso) (a %.2f %.2f %.2f))"
+_LINE_POL = "(L (pol %.2f %.2f %.2f) (pol %.2f %.2f %.2f))"
+
+
+class _NamedPolFormats(dict[str, str]):
+    """``(NAME (pol %.2f %.2f %.2f))`` per name, made on first use (a name's ``%`` escaped)."""
+
+    def __missing__(self, name: str) -> str:
+        fmt = "(" + name.replace("%", "%%") + " (pol %.2f %.2f %.2f))"
+        self[name] = fmt
+        return fmt
+
+
+_NAMED_POL = _NamedPolFormats()
+#: ``(P (team T) (id N) (PART (pol ...)) ...)`` formats by (team, unum, *parts), at most _MAX_PLAYER_FORMATS
+_PLAYER_FORMATS: dict[tuple[object, ...], str] = {}
+_MAX_PLAYER_FORMATS = 4096
 
 
 def format_gs(score_left: int, score_right: int, game_time_s: float, play_mode: str,
@@ -45,6 +63,37 @@ def format_hear(team_name: str, game_time_s: float, direction_deg: float | None,
     if direction_deg is None:
         return "(hear %s %.2f self %s)" % (team_name, game_time_s, message)
     return "(hear %s %.2f %.2f %s)" % (team_name, game_time_s, direction_deg, message)
+
+
+def format_see(objects: Sequence[str], players: Sequence[tuple[str, int, Sequence[str]]], n_lines: int,
+               values: Sequence[float]) -> str:
+    """``(See (NAME (pol d h v)) ... (P (team T) (id N) (PART (pol d h v)) ...) ... (L (pol ..) (pol ..)) ...)``.
+
+    ``objects``: the names of the seen landmarks and the ball, in report order; ``players``:
+    (team name, unum, the names of its seen body parts) in report order (one with no parts is not
+    written); ``n_lines``: the seen field lines. ``values``: the polar coordinates (head
+    frame: distance m, horizontal deg + left, vertical deg + up) in the same order, 3 per object,
+    3 per player part, then 6 per line (start, end). Every number with 2 decimals (C ``%.2f``),
+    one space between items; ``(See)`` when nothing is seen.
+    """
+    named = _NAMED_POL
+    fmts = [named[name] for name in objects]
+    player_formats = _PLAYER_FORMATS
+    for team, unum, parts in players:
+        if parts:
+            key = (team, unum, *parts)
+            fmt = player_formats.get(key)
+            if fmt is None:
+                if len(player_formats) >= _MAX_PLAYER_FORMATS:
+                    player_formats.clear()
+                fmt = f"(P (team {team}) (id {unum}) ".replace("%", "%%") + " ".join([named[p] for p in parts]) + ")"
+                player_formats[key] = fmt
+            fmts.append(fmt)
+    if n_lines:
+        fmts.extend([_LINE_POL] * n_lines)
+    if not fmts:
+        return "(See)"
+    return ("(See " + " ".join(fmts) + ")") % tuple(values)
 
 
 class PerceptionTemplate:

@@ -14,7 +14,8 @@ docs/server-facts.md §3.4. Everything is seen from the **head** body part (worl
   value, plus a calibration error uniform in +-0.005 m per axis drawn once per perceptor (here:
   once per agent) and added to head-frame positions before they become polar (U0.7.3).
 * Text: ``(See (F1L (pol 14.73 -9.04 3.00)) ... (B (pol ...)) (P (team T) (id 1) (head (pol ...)))
-  (L (pol ...) (pol ...)))``, floats with 2 decimals, one space between sub-lists.
+  (L (pol ...) (pol ...)))``, floats with 2 decimals, one space between sub-lists: written by
+  :func:`agent.protocol.perception_text.format_see` from what this module finds in view.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from agent import field
+from agent.protocol.perception_text import format_see
 from server_stub.world_protocol import World
 
 __all__ = [
@@ -137,12 +139,9 @@ def _add_noise(pol: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return pol + noise
 
 
-_NAMED_POL = "(%s (pol %.2f %.2f %.2f))"
-_LINE_POL = "(L (pol %.2f %.2f %.2f) (pol %.2f %.2f %.2f))"
 _NOISE_SIGMA = np.asarray(NOISE_SIGMA)
-#: format of each landmark then the ball, in report order
-_POINT_FMTS = tuple(_NAMED_POL.replace("%s", name) for name in (*_LANDMARK_NAMES, BALL_NAME))
-_PART_FMTS = {part: _NAMED_POL.replace("%s", part) for part in PLAYER_PARTS}
+#: each landmark then the ball, in report order
+_POINT_NAMES = (*_LANDMARK_NAMES, BALL_NAME)
 
 
 def see_text(head_pose: np.ndarray, ball_pos_m: np.ndarray,
@@ -186,28 +185,26 @@ def _see(head_pose: np.ndarray, ball_pos_m: np.ndarray, players: list[tuple[str,
     if rng is not None:
         pol_all = _add_noise(pol_all, rng)
 
-    # One format operation: the formats of the reported items joined, then all their numbers.
+    # What is reported, in report order, and the rows of its numbers; then the text in one go.
     vis = visible.tolist()
-    fmts = [f for f, v in zip(_POINT_FMTS, vis, strict=False) if v]
+    objects = [name for name, v in zip(_POINT_NAMES, vis, strict=False) if v]
     rows = [i for i in range(n_land + 1) if vis[i]]
+    seen_players: list[tuple[str, int, list[str]]] = []
     k = n_land + 1
     for team, unum, parts in players:
         seen: list[str] = []
         for part in parts:
             if vis[k]:
-                seen.append(_PART_FMTS[part])
+                seen.append(part)
                 rows.append(k)
             k += 1
         if seen:
-            fmts.append(f"(P (team {team}) (id {unum}) ".replace("%", "%%") + " ".join(seen) + ")")
+            seen_players.append((team, unum, seen))
     n_lines = len(clipped)
-    fmts.extend([_LINE_POL] * n_lines)
-    if not fmts:
-        return "(See)"
     values = pol_all[rows].ravel().tolist()
     if n_lines:
         values += pol_all[n_points:].ravel().tolist()
-    return ("(See " + " ".join(fmts) + ")") % tuple(values)
+    return format_see(objects, seen_players, n_lines, values)
 
 
 _ZERO3 = np.zeros(3)

@@ -6,8 +6,9 @@ from __future__ import annotations
 import pytest
 from captures import FIXTURES  # noqa: E402
 
-from agent.protocol.perception_text import format_gs, format_hear, template_for_type
+from agent.protocol.perception_text import format_gs, format_hear, format_see, template_for_type
 from agent.protocol.perceptors import Perception, parse_perception
+from agent.protocol.sexp import parse
 
 
 def _captured(name: str) -> list[str]:
@@ -39,6 +40,38 @@ def test_the_values_parsed_from_a_real_perception_are_written_back_byte_for_byte
     p = parse_perception(frame, vision=False)
     robot_type = 4 if "llj7" in p.joint_angles_deg else 0
     assert _written(p, robot_type) == frame
+
+
+SEES = [(n, i, p.vision_text) for n, i, f in CAPTURED if (p := parse_perception(f, vision=False)).vision_text]
+
+
+@pytest.mark.parametrize(("name", "index", "see"), SEES, ids=[f"{n}:{i}" for n, i, _ in SEES])
+def test_the_see_writer_writes_each_real_see_block_byte_for_byte(name: str, index: int, see: str) -> None:
+    """format_see given the items of a captured See block, in its order, writes that block."""
+    objects: list[str] = []
+    players: list[tuple[str, int, list[str]]] = []
+    values: list[float] = []
+    line_values: list[float] = []
+    for item in parse(see)[0][1:]:
+        if item[0] == "P":
+            parts = [part[0] for part in item[3:]]
+            players.append((item[1][1], int(item[2][1]), parts))
+            values += [float(v) for part in item[3:] for v in part[1][1:]]
+        elif item[0] == "L":
+            line_values += [float(v) for v in item[1][1:] + item[2][1:]]
+        else:
+            assert not players and not line_values  # objects, then players, then lines
+            objects.append(item[0])
+            values += [float(v) for v in item[1][1:]]
+    assert format_see(objects, players, len(line_values) // 6, values + line_values) == see
+
+
+def test_format_see_of_nothing_and_of_odd_names() -> None:
+    assert format_see([], [], 0, []) == "(See)"
+    assert format_see([], [("T", 1, [])], 0, []) == "(See)"
+    assert format_see(["B"], [("a%sb", 2, ["head"])], 1, [1, 2, 3, 4, 5, 6, 0.004, -0.004, 7, 8, 9, 10.005]) == (
+        "(See (B (pol 1.00 2.00 3.00)) (P (team a%sb) (id 2) (head (pol 4.00 5.00 6.00)))"
+        " (L (pol 0.00 -0.00 7.00) (pol 8.00 9.00 10.01)))")
 
 
 def test_a_written_perception_parses_back_to_the_values_written_at_two_decimals() -> None:
