@@ -1,8 +1,9 @@
 # ruff: noqa: UP031  (printf-style formatting on purpose: it is the C %.2f of the real server, and fast)
-"""Writes the agent's perception frame exactly as rcssserver3d 0.7.3 does (docs/server-facts.md §3.1-§3.2).
+"""Writes the agent's perception frame exactly as rcssserver3d 0.7.3 does (docs/server-facts.md §3.1-§3.2, §3.4).
 
 The writing direction of the perception protocol (the stub's agent port, in-process trials);
-:mod:`agent.protocol.perceptors` is the reading direction.
+:mod:`agent.protocol.perceptors` (with :mod:`agent.protocol.see_perceptor` for ``See``) is the
+reading direction.
 
 Order: ``time, GS, [hear...], GYR, ACC, HJ hj1, HJ hj2, [See], HJ raj1..laj4, HJ rlj1..rlj5,
 [FRP rf], HJ rlj6, ([FRP rf1], HJ rlj7), HJ llj1..llj5, [FRP lf], HJ llj6, ([FRP lf1], HJ llj7)``.
