@@ -78,7 +78,7 @@ def pick_free_ports(host: str, count: int) -> list[int]:
     return ports
 
 
-def _tail(path: Path, max_bytes: int = 4000) -> str:
+def log_tail(path: Path, max_bytes: int = 4000) -> str:
     try:
         data = path.read_bytes()
     except OSError:
@@ -120,11 +120,6 @@ def stop_process(proc: subprocess.Popen[bytes], sig: int, timeout_s: float, what
         except ProcessLookupError:
             pass
     return proc.returncode
-
-
-def log_tail(path: Path, max_bytes: int = 4000) -> str:
-    """The last ``max_bytes`` of a log file as text ("" if it cannot be read)."""
-    return _tail(path, max_bytes)
 
 
 class StubProcess:
@@ -205,7 +200,7 @@ class StubProcess:
         up = {agent_port: False, monitor_port: False}
         while True:
             if proc.poll() is not None:
-                tail = _tail(path)
+                tail = log_tail(path)
                 stub._cleanup()
                 if PORT_IN_USE_MARKER in tail:
                     raise _PortTaken(tail.strip().splitlines()[-1] if tail.strip() else "port in use")
@@ -218,7 +213,7 @@ class StubProcess:
                          monitor_port)
                 return stub
             if time.monotonic() >= deadline:
-                tail = _tail(path)
+                tail = log_tail(path)
                 stub.stop()
                 raise StubStartError(f"stub ports {agent_port}/{monitor_port} not up after {startup_timeout_s} s;"
                                      f" log:\n{tail}")
@@ -237,7 +232,7 @@ class StubProcess:
     def log_tail(self, max_bytes: int = 4000) -> str:
         """The end of the stub's log."""
         self._log_file.flush()
-        return _tail(self.log_path, max_bytes)
+        return log_tail(self.log_path, max_bytes)
 
     def stop(self, timeout_s: float = 5.0) -> int | None:
         """SIGTERM, wait up to ``timeout_s``, then SIGKILL; only this stub's own process. Returns the exit code."""

@@ -57,12 +57,12 @@ def test_resumed_run_equals_uninterrupted_run(tmp_path: Path) -> None:
     del part, ga_part  # "kill": nothing survives but the folder
 
     with ResultsDir.open_for_resume(tmp_path / "part", CONFIG) as resumed:
-        assert resumed.ga is not None and resumed.ga.generation == 2
-        _run_generations(resumed, resumed.ga, 2)
-        assert resumed.ga.done
-        np.testing.assert_array_equal(resumed.ga.population, ga_full.population)
-        assert [h.to_dict() for h in resumed.ga.history] == [h.to_dict() for h in ga_full.history]
-        assert resumed.ga.best_fitness == ga_full.best_fitness
+        assert resumed.optimizer is not None and resumed.optimizer.generation == 2
+        _run_generations(resumed, resumed.optimizer, 2)
+        assert resumed.optimizer.done
+        np.testing.assert_array_equal(resumed.optimizer.population, ga_full.population)
+        assert [h.to_dict() for h in resumed.optimizer.history] == [h.to_dict() for h in ga_full.history]
+        assert resumed.optimizer.best_fitness == ga_full.best_fitness
         part_log = [(r.generation, r.individual, r.genes, r.fitness) for r in resumed.evaluations()]
     assert part_log == full_log
 
@@ -107,8 +107,8 @@ def test_logged_evaluations_of_the_generation_in_progress_can_be_reused(tmp_path
         fh.write('{"generation": 1, "individ')  # a line cut off by the kill
     rd.close()
     with ResultsDir.open_for_resume(tmp_path / "r") as resumed:
-        assert resumed.ga is not None
-        reusable = resumed.reusable_evaluations(1, resumed.ga.ask())
+        assert resumed.optimizer is not None
+        reusable = resumed.reusable_evaluations(1, resumed.optimizer.ask())
         assert sorted(reusable) == [(i, 0) for i in range(5)]
         assert all(reusable[(i, 0)].fitness == _stub_trial(pop[i]).fitness for i in range(5))
 

@@ -158,7 +158,7 @@ def test_same_seed_same_run_and_state_round_trips_through_json() -> None:
     run(3, a)
     run(3, b)
     np.testing.assert_array_equal(a.ask(), b.ask())
-    restored = GeneticAlgorithm.from_state(json.loads(json.dumps(a.state_dict())))
+    restored = GeneticAlgorithm.from_state(json.loads(json.dumps(a.state())))
     np.testing.assert_array_equal(restored.ask(), a.ask())
     run(3, a)
     run(3, restored)

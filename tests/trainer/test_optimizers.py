@@ -23,7 +23,6 @@ from trainer.optimisers.registry import (
     OPTIMIZER_NAMES,
     CMAESConfig,
     CMAESOptimizer,
-    GAOptimizer,
     Optimizer,
     OptimizerStateError,
     make_optimizer,
@@ -60,7 +59,7 @@ def _cmaes(population: int = 8, generations: int = 20, seed: int = 1) -> CMAESOp
 
 def test_the_factory_builds_each_optimizer_by_name_and_refuses_an_unknown_one() -> None:
     assert OPTIMIZER_NAMES == ("ga", "cmaes")
-    assert isinstance(make_optimizer(TrainConfig(population=6, generations=2)), GAOptimizer)
+    assert isinstance(make_optimizer(TrainConfig(population=6, generations=2)), GeneticAlgorithm)
     cmaes = make_optimizer(TrainConfig(population=6, generations=2, optimizer="cmaes"))
     assert isinstance(cmaes, CMAESOptimizer) and cmaes.ask().shape == (6, 6)
     assert optimizer_class("cmaes") is CMAESOptimizer
@@ -94,7 +93,7 @@ def test_the_ga_behind_the_interface_gives_the_populations_of_the_plain_driver(s
         fitness = _toy_fitness(pop)
         fitness[::17] = np.nan  # failed trials too
         assert opt.tell(fitness) == plain.tell(fitness)
-    assert opt.done and opt.state() == plain.state_dict()
+    assert opt.done and opt.state() == plain.state()
     np.testing.assert_array_equal(opt.best_genes, plain.best_genes)
 
 
@@ -105,7 +104,7 @@ def test_the_ga_state_round_trips_through_json() -> None:
         for opt in (a, b):
             opt.tell(_toy_fitness(opt.ask()))
     restored = optimizer_from_state("ga", _json_round_trip(a.state()))
-    assert isinstance(restored, GAOptimizer)
+    assert isinstance(restored, GeneticAlgorithm)
     while not b.done:
         np.testing.assert_array_equal(restored.ask(), b.ask())
         f = _toy_fitness(b.ask())
@@ -234,12 +233,12 @@ def test_a_checkpoint_from_before_the_optimizer_interface_still_resumes(tmp_path
     plain.tell(_toy_fitness(plain.ask()))
     assert plain.best_genes is not None
     ResultsDir.create(tmp_path / "old", {"train": {}}).close()
-    old = {"format": "tfswalk-results/1", "ga": plain.state_dict(),  # the old layout: no 'optimizer' key
+    old = {"format": "tfswalk-results/1", "ga": plain.state(),  # the old layout: no 'optimizer' key
            "best": {"fitness": plain.best_fitness, "genes": plain.best_genes.tolist(),
                     "generation": plain.best_generation}, "extra": {"wall_time_s": 1.5}}
     (tmp_path / "old" / CHECKPOINT_FILE).write_text(json.dumps(old, indent=1))
     with ResultsDir.open_for_resume(tmp_path / "old") as resumed:
-        assert isinstance(resumed.optimizer, GAOptimizer) and resumed.optimizer.generation == 1
+        assert isinstance(resumed.optimizer, GeneticAlgorithm) and resumed.optimizer.generation == 1
         np.testing.assert_array_equal(resumed.optimizer.ask(), plain.ask())
 
 
@@ -288,7 +287,7 @@ def test_run_training_asks_the_ga_what_the_old_driver_asked(tmp_path: Path, monk
         assert [r.genes for r in rows] == [tuple(g) for g in plain.ask() for _ in range(repeats)]
         plain.tell([float(np.mean([r.fitness for r in rows if r.individual == i])) for i in range(cfg.population)])
     ck = json.loads((tmp_path / "run" / CHECKPOINT_FILE).read_text())
-    assert ck["optimizer"] == "ga" and ck["ga"] == json.loads(json.dumps(plain.state_dict()))
+    assert ck["optimizer"] == "ga" and ck["ga"] == json.loads(json.dumps(plain.state()))
 
 
 def test_run_training_with_cmaes_resumes_a_stopped_run_exactly(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -33,7 +33,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
-from typing import Any, Protocol
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
@@ -280,8 +280,12 @@ class GeneticAlgorithm:
     """Ask/tell driver: ``genes = ga.ask()`` -> evaluate each row (in parallel if you like) ->
     ``ga.tell(fitness)``; repeat until :attr:`done`. ``generation`` is the 0-based index of the
     population :meth:`ask` returns. The whole state is JSON-serialisable
-    (:meth:`state_dict` / :meth:`from_state`), rng state included.
+    (:meth:`state` / :meth:`from_state`), rng state included. It is the ``ga`` optimiser of
+    :mod:`trainer.optimisers.registry` as it is (the members of its ``Optimizer`` protocol).
     """
+
+    #: the optimiser's name (``tfswalk train --optimizer ga``, ``checkpoint.json``)
+    name: ClassVar[str] = "ga"
 
     cfg: GAConfig
     rng: np.random.Generator
@@ -324,7 +328,7 @@ class GeneticAlgorithm:
         return stats
 
     # ------------------------------------------------------------ serialisation
-    def state_dict(self) -> dict[str, Any]:
+    def state(self) -> dict[str, Any]:
         """JSON-able full state (floats round-trip exactly through ``json``)."""
         assert self.population is not None
         return {

@@ -78,10 +78,8 @@ __all__ = [
     "OPTIMIZER_NAMES",
     "CMAESConfig",
     "CMAESOptimizer",
-    "GAOptimizer",
     "Optimizer",
     "OptimizerStateError",
-    "as_optimizer",
     "make_optimizer",
     "optimizer_class",
     "optimizer_from_state",
@@ -132,28 +130,6 @@ class Optimizer(Protocol):
 
 
 # ------------------------------------------------------------------------------------ the GA
-
-
-@dataclass
-class GAOptimizer(GeneticAlgorithm):
-    """The paper's GA (:class:`trainer.optimisers.ga.GeneticAlgorithm`) as an :class:`Optimizer`: the same
-    code and numbers; its state is :meth:`GeneticAlgorithm.state_dict`."""
-
-    name: ClassVar[str] = "ga"
-
-    def state(self) -> dict[str, Any]:
-        return self.state_dict()
-
-    @classmethod
-    def from_state(cls, state: dict[str, Any]) -> GAOptimizer:
-        return cls.wrap(GeneticAlgorithm.from_state(state))
-
-    @classmethod
-    def wrap(cls, ga: GeneticAlgorithm) -> GAOptimizer:
-        """A plain :class:`GeneticAlgorithm` as a :class:`GAOptimizer` (sharing its arrays and generator)."""
-        if isinstance(ga, cls):
-            return ga
-        return cls(**{f.name: getattr(ga, f.name) for f in fields(GeneticAlgorithm)})
 
 
 # ------------------------------------------------------------------------------------ CMA-ES
@@ -325,7 +301,7 @@ class CMAESOptimizer:
 
 
 def _build_ga(cfg: OptimizerSettings) -> Optimizer:
-    return GAOptimizer(cfg.ga_config(), np.random.default_rng(cfg.seed))
+    return GeneticAlgorithm(cfg.ga_config(), np.random.default_rng(cfg.seed))
 
 
 #: TrainConfig settings of the GA's operators only (CMA-ES has its own constants: CMAESConfig).
@@ -341,7 +317,7 @@ def _build_cmaes(cfg: OptimizerSettings) -> Optimizer:
 
 
 _BUILDERS: dict[str, Any] = {"ga": _build_ga, "cmaes": _build_cmaes}
-_CLASSES: dict[str, type[Any]] = {"ga": GAOptimizer, "cmaes": CMAESOptimizer}
+_CLASSES: dict[str, type[Any]] = {"ga": GeneticAlgorithm, "cmaes": CMAESOptimizer}
 
 #: The names ``tfswalk train --optimizer`` takes (``ga`` = the paper's, the default).
 OPTIMIZER_NAMES: tuple[str, ...] = tuple(_BUILDERS)
@@ -388,10 +364,3 @@ def _rehash_solution_dicts(es: Any) -> None:
         value.data = {new_key(k): v for k, v in value.data.items()}
         value.data_with_same_key = {new_key(k): v for k, v in value.data_with_same_key.items()}
         value._unhashed_keys = {new_key(k): x for k, x in unhashed.items()}
-
-
-def as_optimizer(opt: Optimizer | GeneticAlgorithm) -> Optimizer:
-    """``opt`` itself, or a plain :class:`GeneticAlgorithm` (the driver before optimisers had names) as a GA."""
-    if isinstance(opt, GeneticAlgorithm):
-        return GAOptimizer.wrap(opt)
-    return opt

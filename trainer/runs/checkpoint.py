@@ -37,7 +37,7 @@ import numpy as np
 import yaml
 
 from trainer.optimisers.ga import GAStateError, GeneticAlgorithm
-from trainer.optimisers.registry import Optimizer, OptimizerStateError, as_optimizer, optimizer_from_state
+from trainer.optimisers.registry import Optimizer, OptimizerStateError, optimizer_from_state
 from trainer.trials.fitness import TrialResult
 
 __all__ = [
@@ -225,11 +225,6 @@ class ResultsDir:
         self.checkpoint_data = checkpoint
         self._log: IO[str] | None = open(path / EVALUATIONS_FILE, "a", encoding="utf-8")
 
-    @property
-    def ga(self) -> Optimizer | None:
-        """The restored optimiser (the name from before optimisers had names): :attr:`optimizer`."""
-        return self.optimizer
-
     # ------------------------------------------------------------ construction
     @classmethod
     def create(cls, path: str | os.PathLike[str], config: Mapping[str, Any]) -> ResultsDir:
@@ -334,9 +329,8 @@ class ResultsDir:
         self._log.write(record.to_json() + "\n")
         self._log.flush()
 
-    def write_checkpoint(self, optimizer: Optimizer | GeneticAlgorithm, extra: Mapping[str, Any] | None = None) -> None:
+    def write_checkpoint(self, opt: Optimizer, extra: Mapping[str, Any] | None = None) -> None:
         """Replace ``checkpoint.json`` atomically with the optimiser's state (call after every ``tell``)."""
-        opt = as_optimizer(optimizer)
         if self._log is not None:
             self._log.flush()
             os.fsync(self._log.fileno())
