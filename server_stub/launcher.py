@@ -21,14 +21,17 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import IO, Any
+from typing import IO, Any, Self, TypeVar
 
 from server_stub.config import StubConfig
 
-__all__ = ["InProcessStub", "StubProcess", "StubStartError", "die_with_parent_hook", "find_free_port",
-           "log_tail", "pick_free_ports", "ports_free", "stop_process"]
+__all__ = ["InProcessStub", "PortTaken", "ServerProcess", "StubProcess", "StubStartError", "die_with_parent_hook",
+           "find_free_port", "log_tail", "pick_free_ports", "ports_free", "start_on_free_ports", "stop_process",
+           "wait_until_up"]
 
 log = logging.getLogger(__name__)
+
+_S = TypeVar("_S")
 
 #: Text the stub's CLI prints when a port is taken (the launcher retries on it).
 PORT_IN_USE_MARKER = "port in use"
@@ -122,26 +125,133 @@ def stop_process(proc: subprocess.Popen[bytes], sig: int, timeout_s: float, what
     return proc.returncode
 
 
-class StubProcess:
-    """A stub server running as ``python -m server_stub`` in a child process.
+class PortTaken(RuntimeError):
+    """A server reported that a port it was given is in use (it raced with another process)."""
 
-    Use :meth:`start` (not the constructor). ``log_path`` receives the child's stdout and
-    stderr (a temporary file when None; removed by :meth:`stop`).
-    """
+
+def start_on_free_ports(host: str, agent_port: int | None, monitor_port: int | None,
+                        start_once: Callable[[int, int], _S], error: type[Exception], what: str,
+                        also_free_on: Sequence[str] = (), attempts: int = _START_RETRIES) -> _S:
+    """``start_once(agent_port, monitor_port)`` on ports checked free on ``host`` (and on each host of
+    ``also_free_on``); ports left None are picked free, and picked again when the server reports
+    :class:`PortTaken`. Given ports that are in use fail at once. Raises ``error`` with the cause."""
+    last = "no attempt"
+    both_given = agent_port is not None and monitor_port is not None
+    for attempt in range(attempts):
+        picked = pick_free_ports(host, 2)
+        ap = agent_port if agent_port is not None else picked[0]
+        mp = monitor_port if monitor_port is not None else picked[1]
+        if ap == mp:
+            raise error(f"agent and monitor port must differ (both {ap})")
+        if not all(ports_free(h, ap, mp) for h in (host, *also_free_on)):
+            last = f"port {ap} or {mp} on {host} is in use"
+            if both_given:
+                raise error(last)
+            continue
+        try:
+            return start_once(ap, mp)
+        except PortTaken as exc:
+            last = str(exc)
+            if both_given:
+                raise error(last) from None
+            log.info("%s start attempt %d: %s; retrying with new ports", what, attempt + 1, exc)
+    raise error(f"{what} did not start after {attempts} attempts: {last}")
+
+
+def wait_until_up(proc: subprocess.Popen[bytes], up: Callable[[], bool], timeout_s: float) -> str:
+    """Poll until ``up()`` (``"up"``), the process ends (``"exited"``) or ``timeout_s`` pass (``"timeout"``)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        if proc.poll() is not None:
+            return "exited"
+        if up():
+            return "up"
+        if time.monotonic() >= deadline:
+            return "timeout"
+        try:
+            proc.wait(timeout=_POLL_S)
+        except subprocess.TimeoutExpired:
+            pass
+
+
+class ServerProcess:
+    """A server (the stub, or a real rcssserver3d) in a child process of its own, in its own process
+    group, with its two ports and its log file; stopped by its own handle (:meth:`stop`: ``STOP_SIGNAL``,
+    then SIGKILL after the timeout; this one process only). Subclasses start it and say how it stops."""
+
+    #: the signal that asks this kind of server to end
+    STOP_SIGNAL: int = signal.SIGTERM
+    #: how long :meth:`stop` waits for it before SIGKILL, s
+    STOP_TIMEOUT_S: float = 5.0
+    #: what it is called in log messages
+    WHAT: str = "server"
 
     def __init__(self, proc: subprocess.Popen[bytes], host: str, agent_port: int, monitor_port: int,
-                 log_path: Path, log_file: IO[bytes], owns_log: bool) -> None:
+                 log_path: Path, log_file: IO[bytes]) -> None:
         self._proc = proc
         self.host = host
         self.agent_port = agent_port
         self.monitor_port = monitor_port
         self.log_path = log_path
         self._log_file = log_file
-        self._owns_log = owns_log
 
     @property
     def pid(self) -> int:
         return self._proc.pid
+
+    @property
+    def address(self) -> str:
+        """``host:agent_port:monitor_port``, as ``--server`` takes it."""
+        return f"{self.host}:{self.agent_port}:{self.monitor_port}"
+
+    def alive(self) -> bool:
+        """Whether the process runs (a dead one is reaped here: no zombie stays behind)."""
+        return self._proc.poll() is None
+
+    def returncode(self) -> int | None:
+        return self._proc.poll()
+
+    def log_tail(self, max_bytes: int = 4000) -> str:
+        """The end of the server's log."""
+        if not self._log_file.closed:
+            self._log_file.flush()
+        return log_tail(self.log_path, max_bytes)
+
+    def stop(self, timeout_s: float | None = None) -> int | None:
+        """Ask the process to end, SIGKILL it after ``timeout_s`` (default ``STOP_TIMEOUT_S``); the exit code."""
+        code = stop_process(self._proc, self.STOP_SIGNAL, self.STOP_TIMEOUT_S if timeout_s is None else timeout_s,
+                            self.WHAT)
+        if not self._log_file.closed:
+            self._log_file.close()
+        self._cleanup()
+        return code
+
+    def _cleanup(self) -> None:
+        """What a stopped server leaves to remove (a temporary log or run folder); nothing here."""
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.stop()
+
+
+class StubProcess(ServerProcess):
+    """A stub server running as ``python -m server_stub`` in a child process.
+
+    Use :meth:`start` (not the constructor). ``log_path`` receives the child's stdout and
+    stderr (a temporary file when None; removed by :meth:`stop`).
+    """
+
+    STOP_SIGNAL = signal.SIGTERM
+    STOP_TIMEOUT_S = 5.0
+    WHAT = "stub"
+
+    def __init__(self, proc: subprocess.Popen[bytes], host: str, agent_port: int, monitor_port: int,
+                 log_path: Path, log_file: IO[bytes], owns_log: bool) -> None:
+        super().__init__(proc, host, agent_port, monitor_port, log_path, log_file)
+        self._owns_log = owns_log
 
     @classmethod
     def start(cls, agent_port: int | None = None, monitor_port: int | None = None, host: str = "127.0.0.1",
@@ -154,26 +264,10 @@ class StubProcess:
         the stub's log) if the process dies or the ports do not come up within
         ``startup_timeout_s``; given ports that are taken fail at once.
         """
-        last_error = "no attempt"
-        for attempt in range(_START_RETRIES):
-            picked = pick_free_ports(host, 2)
-            ap = agent_port if agent_port is not None else picked[0]
-            mp = monitor_port if monitor_port is not None else picked[1]
-            if ap == mp:
-                raise StubStartError(f"agent and monitor port must differ (both {ap})")
-            if not ports_free(host, ap, mp):
-                last_error = f"port {ap} or {mp} on {host} is in use"
-                if agent_port is not None and monitor_port is not None:
-                    raise StubStartError(last_error)
-                continue
-            try:
-                return cls._start_once(host, ap, mp, extra_args, log_path, startup_timeout_s)
-            except _PortTaken as exc:
-                last_error = str(exc)
-                if agent_port is not None and monitor_port is not None:
-                    raise StubStartError(last_error) from None
-                log.info("stub start attempt %d: %s; retrying with new ports", attempt + 1, exc)
-        raise StubStartError(f"stub did not start after {_START_RETRIES} attempts: {last_error}")
+        return start_on_free_ports(
+            host, agent_port, monitor_port,
+            lambda ap, mp: cls._start_once(host, ap, mp, extra_args, log_path, startup_timeout_s),
+            StubStartError, "stub")
 
     @classmethod
     def _start_once(cls, host: str, agent_port: int, monitor_port: int, extra_args: Sequence[str],
@@ -196,70 +290,32 @@ class StubProcess:
             log_file.close()
             raise StubStartError(f"cannot run {cmd[0]}: {exc}") from exc
         stub = cls(proc, host, agent_port, monitor_port, path, log_file, owns_log)
-        deadline = time.monotonic() + startup_timeout_s
         up = {agent_port: False, monitor_port: False}
-        while True:
-            if proc.poll() is not None:
-                tail = log_tail(path)
-                stub._cleanup()
-                if PORT_IN_USE_MARKER in tail:
-                    raise _PortTaken(tail.strip().splitlines()[-1] if tail.strip() else "port in use")
-                raise StubStartError(f"stub exited with code {proc.returncode} during start-up; log:\n{tail}")
+
+        def both_accept() -> bool:
             for port in up:
-                if not up[port]:
-                    up[port] = _accepts(host, port)
-            if all(up.values()):
-                log.info("stub pid %d up: agents %s:%d, monitor %s:%d", proc.pid, host, agent_port, host,
-                         monitor_port)
-                return stub
-            if time.monotonic() >= deadline:
-                tail = log_tail(path)
-                stub.stop()
-                raise StubStartError(f"stub ports {agent_port}/{monitor_port} not up after {startup_timeout_s} s;"
-                                     f" log:\n{tail}")
-            try:
-                proc.wait(timeout=_POLL_S)
-            except subprocess.TimeoutExpired:
-                pass
+                up[port] = up[port] or _accepts(host, port)
+            return all(up.values())
 
-    def alive(self) -> bool:
-        """The child process is still running."""
-        return self._proc.poll() is None
-
-    def returncode(self) -> int | None:
-        return self._proc.poll()
-
-    def log_tail(self, max_bytes: int = 4000) -> str:
-        """The end of the stub's log."""
-        self._log_file.flush()
-        return log_tail(self.log_path, max_bytes)
-
-    def stop(self, timeout_s: float = 5.0) -> int | None:
-        """SIGTERM, wait up to ``timeout_s``, then SIGKILL; only this stub's own process. Returns the exit code."""
-        code = stop_process(self._proc, signal.SIGTERM, timeout_s, "stub")
-        self._cleanup()
-        return code
+        state = wait_until_up(proc, both_accept, startup_timeout_s)
+        if state == "up":
+            log.info("stub pid %d up: agents %s:%d, monitor %s:%d", proc.pid, host, agent_port, host, monitor_port)
+            return stub
+        tail = log_tail(path)
+        stub.stop()
+        if state == "exited":
+            if PORT_IN_USE_MARKER in tail:
+                raise PortTaken(tail.strip().splitlines()[-1] if tail.strip() else "port in use")
+            raise StubStartError(f"stub exited with code {proc.returncode} during start-up; log:\n{tail}")
+        raise StubStartError(f"stub ports {agent_port}/{monitor_port} not up after {startup_timeout_s} s; log:\n{tail}")
 
     def _cleanup(self) -> None:
-        if not self._log_file.closed:
-            self._log_file.close()
         if self._owns_log:
             try:
                 self.log_path.unlink()
             except OSError:
                 pass
             self._owns_log = False
-
-    def __enter__(self) -> StubProcess:
-        return self
-
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
-        self.stop()
-
-
-class _PortTaken(StubStartError):
-    """The child reported a port in use (raced with another process)."""
 
 
 class InProcessStub:

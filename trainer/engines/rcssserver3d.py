@@ -40,13 +40,18 @@ import shutil
 import signal
 import subprocess
 import tempfile
-import time
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 from typing import IO, Literal
 
-from server_stub.launcher import die_with_parent_hook, log_tail, pick_free_ports, ports_free, stop_process
+from server_stub.launcher import (
+    ServerProcess,
+    die_with_parent_hook,
+    log_tail,
+    start_on_free_ports,
+    wait_until_up,
+)
 
 __all__ = [
     "Rcssserver3dError",
@@ -221,31 +226,19 @@ def process_listens_on(pid: int, *ports: int) -> bool:
 
 
 # ----------------------------------------------------------------------------- the process
-class RealServer:
-    """One rcssserver3d process in its own run directory. Use :meth:`start`; stop by :meth:`stop`."""
+class RealServer(ServerProcess):
+    """One rcssserver3d process in its own run directory. Use :meth:`start`; stop by :meth:`stop`
+    (SIGINT: rcssserver3d ignores SIGTERM)."""
+
+    STOP_SIGNAL = signal.SIGINT
+    STOP_TIMEOUT_S = 3.0
+    WHAT = "rcssserver3d"
 
     def __init__(self, proc: subprocess.Popen[bytes], host: str, agent_port: int, monitor_port: int,
                  run_dir: Path, owns_run_dir: bool, log_file: IO[bytes]) -> None:
-        self._proc = proc
-        self.host = host
-        self.agent_port = agent_port
-        self.monitor_port = monitor_port
+        super().__init__(proc, host, agent_port, monitor_port, run_dir / "server.log", log_file)
         self.run_dir = run_dir
         self._owns_run_dir = owns_run_dir
-        self._log_file = log_file
-
-    @property
-    def pid(self) -> int:
-        return self._proc.pid
-
-    @property
-    def log_path(self) -> Path:
-        return self.run_dir / "server.log"
-
-    @property
-    def address(self) -> str:
-        """``host:agent_port:monitor_port``, as ``--server`` takes it."""
-        return f"{self.host}:{self.agent_port}:{self.monitor_port}"
 
     @classmethod
     def start(cls, install: Rcssserver3dInstall | None = None, agent_port: int | None = None,
@@ -255,26 +248,17 @@ class RealServer:
 
         ``install`` None: :func:`find_rcssserver3d`. Ports left None are picked free (and the
         start retried with new ones if they got taken meanwhile); given ports that are in use
-        fail at once. ``run_dir`` None: a temporary directory, removed by :meth:`stop`.
-        The server binds 127.0.0.1 or every interface as its build does (the stock release
-        binds every interface; the league's loopback build only 127.0.0.1).
+        fail at once (rcssserver3d would silently pick others). ``run_dir`` None: a temporary
+        directory, removed by :meth:`stop`. The server binds 127.0.0.1 or every interface as its
+        build does (the stock release binds every interface; the league's loopback build only
+        127.0.0.1), so the ports are checked free on both.
         """
         inst = install or find_rcssserver3d()
         host = "127.0.0.1"
-        last = "no attempt"
-        for _ in range(4):
-            picked = pick_free_ports(host, 2)
-            ap = agent_port if agent_port is not None else picked[0]
-            mp = monitor_port if monitor_port is not None else picked[1]
-            if ap == mp:
-                raise Rcssserver3dError(f"agent and monitor port must differ (both {ap})")
-            if not ports_free(host, ap, mp) or not ports_free("0.0.0.0", ap, mp):
-                last = f"port {ap} or {mp} is in use"
-                if agent_port is not None and monitor_port is not None:
-                    raise Rcssserver3dError(f"{last}: rcssserver3d would silently pick another; not starting")
-                continue
-            return cls._start_once(inst, host, ap, mp, mode, rules, run_dir, startup_timeout_s)
-        raise Rcssserver3dError(f"rcssserver3d did not start: {last}")
+        return start_on_free_ports(
+            host, agent_port, monitor_port,
+            lambda ap, mp: cls._start_once(inst, host, ap, mp, mode, rules, run_dir, startup_timeout_s),
+            Rcssserver3dError, "rcssserver3d", also_free_on=("0.0.0.0",))
 
     @classmethod
     def _start_once(cls, inst: Rcssserver3dInstall, host: str, ap: int, mp: int, mode: Mode, rules: Rules,
@@ -305,38 +289,20 @@ class RealServer:
             raise Rcssserver3dError(f"cannot run {inst.executable}: {exc}") from exc
         server = cls(proc, host, ap, mp, rdir, owns, log_file)
         try:
-            return cls._wait_listening(server, proc, host, ap, mp, mode, rules, timeout_s)
+            state = wait_until_up(proc, lambda: process_listens_on(proc.pid, ap, mp), timeout_s)
         except BaseException:  # an interrupt while it starts: stopped here, by its own handle
             server.stop()
             raise
-
-    @staticmethod
-    def _wait_listening(server: RealServer, proc: subprocess.Popen[bytes], host: str, ap: int, mp: int, mode: Mode,
-                        rules: Rules, timeout_s: float) -> RealServer:
-        deadline = time.monotonic() + timeout_s
-        while True:
-            if proc.poll() is not None:
-                tail = log_tail(server.log_path)
-                server.stop()
-                raise Rcssserver3dError(f"rcssserver3d exited with code {proc.returncode} during start-up; "
-                                        f"log {server.log_path}:\n{tail}")
-            if process_listens_on(proc.pid, ap, mp):
-                log.info("rcssserver3d pid %d up: agents %s:%d, monitor %s:%d, %s, %s rules", proc.pid, host, ap,
-                         host, mp, mode, rules)
-                return server
-            if time.monotonic() >= deadline:
-                tail = log_tail(server.log_path)
-                server.stop()
-                raise Rcssserver3dError(f"rcssserver3d did not listen on {ap}/{mp} within {timeout_s:g} s; "
-                                        f"log:\n{tail}")
-            try:
-                proc.wait(timeout=0.05)
-            except subprocess.TimeoutExpired:
-                pass
-
-    def alive(self) -> bool:
-        """Whether the process runs (a dead one is reaped here: no zombie stays behind)."""
-        return self._proc.poll() is None
+        if state == "up":
+            log.info("rcssserver3d pid %d up: agents %s:%d, monitor %s:%d, %s, %s rules", proc.pid, host, ap,
+                     host, mp, mode, rules)
+            return server
+        tail = log_tail(server.log_path)
+        server.stop()
+        if state == "exited":
+            raise Rcssserver3dError(f"rcssserver3d exited with code {proc.returncode} during start-up; "
+                                    f"log {server.log_path}:\n{tail}")
+        raise Rcssserver3dError(f"rcssserver3d did not listen on {ap}/{mp} within {timeout_s:g} s; log:\n{tail}")
 
     def ended_within(self, timeout_s: float) -> bool:
         """Whether the process has ended, waiting up to ``timeout_s`` for it (a server whose connections
@@ -366,28 +332,10 @@ class RealServer:
             return f"{where}; its log {self.log_path} is empty"
         return f"{where}; its log {self.log_path} ends:\n" + "\n".join(f"  | {line}" for line in tail)
 
-    def log_tail(self, max_bytes: int = 3000) -> str:
-        """The end of the server's log."""
-        if not self._log_file.closed:
-            self._log_file.flush()
-        return log_tail(self.log_path, max_bytes)
-
-    def stop(self, timeout_s: float = 3.0) -> int | None:
-        """SIGINT (rcssserver3d ignores SIGTERM), wait up to ``timeout_s``, then SIGKILL; this process only."""
-        code = stop_process(self._proc, signal.SIGINT, timeout_s, "rcssserver3d")
-        if not self._log_file.closed:
-            self._log_file.close()
+    def _cleanup(self) -> None:
         if self._owns_run_dir:
             shutil.rmtree(self.run_dir, ignore_errors=True)
             self._owns_run_dir = False
-        return code
-
-    def __enter__(self) -> RealServer:
-        return self
-
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
-        self.stop()
 
 
 class RealServerGroup:
