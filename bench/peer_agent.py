@@ -121,8 +121,10 @@ class Player:
         self._log.close()
 
 
-#: extra ``tfswalk stub`` options (``--stub-physics KEY=VALUE``)
-STUB_ARGS: list[str] = []
+#: ``tfswalk stub`` options of the stub side: its referee on, as the real server's rules are (the trial
+#: rules neutralise half time, fouls and the standing limits, but goals and the ball leaving the field
+#: are judged), plus ``--stub-physics KEY=VALUE`` settings
+STUB_ARGS: list[str] = ["--referee"]
 
 
 def _start_server(kind: str) -> Any:
