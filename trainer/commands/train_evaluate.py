@@ -14,6 +14,7 @@ import click
 import yaml
 
 from trainer.optimisers.registry import OPTIMIZER_NAMES
+from trainer.runs.config import DEFAULT_RESTARTS
 from trainer.trials.trial_spec import TRIALS
 from trainer.workers.worker_spec import DEFAULT_ENGINE, ENGINES
 
@@ -72,6 +73,9 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
 @click.option("--rcssserver3d", "rcssserver3d", type=click.Path(exists=True, dir_okay=False), metavar="PATH",
               help="The rcssserver3d executable for --real-servers.  [default: $RCSSSERVER3D, else PATH]")
 @click.option("--seed", type=int, help="Seed of the optimiser and the start jitter.  [default: 1]")
+@click.option("--restarts", type=click.IntRange(1), help="Independent runs of the optimiser (seeds --seed, --seed + 1, "
+              "...), each in OUT/seed-S; the best one's gait is kept (fewest falls in its final re-evaluation, then "
+              f"the best mean).  [default: {DEFAULT_RESTARTS}]")
 @click.option("--robot-type", "robot_type", type=click.IntRange(0, 4),
               help="NAO hetero type 0-4 to train (robot_type in --config; best.yaml records it).  [default: 0]")
 @click.option("--optimizer", type=click.Choice(OPTIMIZER_NAMES),
@@ -125,6 +129,7 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
               type=click.Choice(["DEBUG", "INFO", "WARNING", "ERROR"], case_sensitive=False))
 def train(config_path: str | None, generations: int | None, population: int | None, workers: int | None,
           servers: tuple[str, ...], real_servers: int | None, rcssserver3d: str | None, seed: int | None,
+          restarts: int | None,
           robot_type: int | None, optimizer: str | None, repeats: int | None, trial: str | None,
           trial_duration_s: float | None, template: str | None, out_dir: str, resume_dir: str | None,
           override_backend: bool,
@@ -146,12 +151,13 @@ def train(config_path: str | None, generations: int | None, population: int | No
     from trainer.engines.rcssserver3d import Rcssserver3dError
     from trainer.runs.checkpoint import ResultsDirError
     from trainer.runs.config import TrainConfig
-    from trainer.runs.training import run_training
+    from trainer.runs.restarts import train as run_training
     from trainer.workers.cluster import ClusterError
     from trainer.workers.pool import NoServerLeft
 
     settings = _load_config_file(config_path)
     overrides = {"generations": generations, "population": population, "workers": workers, "seed": seed,
+                 "restarts": restarts,
                  "optimizer": optimizer, "repeats": repeats, "trial": trial, "trial_duration_s": trial_duration_s,
                  "template": template, "final_repeats": final_repeats, "final_candidates": final_candidates,
                  "stub_timestep_s": stub_timestep_s, "engine": engine, "robot_type": robot_type}
