@@ -23,7 +23,7 @@ from trainer.workers.worker import ServerAddress
 ROOT = Path(__file__).resolve().parents[2]
 STARTER = ROOT / "gaits" / "starter.yaml"
 TINY = ["--generations", "2", "--population", "2", "--trial-duration", "0.2", "--workers", "1",
-        "--final-repeats", "1"]
+        "--final-repeats", "1", "--restarts", "1"]
 
 
 def _error_line(res: Result, exit_code: int, *needles: str) -> str:

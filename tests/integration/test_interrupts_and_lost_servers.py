@@ -38,8 +38,8 @@ def _lines(path: Path) -> int:
 
 def test_ctrl_c_of_train_is_one_line_with_the_command_to_continue(tmp_path: Path) -> None:
     run = tmp_path / "my run"
-    args = ["train", "--out", str(run), "--population", "10", "--generations", "3", "--trial-duration", "5",
-            "--workers", "2", "--final-repeats", "2", "--final-candidates", "2"]
+    args = ["train", "--out", str(run), "--restarts", "1", "--population", "10", "--generations", "3",
+            "--trial-duration", "5", "--workers", "2", "--final-repeats", "2", "--final-candidates", "2"]
     res = interrupt_when(args, lambda: _lines(run / "evaluations.jsonl") >= 12, tmp_path)
     assert res.returncode == 130
     assert "Traceback" not in res.stderr and "KeyboardInterrupt" not in res.stderr

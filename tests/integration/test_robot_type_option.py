@@ -148,7 +148,7 @@ def test_train_for_a_type_records_it_in_best_yaml_the_report_and_the_summary(tmp
     out = tmp_path / "run"
     res = CliRunner().invoke(main, ["train", "--robot-type", "2", "--population", "2", "--generations", "1",
                                     "--trial-duration", "0.5", "--final-repeats", "1", "--final-candidates", "1",
-                                    "--workers", "1", "--engine", engine, "--out", str(out)])
+                                    "--workers", "1", "--engine", engine, "--restarts", "1", "--out", str(out)])
     assert res.exit_code == 0, res.output
     assert load_gait(out / "best.yaml").robot_type == 2
     assert json.loads((out / "summary.json").read_text())["robot_type"] == 2

@@ -230,7 +230,7 @@ def test_training_on_dask_gives_the_local_back_ends_results_for_the_same_seed(tr
 
 
 def _cli_kwargs(monkeypatch: pytest.MonkeyPatch, tmp_path: Path, *args: str) -> tuple[int, str, dict[str, Any]]:
-    import trainer.runs.training
+    import trainer.runs.restarts
     from trainer.commands.train_evaluate import train
 
     seen: dict[str, Any] = {}
@@ -241,7 +241,7 @@ def _cli_kwargs(monkeypatch: pytest.MonkeyPatch, tmp_path: Path, *args: str) -> 
         (Path(target) / "report.txt").write_text("report\n")
         return {}
 
-    monkeypatch.setattr(trainer.runs.training, "run_training", fake_run_training)
+    monkeypatch.setattr(trainer.runs.restarts, "train", fake_run_training)  # what tfswalk train calls
     res = CliRunner().invoke(train, ["--out", str(tmp_path / "run"), *args])
     return res.exit_code, res.output, seen
 

@@ -391,7 +391,7 @@ def test_run_training_refuses_an_optimizer_that_does_not_fit_the_run(tmp_path: P
 # ------------------------------------------------------------------------------------ the CLI, on stubs
 
 CMAES_RUN = ["--optimizer", "cmaes", "--population", "6", "--generations", "2", "--trial-duration", "0.5",
-             "--final-repeats", "1", "--workers", "2", "--seed", "5"]
+             "--final-repeats", "1", "--workers", "2", "--seed", "5", "--restarts", "1"]
 
 
 def _error_lines(output: str) -> list[str]:
@@ -454,7 +454,7 @@ def test_an_unknown_optimizer_is_a_one_line_usage_error(tmp_path: Path) -> None:
 
 def test_the_optimizer_can_come_from_the_config_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr("trainer.workers.cluster.make_pool", _FakePool)
-    (tmp_path / "c.yaml").write_text("optimizer: cmaes\npopulation: 4\ngenerations: 1\nfinal_repeats: 1\n")
+    (tmp_path / "c.yaml").write_text("optimizer: cmaes\npopulation: 4\ngenerations: 1\nfinal_repeats: 1\nrestarts: 1\n")
     res = CliRunner().invoke(main, ["train", "--config", str(tmp_path / "c.yaml"), "--out", str(tmp_path / "r")])
     assert res.exit_code == 0, res.output
     assert json.loads((tmp_path / "r" / CHECKPOINT_FILE).read_text())["optimizer"] == "cmaes"

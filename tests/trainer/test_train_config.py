@@ -43,12 +43,12 @@ def test_a_setting_of_the_wrong_type_or_name_is_refused_by_name(settings: dict, 
 
 def test_the_own_stubs_get_the_mujoco_step_asked_for() -> None:
     template = load_template(TrainConfig())
-    fds = ("contact_law=fds",)  # the training default: ODE's friction rows
-    assert all(s.stub == StubSettings(physics=fds) for s in worker_specs(TrainConfig(workers=2), template))
+    ode = ("contact_law=ode",)  # the training default: ODE's contact law on MuJoCo's rows
+    assert all(s.stub == StubSettings(physics=ode) for s in worker_specs(TrainConfig(workers=2), template))
     specs = worker_specs(TrainConfig(workers=2, stub_timestep_s=0.004), template)
-    assert [s.stub for s in specs] == [StubSettings(timestep_s=0.004, physics=fds)] * 2
+    assert [s.stub for s in specs] == [StubSettings(timestep_s=0.004, physics=ode)] * 2
     own = ("--no-vision-noise", "--no-vision")  # a stub process of the trainer: no See
-    assert specs[0].stub.args() == (*own, "--timestep", "0.004", "--physics", "contact_law=fds")
+    assert specs[0].stub.args() == (*own, "--timestep", "0.004", "--physics", "contact_law=ode")
     assert stub_settings(0.005).args() == (*own, "--timestep", "0.005")
 
 
@@ -58,7 +58,7 @@ def test_the_own_stubs_get_the_physics_settings_asked_for_and_a_bad_one_is_named
     assert specs[0].stub.physics == ("contact_law=fds", "impratio=0.2")
     # settings given replace the default; none at all is the calibrated model alone
     assert worker_specs(TrainConfig(workers=1, stub_physics=[]), template)[0].stub == StubSettings()
-    assert TrainConfig().own_stub_physics == list(TRAINING_STUB_PHYSICS) == ["contact_law=fds"]
+    assert TrainConfig().own_stub_physics == list(TRAINING_STUB_PHYSICS) == ["contact_law=ode"]
     with pytest.raises(ValueError, match="unknown physics setting 'frcition'"):
         TrainConfig.from_dict({"stub_physics": ["frcition=1"]})
     with pytest.raises(ValueError, match="stub_physics sets the trainer's own stubs"):
@@ -103,3 +103,12 @@ def test_the_engines_have_one_list_and_one_default_everywhere() -> None:
     assert DEFAULT_ENGINE in ENGINES
     assert TrainConfig().engine == SideSpec(server="stub").engine == DEFAULT_ENGINE
     assert WorkerSpec(trial=PAPER_TRIAL, gait_template={}).engine == DEFAULT_ENGINE
+
+
+def test_three_runs_of_the_optimiser_on_the_own_stubs_and_one_on_servers_unless_told() -> None:
+    assert TrainConfig().run_count == 3
+    assert TrainConfig(servers=["127.0.0.1:3100:3200"]).run_count == 1
+    assert TrainConfig(real_servers=2, rcssserver3d="/x/rcssserver3d").run_count == 1
+    assert TrainConfig(restarts=1).run_count == 1 and TrainConfig(restarts=5, servers=["h:1:2"]).run_count == 5
+    with pytest.raises(ValueError, match="'restarts' must be >= 1"):
+        TrainConfig.from_dict({"restarts": 0})

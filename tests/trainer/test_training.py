@@ -117,7 +117,7 @@ def test_the_best_gait_never_gets_worse_from_generation_to_generation(uninterrup
 def test_a_killed_run_resumed_gives_the_results_of_an_uninterrupted_one(uninterrupted: Path, tmp_path: Path) -> None:
     out = tmp_path / "killed"
     args = [sys.executable, "-m", "agent.cli", "train", "--out", str(out), "--population", "6", "--generations",
-            "3", "--trial-duration", "1", "--workers", "2", "--final-repeats", "2", "--seed", "7"]
+            "3", "--trial-duration", "1", "--workers", "2", "--final-repeats", "2", "--seed", "7", "--restarts", "1"]
     proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     try:
         deadline = time.monotonic() + 120
@@ -176,7 +176,8 @@ def test_genes_walked_before_from_the_same_start_are_not_walked_again(uninterrup
 # 32-bit clock, agent.protocol.timing.cycles_between), the stop rule got its 3-degree allowance and impratio 0.15;
 # again when the contacts got their damping ratio 1.1 and impratio 0.12 (the contact timing of a walk) and
 # the training template its heading hold (agent/gait/train-template.yaml); again when training went back to the
-# open-loop starter template on ODE's friction rows (trainer.runs.config.TRAINING_STUB_PHYSICS, contact_law=fds).
+# open-loop starter template on ODE's friction rows (contact_law=fds, named here since the default became
+# contact_law=ode).
 PAPER_GA_BEFORE_SHA256 = "f833c7d14bcd5700dc036af50405430c081fc314cf0936af47d681cbb9218d26"
 PAPER_GA_BEFORE_FITNESS = [0.32558731739734437, 0.28966629291306983, 0.16252849365572977, -0.005409366876078299,
                            0.32558731739734437, 0.28966629291306983, 0.31911729034948755, 0.28966629291306983]
@@ -190,7 +191,8 @@ def test_the_paper_ga_gives_the_evaluations_it_gave_before_the_optimiser_interfa
 
     if (mujoco.__version__, platform.machine()) != ("4.1.0", "x86_64"):
         pytest.skip(f"recorded with MuJoCo 4.1.0 on x86_64, this is {mujoco.__version__} on {platform.machine()}")
-    run_training(TrainConfig(population=4, generations=2, trial_duration_s=1.0, workers=2, final_repeats=1, seed=3),
+    run_training(TrainConfig(population=4, generations=2, trial_duration_s=1.0, workers=2, final_repeats=1, seed=3,
+                             stub_physics=["contact_law=fds"]),  # the physics it was recorded with
                  tmp_path / "r", stream=open(os.devnull, "w"))
     rows = [json.loads(line) for line in (tmp_path / "r" / "evaluations.jsonl").read_text().splitlines() if line]
     for row in rows:

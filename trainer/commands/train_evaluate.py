@@ -75,7 +75,7 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
 @click.option("--seed", type=int, help="Seed of the optimiser and the start jitter.  [default: 1]")
 @click.option("--restarts", type=click.IntRange(1), help="Independent runs of the optimiser (seeds --seed, --seed + 1, "
               "...), each in OUT/seed-S; the best one's gait is kept (fewest falls in its final re-evaluation, then "
-              f"the best mean).  [default: {DEFAULT_RESTARTS}]")
+              f"the best mean).  [default: {DEFAULT_RESTARTS} on the own stubs, 1 on servers]")
 @click.option("--robot-type", "robot_type", type=click.IntRange(0, 4),
               help="NAO hetero type 0-4 to train (robot_type in --config; best.yaml records it).  [default: 0]")
 @click.option("--optimizer", type=click.Choice(OPTIMIZER_NAMES),
