@@ -113,7 +113,7 @@ def _check_servers(servers: tuple[str, ...]) -> list[str]:
 @click.option("--stub-physics", "stub_physics", multiple=True, metavar="K=V",
               help="A physics setting of the own stubs (PhysicsParams, as tfswalk stub --physics), e.g. "
                    "contact_law=mujoco (the calibrated model alone); repeatable; the settings given replace the "
-                   "default.  [default: contact_law=fds, ODE's friction rows on the calibrated model]")
+                   "default.  [default: contact_law=ode, ODE's contact law on the calibrated model's rows]")
 @click.option("--engine", type=click.Choice(list(ENGINES)),
               help="How the own stubs' trials run: inprocess (in each worker process, the same results bit for "
                    "bit, faster) or socket (a stub server process per worker, over TCP).  [default: inprocess]")
@@ -138,10 +138,10 @@ def train(config_path: str | None, generations: int | None, population: int | No
           backend: str | None, cluster_address: str | None, log_level: str) -> None:
     """Run the paper's GA: N generations of TFS gaits walked on stub servers (or given rcssserver3d servers).
 
-    Without options this is the paper's run: 28 generations of 100, 77 s trials, one worker per
-    core walking the trainer's own stubs in process. Results (evaluations.jsonl, checkpoint.json,
-    best.yaml, final_candidates.json, fitness.png, report.txt) go to --out; kill it any time and continue
-    with --resume.
+    Without options these are three runs of the paper's GA (seeds 1-3, --restarts 1 for one): 28
+    generations of 100, 77 s trials, one worker per core walking the trainer's own stubs in process;
+    the best run's gait is kept. Results (per run evaluations.jsonl, checkpoint.json, final_candidates.json;
+    best.yaml, fitness.png, report.txt) go to --out; kill it any time and continue with --resume.
     --optimizer cmaes trains with CMA-ES instead of the GA on the same budget (generations x
     population); --physics-variant adds robustness trials.
     """
