@@ -1,20 +1,21 @@
-# The stub-trained gait of NAO type 0: the paper's GA with the defaults (the open-loop starter
-# template on the stub with ODE's friction rows, contact_law=fds),
+# The stub-trained gait of NAO type 0: the defaults of tfswalk train (three runs of the paper's GA,
+# seeds 1-3, on the stub with ODE's contact law, contact_law=ode, the open-loop starter template),
 #   tfswalk train --out runs/paper
-# (population 100, 28 generations, 77 s trials, seed 1; the final re-evaluation's pick of 10 candidates
-# x 10 jittered starts). Genes (ch, ck, A, B, C, omega) = (-3.34, -30.38, 20.85, -5.72, -24.59, 0.976);
-# on that stub 0.487 m/s, 0/10 falls; on the real rcssserver3d 0.7.3 0.537 m/s, 0/10 falls
-# (tfswalk evaluate GAIT --real-server --repeats 10 --seed 2). Summary: docs/paper-ga-fds/
+# (each run population 100, 28 generations, 77 s trials, its final re-evaluation's pick of 10 candidates
+# x 10 jittered starts; kept: seed 2, the best final fitness). Genes (ch, ck, A, B, C, omega) =
+# (6.36, -43.96, 33.89, -6.70, -39.55, 0.791), a deep-crouch quick shuffle; on that stub 0.757 m/s,
+# 0/10 falls; on the real rcssserver3d 0.7.3 0.708 m/s, 0/10 falls
+# (tfswalk evaluate GAIT --real-server --repeats 10 --seed 2). The run: docs/paper-ga-ode/
 format: tfswalk-gait/1
-name: ga-best-paper-seed1-gen28
+name: ga-best-paper-seed2-gen28
 robot_type: 0
 params:
-  ch_deg: -3.33667293896724
-  ck_deg: -30.375411199370877
-  a_deg: 20.845801632932094
-  b_deg: -5.7231090152190305
-  c_deg: -24.594070297484173
-  omega: 0.9759581722381748
+  ch_deg: 6.3649319212567725
+  ck_deg: -43.961102493243224
+  a_deg: 33.88757685646919
+  b_deg: -6.70305578040378
+  c_deg: -39.5548492561855
+  omega: 0.7911151390904338
 time_base:
   omega_unit: rad_per_cycle
   cycle_s: 0.02

@@ -1,6 +1,6 @@
-# The stub-trained gait of NAO type 3: the paper's GA with the defaults (the open-loop starter
-# template on the stub with ODE's friction rows, contact_law=fds),
-#   tfswalk train --robot-type 3 --out runs/type3
+# The stub-trained gait of NAO type 3: the paper's GA (one run, the open-loop starter template on
+# the stub with ODE's friction rows, contact_law=fds: the training defaults before contact_law=ode),
+#   tfswalk train --robot-type 3 --stub-physics contact_law=fds --restarts 1 --out runs/type3
 # (population 100, 28 generations, 77 s trials, seed 1; the final re-evaluation's pick of 10 candidates
 # x 10 jittered starts). Genes (ch, ck, A, B, C, omega) = (7.78, -30.38, 10.44, -5.72, -28.51, 0.976);
 # on that stub 0.510 m/s, 0/10 falls; on the real rcssserver3d 0.7.3 0.492 m/s, 0/10 falls

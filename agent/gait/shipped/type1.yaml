@@ -1,6 +1,6 @@
-# The stub-trained gait of NAO type 1: the paper's GA with the defaults (the open-loop starter
-# template on the stub with ODE's friction rows, contact_law=fds),
-#   tfswalk train --robot-type 1 --out runs/type1
+# The stub-trained gait of NAO type 1: the paper's GA (one run, the open-loop starter template on
+# the stub with ODE's friction rows, contact_law=fds: the training defaults before contact_law=ode),
+#   tfswalk train --robot-type 1 --stub-physics contact_law=fds --restarts 1 --out runs/type1
 # (population 100, 28 generations, 77 s trials, seed 1; the final re-evaluation's pick of 10 candidates
 # x 10 jittered starts). Genes (ch, ck, A, B, C, omega) = (-1.34, -30.38, 18.36, -2.48, -39.33, 0.976);
 # on that stub 0.593 m/s, 0/10 falls; on the real rcssserver3d 0.7.3 0.562 m/s, 0/10 falls

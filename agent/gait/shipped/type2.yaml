@@ -1,6 +1,6 @@
-# The stub-trained gait of NAO type 2: the paper's GA with the defaults (the open-loop starter
-# template on the stub with ODE's friction rows, contact_law=fds),
-#   tfswalk train --robot-type 2 --out runs/type2
+# The stub-trained gait of NAO type 2: the paper's GA (one run, the open-loop starter template on
+# the stub with ODE's friction rows, contact_law=fds: the training defaults before contact_law=ode),
+#   tfswalk train --robot-type 2 --stub-physics contact_law=fds --restarts 1 --out runs/type2
 # (population 100, 28 generations, 77 s trials, seed 1; the final re-evaluation's pick of 10 candidates
 # x 10 jittered starts). Genes (ch, ck, A, B, C, omega) = (7.38, -30.38, 18.36, -7.14, -33.98, 0.976);
 # on that stub 0.590 m/s, 0/10 falls; on the real rcssserver3d 0.7.3 0.520 m/s, 0/10 falls

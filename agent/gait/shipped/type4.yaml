@@ -1,6 +1,6 @@
-# The stub-trained gait of NAO type 4: the paper's GA with the defaults (the open-loop starter
-# template on the stub with ODE's friction rows, contact_law=fds),
-#   tfswalk train --robot-type 4 --out runs/type4
+# The stub-trained gait of NAO type 4: the paper's GA (one run, the open-loop starter template on
+# the stub with ODE's friction rows, contact_law=fds: the training defaults before contact_law=ode),
+#   tfswalk train --robot-type 4 --stub-physics contact_law=fds --restarts 1 --out runs/type4
 # (population 100, 28 generations, 77 s trials, seed 1; the final re-evaluation's pick of 10 candidates
 # x 10 jittered starts). Genes (ch, ck, A, B, C, omega) = (1.09, -28.00, 17.28, -6.89, -36.40, 0.999);
 # on that stub 0.581 m/s, 0/10 falls; on the real rcssserver3d 0.7.3 0.553 m/s, 0/10 falls
