@@ -1,5 +1,5 @@
-"""Bad input on the command line: one clear ``Error:`` line, a non-zero exit, never a traceback
-(issue 15); and the help texts, --version and the resume of finished or moved runs."""
+"""Bad input on the command line: one clear ``Error:`` line, a non-zero exit, never a traceback;
+and the help texts, --version and the resume of finished or moved runs."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The optimiser interface (issue 16): the paper's GA behind it unchanged, CMA-ES from the ``cma``
+"""The optimiser interface: the paper's GA behind it unchanged, CMA-ES from the ``cma``
 package (normalised genes, bounds, seeds, exact state round trip), the factory by name, and
 ``tfswalk train --optimizer cmaes`` with resume on the trainer's own stubs."""
 

@@ -170,7 +170,7 @@ def test_genes_walked_before_from_the_same_start_are_not_walked_again(uninterrup
 
 
 #: The paper GA's evaluations of a small run (population 4, 2 generations, 1 s trials, seed 3, 2 workers) before the
-#: optimiser interface (issue 16): sha256 of its sorted evaluations.jsonl rows without wall_time_s and worker, and
+#: optimiser interface: sha256 of its sorted evaluations.jsonl rows without wall_time_s and worker, and
 #: their fitness. Physics numbers: recorded with MuJoCo 4.1.0 on x86_64 (skipped on another MuJoCo or machine).
 # Re-recorded when the agent's joint rates became angle steps over whole server cycles (the real server's
 # 32-bit clock, agent.protocol.timing.cycles_between), the stop rule got its 3-degree allowance and impratio 0.15;
