@@ -36,7 +36,7 @@ from typing import IO, Any
 import numpy as np
 import yaml
 
-from trainer.optimisers.ga import GAStateError, GeneticAlgorithm
+from trainer.optimisers.ga import GAStateError
 from trainer.optimisers.registry import Optimizer, OptimizerStateError, optimizer_from_state
 from trainer.trials.fitness import TrialResult
 

@@ -244,7 +244,8 @@ BACKEND_KEYS: tuple[str, ...] = ("real_servers", "rcssserver3d", "servers", "wor
 
 
 #: Lowest value of each numeric setting (``TrainConfig.check_ranges``).
-_MINIMA: dict[str, float] = {"generations": 1, "population": 2, "restarts": 1, "repeats": 1, "final_repeats": 1, "final_candidates": 1,
+_MINIMA: dict[str, float] = {"generations": 1, "population": 2, "restarts": 1, "repeats": 1, "final_repeats": 1,
+                             "final_candidates": 1,
                              "workers": 1, "real_servers": 0,
                              "elite_count": 0, "jitter_xy_mm": 0.0, "jitter_heading_deg": 0.0}
 
