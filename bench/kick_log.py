@@ -1,0 +1,80 @@
+"""The ``kick`` probe's leg and ball, cycle by cycle, on one server (a physics figure, not a speed one).
+
+Walks the ``kick`` probe of ``trainer/instruments/probes_ball.py`` (the standing robot, the ball 1 cm
+in front of its right toe, the right leg drawn back for 0.4 s, then swung forward for 0.3 s) and
+prints, every cycle, the game time (s), the right hip pitch, knee and ankle pitch (rlj3, rlj4, rlj5,
+deg, as perceived) and every ball centre the monitor sent in that cycle (m). Comparing two servers
+shows whether they differ in how the leg moves under load or in how the ball answers the foot.
+
+    python bench/kick_log.py stub [--physics contact_law=ode ...]
+    RCSSSERVER3D=/path/to/rcssserver3d python bench/kick_log.py real
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from agent.field import BALL_RADIUS_M  # noqa: E402
+from agent.protocol.trainer_commands import ball_command, play_mode_command  # noqa: E402
+from trainer.instruments.probe_rig import PROBE_XY_M, ProbeRig  # noqa: E402
+
+LEG = ("rlj3", "rlj4", "rlj5")
+
+
+def _row(rig: ProbeRig, phase: str) -> str:
+    a = rig.world.joint_angles_deg
+    balls = [s.ball_pos_m for s in rig.monitor.pop_snapshots() if s.ball_pos_m is not None]
+    ball_text = " ".join(f"({b[0]:.3f}, {b[1]:.3f}, {b[2]:.3f})" for b in balls)
+    return f"{phase:5s} {rig.world.sim_time_s:7.2f} " + " ".join(f"{a[n]:6.1f}" for n in LEG) + f"  {ball_text}"
+
+
+def kick_log(rig: ProbeRig) -> list[str]:
+    """The probe's phases as printed rows (see the module docstring)."""
+    x0, y0 = PROBE_XY_M
+    ball = (x0 + 0.16, y0 - 0.055, BALL_RADIUS_M)
+    rig.place_standing()
+    rig.send(play_mode_command("PlayOn"), ball_command(ball, (0.0, 0.0, 0.0)))
+    rig.run(0.5, rig.hold())
+    rows: list[str] = []
+    rig.monitor.pop_snapshots()
+    phases = (("back", rig.hold({**rig.stand, "rlj3": -25.0, "rlj4": -50.0, "rlj5": 20.0}), 20),
+              ("swing", lambda w: {**rig.zero, "rlj3": 7.0, "rlj4": 7.0}, 15), ("hold", rig.hold(), 25))
+    for phase, script, cycles in phases:
+        rig.behaviour.script = script
+        for _ in range(cycles):
+            rig.cycle()
+            rows.append(_row(rig, phase))
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("server", choices=("stub", "real"))
+    ap.add_argument("--physics", action="append", default=[], metavar="K=V", help="a stub physics setting")
+    args = ap.parse_args(argv)
+    if args.server == "stub":
+        from server_stub.config import StubSettings
+        from server_stub.launcher import StubProcess
+
+        server = StubProcess.start(extra_args=StubSettings(physics=tuple(args.physics)).args())
+    else:
+        from trainer.engines.rcssserver3d import RealServer, find_rcssserver3d
+
+        server = RealServer.start(find_rcssserver3d(None))
+    with server:
+        rig = ProbeRig(server.host, server.agent_port, server.monitor_port)
+        try:
+            print("phase  time_s   rlj3   rlj4   rlj5  ball centres (m)")
+            for row in kick_log(rig):
+                print(row)
+        finally:
+            rig.close()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
