@@ -3,7 +3,8 @@
 Walks the ``kick`` probe of ``trainer/instruments/probes_ball.py`` (the standing robot, the ball 1 cm
 in front of its right toe, the right leg drawn back for 0.4 s, then swung forward for 0.3 s) and
 prints, every cycle, the game time (s), the right hip pitch, knee and ankle pitch (rlj3, rlj4, rlj5,
-deg, as perceived) and every ball centre the monitor sent in that cycle (m). Comparing two servers
+deg, as perceived) and every ball centre the monitor sent in that cycle (m), each with its frame's game
+time (the real server's monitor frames come in bursts). Comparing two servers
 shows whether they differ in how the leg moves under load or in how the ball answers the foot.
 
     python bench/kick_log.py stub [--physics contact_law=ode ...]
@@ -27,8 +28,8 @@ LEG = ("rlj3", "rlj4", "rlj5")
 
 def _row(rig: ProbeRig, phase: str) -> str:
     a = rig.world.joint_angles_deg
-    balls = [s.ball_pos_m for s in rig.monitor.pop_snapshots() if s.ball_pos_m is not None]
-    ball_text = " ".join(f"({b[0]:.3f}, {b[1]:.3f}, {b[2]:.3f})" for b in balls)
+    balls = [(s.game_time_s, s.ball_pos_m) for s in rig.monitor.pop_snapshots() if s.ball_pos_m is not None]
+    ball_text = " ".join(f"{t:.2f}:({b[0]:.3f}, {b[1]:.3f}, {b[2]:.3f})" for t, b in balls)
     return f"{phase:5s} {rig.world.sim_time_s:7.2f} " + " ".join(f"{a[n]:6.1f}" for n in LEG) + f"  {ball_text}"
 
 
@@ -42,7 +43,7 @@ def kick_log(rig: ProbeRig) -> list[str]:
     rows: list[str] = []
     rig.monitor.pop_snapshots()
     phases = (("back", rig.hold({**rig.stand, "rlj3": -25.0, "rlj4": -50.0, "rlj5": 20.0}), 20),
-              ("swing", lambda w: {**rig.zero, "rlj3": 7.0, "rlj4": 7.0}, 15), ("hold", rig.hold(), 25))
+              ("swing", lambda w: {**rig.zero, "rlj3": 7.0, "rlj4": 7.0}, 15), ("hold", rig.hold(), 175))
     for phase, script, cycles in phases:
         rig.behaviour.script = script
         for _ in range(cycles):
