@@ -19,9 +19,15 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from agent.field import BALL_RADIUS_M  # noqa: E402
-from agent.protocol.trainer_commands import ball_command, play_mode_command  # noqa: E402
-from trainer.instruments.probe_rig import PROBE_XY_M, ProbeRig  # noqa: E402
+from agent.protocol.timing import CYCLE_S  # noqa: E402
+from trainer.instruments.probe_rig import ProbeRig  # noqa: E402
+from trainer.instruments.probes_ball import (  # noqa: E402
+    KICK_BACK_DEG,
+    KICK_BACK_S,
+    KICK_SWING_DEG,
+    KICK_SWING_S,
+    place_for_kick,
+)
 
 LEG = ("rlj3", "rlj4", "rlj5")
 
@@ -35,15 +41,12 @@ def _row(rig: ProbeRig, phase: str) -> str:
 
 def kick_log(rig: ProbeRig) -> list[str]:
     """The probe's phases as printed rows (see the module docstring)."""
-    x0, y0 = PROBE_XY_M
-    ball = (x0 + 0.16, y0 - 0.055, BALL_RADIUS_M)
-    rig.place_standing()
-    rig.send(play_mode_command("PlayOn"), ball_command(ball, (0.0, 0.0, 0.0)))
-    rig.run(0.5, rig.hold())
+    place_for_kick(rig)
     rows: list[str] = []
     rig.monitor.pop_snapshots()
-    phases = (("back", rig.hold({**rig.stand, "rlj3": -25.0, "rlj4": -50.0, "rlj5": 20.0}), 20),
-              ("swing", lambda w: {**rig.zero, "rlj3": 7.0, "rlj4": 7.0}, 15), ("hold", rig.hold(), 175))
+    swing = {**rig.zero, **KICK_SWING_DEG}
+    phases = (("back", rig.hold({**rig.stand, **KICK_BACK_DEG}), round(KICK_BACK_S / CYCLE_S)),
+              ("swing", lambda w: swing, round(KICK_SWING_S / CYCLE_S)), ("hold", rig.hold(), round(3.5 / CYCLE_S)))
     for phase, script, cycles in phases:
         rig.behaviour.script = script
         for _ in range(cycles):

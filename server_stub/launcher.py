@@ -244,9 +244,7 @@ class StubProcess(ServerProcess):
     stderr (a temporary file when None; removed by :meth:`stop`).
     """
 
-    STOP_SIGNAL = signal.SIGTERM
-    STOP_TIMEOUT_S = 5.0
-    WHAT = "stub"
+    WHAT = "stub"  # stopped by SIGTERM, SIGKILL after 5 s (ServerProcess's defaults)
 
     def __init__(self, proc: subprocess.Popen[bytes], host: str, agent_port: int, monitor_port: int,
                  log_path: Path, log_file: IO[bytes], owns_log: bool) -> None:

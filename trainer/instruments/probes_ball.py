@@ -89,20 +89,34 @@ def probe_ball_bounce(rig: ProbeRig) -> dict[str, float]:
             "rest_z_m": zs[-1] if zs else math.nan}
 
 
-def probe_kick(rig: ProbeRig) -> dict[str, float]:
+#: the ``kick`` probe's leg: drawn back to these targets (deg, over the stand pose) for KICK_BACK_S, then
+#: swung towards these (over the zero pose) for KICK_SWING_S
+KICK_BACK_DEG = {"rlj3": -25.0, "rlj4": -50.0, "rlj5": 20.0}
+KICK_BACK_S = 0.4
+KICK_SWING_DEG = {"rlj3": 7.0, "rlj4": 7.0}
+KICK_SWING_S = 0.3
+
+
+def place_for_kick(rig: ProbeRig) -> tuple[float, float, float]:
+    """The ``kick`` probe's start: the robot standing at the probe spot, the ball at rest 1 cm in front
+    of its right toe, PlayOn, 0.5 s of standing; the ball's centre (m)."""
     from agent.field import BALL_RADIUS_M
     from agent.protocol.trainer_commands import ball_command, play_mode_command
 
     x0, y0 = PROBE_XY_M
-    ball = (x0 + 0.16, y0 - 0.055, BALL_RADIUS_M)  # 1 cm in front of the standing robot's right toe
+    ball = (x0 + 0.16, y0 - 0.055, BALL_RADIUS_M)
     rig.place_standing()
     rig.send(play_mode_command("PlayOn"), ball_command(ball, (0.0, 0.0, 0.0)))
     rig.run(0.5, rig.hold())
-    back = {**rig.stand, "rlj3": -25.0, "rlj4": -50.0, "rlj5": 20.0}
-    rig.run(0.4, rig.hold(back))
+    return ball
+
+
+def probe_kick(rig: ProbeRig) -> dict[str, float]:
+    ball = place_for_kick(rig)
+    rig.run(KICK_BACK_S, rig.hold({**rig.stand, **KICK_BACK_DEG}))
     rig.monitor.pop_snapshots()
-    swing = {**rig.zero, "rlj3": 7.0, "rlj4": 7.0}
-    rig.run(0.3, lambda w: swing)
+    swing = {**rig.zero, **KICK_SWING_DEG}
+    rig.run(KICK_SWING_S, lambda w: swing)
     rig.behaviour.script = rig.hold()
     track = _ball_track(rig, 3.5)
     dists = [math.dist(p[:2], ball[:2]) for p in track]

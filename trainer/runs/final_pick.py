@@ -60,10 +60,15 @@ def pick_final(walks: Sequence[Sequence[TaskAnswer]]) -> int:
     Fewest falls first: a gait that falls from some starts is worth less to a user than a slower one
     that never does, and a mean over the starts still rewards a fast gait that falls late; a gait
     that falls from a few stub starts tends to fall from more on the real server (docs/training.md)."""
-    scores = [_mean_of(w) for w in walks]
-    scores = [-math.inf if math.isnan(x) else x for x in scores]
-    falls = [sum(x.fell for x in w) for w in walks]
-    return max(range(len(walks)), key=lambda i: (scores[i] > -math.inf, -falls[i], scores[i], -i))
+    return fewest_falls_then_best([sum(x.fell for x in w) for w in walks], [_mean_of(w) for w in walks])
+
+
+def fewest_falls_then_best(falls: Sequence[int], means: Sequence[float]) -> int:
+    """Index of the best of several gaits (or runs) by their falls and mean fitness: one with a mean at
+    all (not NaN) first, then the fewest falls, then the best mean; ties: the earlier. The one rule of
+    the final pick inside a run and of the pick across runs (``trainer.runs.restarts``)."""
+    scores = [-math.inf if math.isnan(x) else x for x in means]
+    return max(range(len(scores)), key=lambda i: (scores[i] > -math.inf, -falls[i], scores[i], -i))
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,7 @@ import yaml
 
 from trainer.runs.checkpoint import CONFIG_FILE, ResultsDir, ResultsDirError
 from trainer.runs.config import TrainConfig
+from trainer.runs.final_pick import fewest_falls_then_best
 from trainer.runs.training import resume_differences, run_training
 
 __all__ = ["RESTARTS_FILE", "is_restarts_folder", "pick_restart", "restart_folder", "train"]
@@ -54,11 +55,9 @@ def restart_folder(out: Path, cfg: TrainConfig, index: int) -> Path:
 
 def pick_restart(summaries: Sequence[Mapping[str, Any]]) -> int:
     """Index of the run whose final re-evaluation fell the fewest times, then had the best mean
-    fitness (a NaN fitness is the worst); ties: the earlier."""
-    def key(i: int) -> tuple[int, float, int]:
-        fitness = float(summaries[i].get("fitness", math.nan))
-        return (int(summaries[i].get("final_falls", 0)), -fitness if math.isfinite(fitness) else math.inf, i)
-    return min(range(len(summaries)), key=key)
+    fitness (a run without one last); ties: the earlier (:func:`~trainer.runs.final_pick.fewest_falls_then_best`)."""
+    return fewest_falls_then_best([int(s.get("final_falls", 0)) for s in summaries],
+                                  [float(s.get("fitness", math.nan)) for s in summaries])
 
 
 def _read_settings(out: Path) -> TrainConfig:

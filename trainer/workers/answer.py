@@ -2,9 +2,7 @@
 :class:`TrialError`, with how many attempts it took and which worker process walked it.
 
 The one value that travels from the workers (local processes, Dask workers) through the pools to
-the trainer, ``evaluate`` and ``compare``; plain and picklable. ``as_payload`` / ``from_payload``
-are its flat JSON form (the result's fields, ``attempts``, ``worker_pid``, and ``error`` for a
-failed task), for files and for Dask's result transfer.
+the trainer, ``evaluate`` and ``compare``; plain and picklable (Dask ships it as it is).
 """
 
 from __future__ import annotations
@@ -12,7 +10,6 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any
 
 from trainer.trials.fitness import TrialResult
 
@@ -55,28 +52,6 @@ class TaskAnswer:
     def fell(self) -> bool:
         """Whether the walk fell (an error did not walk: False)."""
         return isinstance(self.outcome, TrialResult) and self.outcome.fell
-
-    def as_payload(self) -> dict[str, Any]:
-        """The flat form: the result's fields (an error: ``error`` and a NaN ``fitness``), ``attempts``,
-        ``worker_pid``."""
-        if isinstance(self.outcome, TrialResult):
-            out: dict[str, Any] = self.outcome.as_dict()
-        else:
-            out = {"error": self.outcome.message, "fitness": math.nan}
-        out["attempts"] = self.attempts
-        out["worker_pid"] = self.worker_pid
-        return out
-
-    @classmethod
-    def from_payload(cls, data: dict[str, Any]) -> TaskAnswer:
-        """The answer of a flat form (:meth:`as_payload`)."""
-        outcome: TrialResult | TrialError
-        if "error" in data:
-            outcome = TrialError(str(data["error"]))
-        else:
-            outcome = TrialResult.from_dict(data)
-        pid = data.get("worker_pid")
-        return cls(outcome, int(data.get("attempts", 1)), pid if isinstance(pid, int) else None)
 
     @classmethod
     def failed(cls, message: str, attempts: int, worker_pid: int | None = None) -> TaskAnswer:

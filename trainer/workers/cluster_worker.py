@@ -22,7 +22,7 @@ from distributed import Worker, WorkerPlugin, get_worker
 from trainer.engines.engine import TrialEngine
 from trainer.trials.fitness import TrialResult
 from trainer.workers.answer import TaskAnswer
-from trainer.workers.worker import EvalTask, WorkerSpec, _evaluate_with_retries
+from trainer.workers.worker import EvalTask, WorkerSpec, evaluate_task
 
 log = logging.getLogger(__name__)
 
@@ -129,7 +129,7 @@ def run_task(plugin_name: str, task: EvalTask) -> TaskAnswer:
     """Evaluate one task on this worker thread's session; the answer the local pool's workers give."""
     plugin = _plugin(plugin_name)
     session = _GuardedSession(plugin, plugin.session_for_this_thread())
-    return _evaluate_with_retries(session, task, session.spec.max_attempts)
+    return evaluate_task(session, task, session.spec.max_attempts)
 
 
 def stub_pids(plugin_name: str, dask_worker: Worker | None = None) -> list[int]:

@@ -78,7 +78,7 @@ def worker_main(conn: Connection, spec: WorkerSpec) -> None:
             if task is None:
                 break
             try:
-                message: tuple[str, Any] = ("result", _evaluate_with_retries(session, task, spec.max_attempts))
+                message: tuple[str, Any] = ("result", evaluate_task(session, task, spec.max_attempts))
             except ServerLost as exc:
                 message = ("lost", str(exc))
             try:
@@ -91,7 +91,7 @@ def worker_main(conn: Connection, spec: WorkerSpec) -> None:
         session.close()
 
 
-def _evaluate_with_retries(session: TrialEngine, task: EvalTask, max_attempts: int) -> TaskAnswer:
+def evaluate_task(session: TrialEngine, task: EvalTask, max_attempts: int) -> TaskAnswer:
     """One task to its answer (an error after ``max_attempts`` failed trials). A failed trial is
     logged once at WARNING with its cause and what ``session.recover`` did about it (a given server
     that is gone raises ``trainer.engines.session.ServerLost`` from there)."""
@@ -112,7 +112,3 @@ def _evaluate_with_retries(session: TrialEngine, task: EvalTask, max_attempts: i
         return TaskAnswer(result, attempt, os.getpid()).with_wall_time(time.perf_counter() - t0)
     return TaskAnswer.failed("; ".join(errors), max_attempts, os.getpid())
 
-
-def evaluate_task(session: TrialEngine, task: EvalTask, max_attempts: int) -> TaskAnswer:
-    """One task on ``session`` as a worker walks it (retries, restarts, the error answer)."""
-    return _evaluate_with_retries(session, task, max_attempts)
